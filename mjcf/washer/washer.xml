@@ -1,0 +1,193 @@
+<!--
+  washsim3d front-loading washing machine (topology; values are the thesis_2002 set).
+
+  Frames: x along the drum axis, pointing out of the door (front); y lateral (left);
+  z up. The cabinet frame has its origin on the floor under the cabinet centre.
+  Every number here is re-applied from washsim3d.params through mujoco.MjSpec, and a
+  test asserts that this file, compiled as it is, equals build_model(thesis_2002()).
+  How each number was chosen: mjcf/washer/README.md.
+-->
+<mujoco model="washer">
+  <compiler angle="radian" autolimits="true"/>
+
+  <default>
+    <default class="washer">
+      <geom contype="0" conaffinity="0"/>
+      <site group="3" size="0.008"/>
+      <default class="visual">
+        <geom group="2" density="0"/>
+      </default>
+      <default class="foot">
+        <!-- priority 1: the foot's friction (the floor's mu) wins over the floor plane's. -->
+        <geom type="sphere" size="0.02" contype="1" conaffinity="1" condim="3" priority="1"
+          friction="0.4 0.005 0.0001" rgba="0.15 0.15 0.15 1"/>
+      </default>
+      <default class="spring">
+        <tendon width="0.006" rgba="0.8 0.7 0.1 1"/>
+      </default>
+      <default class="damper">
+        <tendon width="0.012" rgba="0.3 0.3 0.35 1"/>
+      </default>
+      <default class="bellows">
+        <tendon width="0.008" rgba="0.1 0.1 0.1 1"/>
+      </default>
+    </default>
+  </default>
+
+  <worldbody>
+    <body name="cabinet" childclass="washer">
+      <freejoint name="cabinet_free"/>
+      <!-- 77 kg machine (thesis eq. 2.11) minus the 61 kg suspended mass (Table 2.1). -->
+      <inertial pos="0 0 0.445" mass="16" diaginertia="1.4444 1.4444 1.0667"/>
+      <geom name="cabinet_base" class="visual" type="box" size="0.3 0.3 0.01" pos="0 0 0.05"
+        rgba="0.85 0.85 0.88 1"/>
+      <geom name="cabinet_top" class="visual" type="box" size="0.3 0.3 0.01" pos="0 0 0.85"
+        rgba="0.85 0.85 0.88 0.3"/>
+      <geom name="cabinet_left" class="visual" type="box" size="0.3 0.005 0.4" pos="0 0.3 0.45"
+        rgba="0.9 0.9 0.92 0.15"/>
+      <geom name="cabinet_right" class="visual" type="box" size="0.3 0.005 0.4" pos="0 -0.3 0.45"
+        rgba="0.9 0.9 0.92 0.15"/>
+      <geom name="cabinet_back" class="visual" type="box" size="0.005 0.3 0.4" pos="-0.3 0 0.45"
+        rgba="0.9 0.9 0.92 0.15"/>
+      <geom name="foot_front_left" class="foot" pos="0.26 0.26 0.02"/>
+      <geom name="foot_front_right" class="foot" pos="0.26 -0.26 0.02"/>
+      <geom name="foot_rear_left" class="foot" pos="-0.26 0.26 0.02"/>
+      <geom name="foot_rear_right" class="foot" pos="-0.26 -0.26 0.02"/>
+      <site name="cabinet_origin" pos="0 0 0"/>
+      <site name="cabinet_imu" pos="0 0 0.85"/>
+      <!-- Suspension anchors on the cabinet (top frame, base, front panel). -->
+      <site name="spring_front_left_top" pos="0.09 0.15 0.8424"/>
+      <site name="spring_front_right_top" pos="0.09 -0.15 0.8424"/>
+      <site name="spring_rear_left_top" pos="-0.15 0.15 0.8424"/>
+      <site name="spring_rear_right_top" pos="-0.15 -0.15 0.8424"/>
+      <site name="damper_left_base" pos="-0.03 0.26 0.0496"/>
+      <site name="damper_right_base" pos="-0.03 -0.26 0.0496"/>
+      <site name="bellows_top_panel" pos="0.265 0 0.7799"/>
+      <site name="bellows_bottom_panel" pos="0.265 0 0.2201"/>
+      <site name="bellows_left_panel" pos="0.265 0.2799 0.5"/>
+      <site name="bellows_right_panel" pos="0.265 -0.2799 0.5"/>
+
+      <!-- The tub hangs in the cabinet: slide + ball joints (a free joint must be a child
+           of the world), so its coordinates are relative to the cabinet. -->
+      <body name="tub" pos="-0.03 0 0.5">
+        <joint name="tub_x" type="slide" axis="1 0 0"/>
+        <joint name="tub_y" type="slide" axis="0 1 0"/>
+        <joint name="tub_z" type="slide" axis="0 0 1"/>
+        <joint name="tub_rot" type="ball"/>
+        <geom name="tub_shell" type="cylinder" size="0.26" fromto="-0.25 0 0 0.22 0 0"
+          shellinertia="true" mass="24" rgba="0.6 0.65 0.7 0.4"/>
+        <!-- Concrete counterweights at the front and on top (thesis section 2.1). -->
+        <geom name="tub_counterweight_front" type="box" size="0.03 0.14 0.04" pos="0.19 0 -0.17"
+          mass="8" rgba="0.5 0.5 0.45 1"/>
+        <geom name="tub_counterweight_top" type="box" size="0.12 0.06 0.03" pos="0 0 0.29"
+          mass="10" rgba="0.5 0.5 0.45 1"/>
+        <site name="tub_imu" pos="0.22 0 0"/>
+        <site name="spring_front_left_tub" pos="0.12 0.15 0.2124"/>
+        <site name="spring_front_right_tub" pos="0.12 -0.15 0.2124"/>
+        <site name="spring_rear_left_tub" pos="-0.12 0.15 0.2124"/>
+        <site name="spring_rear_right_tub" pos="-0.12 -0.15 0.2124"/>
+        <site name="damper_left_tub" pos="0 0.13 -0.2252"/>
+        <site name="damper_right_tub" pos="0 -0.13 -0.2252"/>
+        <site name="bellows_top_tub" pos="0.22 0 0.15"/>
+        <site name="bellows_bottom_tub" pos="0.22 0 -0.15"/>
+        <site name="bellows_left_tub" pos="0.22 0.15 0"/>
+        <site name="bellows_right_tub" pos="0.22 -0.15 0"/>
+
+        <body name="drum" pos="0 0 0">
+          <joint name="drum_spin" type="hinge" axis="1 0 0"/>
+          <geom name="drum_shell" type="cylinder" size="0.24" fromto="-0.19 0 0 0.19 0 0"
+            shellinertia="true" mass="11" rgba="0.75 0.75 0.78 0.5"/>
+          <!-- Balanced laundry: a shell pressed to the drum wall. -->
+          <geom name="drum_laundry" type="cylinder" size="0.22" fromto="-0.17 0 0 0.17 0 0"
+            shellinertia="true" mass="4.5" rgba="0.3 0.5 0.8 0.3"/>
+          <!-- Stripe so that the drum's rotation is visible. -->
+          <geom name="drum_marker" class="visual" type="box" size="0.18 0.01 0.005" pos="0 0 0.235"
+            rgba="0.9 0.2 0.2 1"/>
+          <site name="drum_axis" pos="0 0 0"/>
+          <!-- m_u = 0.7 kg m = 3.5 kg at r = 0.2 m (thesis Table 2.1). -->
+          <body name="unbalance" pos="0 0 -0.2">
+            <inertial pos="0 0 0" mass="3.5" diaginertia="1e-6 1e-6 1e-6"/>
+            <geom name="unbalance_mass" class="visual" type="sphere" size="0.035"
+              rgba="0.9 0.3 0.1 1"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <tendon>
+    <!-- Four top springs (Tuerkay et al. 1995 use four, 3099 N/m each); rest lengths are
+         solved so that home (tub joints at 0) is static equilibrium. -->
+    <spatial name="spring_front_left" class="spring" stiffness="3625" springlength="0.1004">
+      <site site="spring_front_left_top"/>
+      <site site="spring_front_left_tub"/>
+    </spatial>
+    <spatial name="spring_front_right" class="spring" stiffness="3625" springlength="0.1004">
+      <site site="spring_front_right_top"/>
+      <site site="spring_front_right_tub"/>
+    </spatial>
+    <spatial name="spring_rear_left" class="spring" stiffness="3625" springlength="0.1076">
+      <site site="spring_rear_left_top"/>
+      <site site="spring_rear_left_tub"/>
+    </spatial>
+    <spatial name="spring_rear_right" class="spring" stiffness="3625" springlength="0.1076">
+      <site site="spring_rear_right_top"/>
+      <site site="spring_rear_right_tub"/>
+    </spatial>
+    <!-- Two bottom dampers, 30 deg from vertical; 2 c cos^2(30 deg) = c_eq = 515 N s/m. -->
+    <spatial name="damper_left" class="damper" damping="343.33">
+      <site site="damper_left_base"/>
+      <site site="damper_left_tub"/>
+    </spatial>
+    <spatial name="damper_right" class="damper" damping="343.33">
+      <site site="damper_right_base"/>
+      <site site="damper_right_tub"/>
+    </spatial>
+    <!-- Bellows (door gasket): four elements around the door ring, 30 deg from radial. -->
+    <spatial name="bellows_top" class="bellows" stiffness="1000" springlength="0.15">
+      <site site="bellows_top_tub"/>
+      <site site="bellows_top_panel"/>
+    </spatial>
+    <spatial name="bellows_bottom" class="bellows" stiffness="1000" springlength="0.15">
+      <site site="bellows_bottom_tub"/>
+      <site site="bellows_bottom_panel"/>
+    </spatial>
+    <spatial name="bellows_left" class="bellows" stiffness="1000" springlength="0.15">
+      <site site="bellows_left_tub"/>
+      <site site="bellows_left_panel"/>
+    </spatial>
+    <spatial name="bellows_right" class="bellows" stiffness="1000" springlength="0.15">
+      <site site="bellows_right_tub"/>
+      <site site="bellows_right_panel"/>
+    </spatial>
+  </tendon>
+
+  <actuator>
+    <!-- Direct-drive motor torque (thesis section 3.3), set by the drive model. -->
+    <motor name="drum_motor" joint="drum_spin" gear="1"/>
+    <!-- Speed hold for constant-speed studies; kv = 0 disables it. -->
+    <velocity name="drum_servo" joint="drum_spin" kv="10000"/>
+    <!-- Forces of damper laws MuJoCo lacks (MR, friction), written by callbacks. -->
+    <motor name="damper_left_force" tendon="damper_left" gear="1"/>
+    <motor name="damper_right_force" tendon="damper_right" gear="1"/>
+  </actuator>
+
+  <sensor>
+    <accelerometer name="tub_accel" site="tub_imu"/>
+    <accelerometer name="cabinet_accel" site="cabinet_imu"/>
+    <jointpos name="drum_angle" joint="drum_spin"/>
+    <jointvel name="drum_speed" joint="drum_spin"/>
+    <tendonpos name="damper_left_stroke" tendon="damper_left"/>
+    <tendonpos name="damper_right_stroke" tendon="damper_right"/>
+    <tendonvel name="damper_left_velocity" tendon="damper_left"/>
+    <tendonvel name="damper_right_velocity" tendon="damper_right"/>
+    <contact name="foot_front_left_force" geom1="foot_front_left" data="found force"
+      reduce="netforce"/>
+    <contact name="foot_front_right_force" geom1="foot_front_right" data="found force"
+      reduce="netforce"/>
+    <contact name="foot_rear_left_force" geom1="foot_rear_left" data="found force"
+      reduce="netforce"/>
+    <contact name="foot_rear_right_force" geom1="foot_rear_right" data="found force"
+      reduce="netforce"/>
+  </sensor>
+</mujoco>

@@ -1,0 +1,27 @@
+"""The one error type a user sees: it names the field, the value and what is allowed."""
+
+from __future__ import annotations
+
+
+class InputError(ValueError):
+    """Bad user input (parameter, option, scenario key).
+
+    The CLI prints ``str(error)`` as one line and exits with code 2, without a traceback.
+    """
+
+    def __init__(self, field: str, value: object, allowed: str, *, where: str = "") -> None:
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        self.where = where
+        prefix = f"{where}: " if where else ""
+        super().__init__(f"{prefix}{field} = {value!r} is not allowed; expected {allowed}")
+
+
+class SimulationDiverged(RuntimeError):
+    """A simulation left the physically meaningful range; carries the time and the cause."""
+
+    def __init__(self, time_s: float, cause: str) -> None:
+        self.time_s = time_s
+        self.cause = cause
+        super().__init__(f"simulation diverged at t = {time_s:.4f} s: {cause}")
