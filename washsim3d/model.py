@@ -202,6 +202,13 @@ def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
     if "rot" not in constraints.tub_dofs:
         spec.delete(spec.joint(names.TUB_ROT))
     if constraints.drum_locked:
+        # MjSpec.delete leaves the actuators and sensors that name the joint: drop them too
+        for actuator in spec.actuators:
+            if actuator.target == names.DRUM_SPIN:
+                spec.delete(actuator)
+        for sensor in spec.sensors:
+            if sensor.objname == names.DRUM_SPIN:
+                spec.delete(sensor)
         spec.delete(spec.joint(names.DRUM_SPIN))
 
 

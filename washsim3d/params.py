@@ -189,8 +189,8 @@ class LoadParams(_Checked):
 class SuspensionParams(_Checked):
     """Four top springs, two bottom dampers and the front bellows.
 
-    Springs hang vertically from the cabinet top; dampers lean outwards by
-    ``damper_angle`` from vertical; the bellows is four elements around the door ring,
+    Springs hang vertically from the cabinet top; dampers lean by ``damper_angle`` from
+    vertical (negative: inwards, a V under the tub); the bellows is four elements around the door ring,
     each leaning ``bellows_angle`` forward from radial (radially stiffer than axially).
     """
 
@@ -201,12 +201,18 @@ class SuspensionParams(_Checked):
     spring_length: float = quantity(0.13, unit="m", source=_OURS + " (at equilibrium)", gt=0)
     damper_damping: float = quantity(343.33, unit="N s/m", source="thesis_2002 reduction", ge=0)
     damper_angle: float = quantity(
-        math.radians(30.0), unit="rad", source=_OURS + " (leans outwards: damps lateral sway)", ge=0, lt=1.5
+        math.radians(-25.0),
+        unit="rad",
+        source=_OURS + " (from vertical, > 0 leans outwards; -25 deg: a V that damps sway and roll)",
+        gt=-1.5,
+        lt=1.5,
     )
     damper_y: float = quantity(0.13, unit="m", source=_OURS + " (tub frame, +/-)", gt=0)
     damper_length: float = quantity(0.26, unit="m", source=_OURS, gt=0)
     bellows_stiffness: float = quantity(1000.0, unit="N/m", source=_OURS + " (per element)", ge=0)
-    bellows_damping: float = quantity(0.0, unit="N s/m", source=_OURS + " (per element)", ge=0)
+    bellows_damping: float = quantity(
+        20.0, unit="N s/m", source=_OURS + " (per element; rubber loss factor ~0.25 at 2 Hz)", ge=0
+    )
     bellows_ring_radius: float = quantity(0.15, unit="m", source=_OURS + " (door opening)", gt=0)
     bellows_length: float = quantity(0.15, unit="m", source=_OURS, gt=0)
     bellows_angle: float = quantity(math.radians(30.0), unit="rad", source=_OURS, ge=0, lt=1.5)
@@ -291,15 +297,16 @@ def thesis_2002() -> MachineParams:
     M = 61 kg (24 shell + 8 + 10 counterweights + 11 drum + 4.5 balanced + 3.5 unbalance),
     machine 77 kg, m_u = 3.5 kg x 0.2 m = 0.7 kg m, mu = 0.4. The spring rate and damper
     coefficient are derived so that the vertical reduction is k_eq = 16000 N/m and
-    c_eq = 515 N s/m exactly: k_s = (k_eq - 2 k_b cos^2 a) / 4, c = c_eq / (2 cos^2 theta).
+    c_eq = 515 N s/m exactly: k_s = (k_eq - 2 k_b cos^2 a) / 4 and
+    c = (c_eq - 2 c_b cos^2 a) / (2 cos^2 theta).
     """
     target = SdofParams()
     base = SuspensionParams()
-    bellows_z = 2.0 * base.bellows_stiffness * math.cos(base.bellows_angle) ** 2
+    bellows_z = 2.0 * math.cos(base.bellows_angle) ** 2  # vertical share of one bellows element
     suspension = dataclasses.replace(
         base,
-        spring_stiffness=(target.stiffness - bellows_z) / 4.0,
-        damper_damping=target.damping / (2.0 * math.cos(base.damper_angle) ** 2),
+        spring_stiffness=(target.stiffness - bellows_z * base.bellows_stiffness) / 4.0,
+        damper_damping=(target.damping - bellows_z * base.bellows_damping) / (2.0 * math.cos(base.damper_angle) ** 2),
     )
     return MachineParams(name="thesis_2002", suspension=suspension)
 

@@ -20,7 +20,7 @@
       <default class="foot">
         <!-- priority 1: the foot's friction (the floor's mu) wins over the floor plane's. -->
         <geom type="sphere" size="0.02" contype="1" conaffinity="1" condim="3" priority="1"
-          friction="0.4 0.005 0.0001" rgba="0.15 0.15 0.15 1"/>
+          friction="0.4 0.005 0.0001" solref="0.005 1" rgba="0.15 0.15 0.15 1"/>
       </default>
       <default class="spring">
         <tendon width="0.006" rgba="0.8 0.7 0.1 1"/>
@@ -38,16 +38,16 @@
     <body name="cabinet" childclass="washer">
       <freejoint name="cabinet_free"/>
       <!-- 77 kg machine (thesis eq. 2.11) minus the 61 kg suspended mass (Table 2.1). -->
-      <inertial pos="0 0 0.445" mass="16" diaginertia="1.4444 1.4444 1.0667"/>
+      <inertial pos="0 0 0.445" mass="16" diaginertia="2.17794 2.17794 1.66054"/>
       <geom name="cabinet_base" class="visual" type="box" size="0.3 0.3 0.01" pos="0 0 0.05"
         rgba="0.85 0.85 0.88 1"/>
       <geom name="cabinet_top" class="visual" type="box" size="0.3 0.3 0.01" pos="0 0 0.85"
         rgba="0.85 0.85 0.88 0.3"/>
-      <geom name="cabinet_left" class="visual" type="box" size="0.3 0.005 0.4" pos="0 0.3 0.45"
+      <geom name="cabinet_left" class="visual" type="box" size="0.3 0.005 0.405" pos="0 0.3 0.445"
         rgba="0.9 0.9 0.92 0.15"/>
-      <geom name="cabinet_right" class="visual" type="box" size="0.3 0.005 0.4" pos="0 -0.3 0.45"
+      <geom name="cabinet_right" class="visual" type="box" size="0.3 0.005 0.405" pos="0 -0.3 0.445"
         rgba="0.9 0.9 0.92 0.15"/>
-      <geom name="cabinet_back" class="visual" type="box" size="0.005 0.3 0.4" pos="-0.3 0 0.45"
+      <geom name="cabinet_back" class="visual" type="box" size="0.005 0.3 0.405" pos="-0.3 0 0.445"
         rgba="0.9 0.9 0.92 0.15"/>
       <geom name="foot_front_left" class="foot" pos="0.26 0.26 0.02"/>
       <geom name="foot_front_right" class="foot" pos="0.26 -0.26 0.02"/>
@@ -60,8 +60,8 @@
       <site name="spring_front_right_top" pos="0.09 -0.15 0.8424"/>
       <site name="spring_rear_left_top" pos="-0.15 0.15 0.8424"/>
       <site name="spring_rear_right_top" pos="-0.15 -0.15 0.8424"/>
-      <site name="damper_left_base" pos="-0.03 0.26 0.0496"/>
-      <site name="damper_right_base" pos="-0.03 -0.26 0.0496"/>
+      <site name="damper_left_base" pos="-0.03 0.0201 0.0392"/>
+      <site name="damper_right_base" pos="-0.03 -0.0201 0.0392"/>
       <site name="bellows_top_panel" pos="0.265 0 0.7799"/>
       <site name="bellows_bottom_panel" pos="0.265 0 0.2201"/>
       <site name="bellows_left_panel" pos="0.265 0.2799 0.5"/>
@@ -116,47 +116,49 @@
   </worldbody>
 
   <tendon>
-    <!-- Four top springs (Tuerkay et al. 1995 use four, 3099 N/m each); rest lengths are
+    <!-- Four top springs (Tuerkay et al. 1995 use four, 3099 N/m each):
+         4 k_s + 2 k_b cos^2(30 deg) = k_eq = 16000 N/m (thesis Table 2.1). Rest lengths are
          solved so that home (tub joints at 0) is static equilibrium. -->
-    <spatial name="spring_front_left" class="spring" stiffness="3625" springlength="0.1004">
+    <spatial name="spring_front_left" class="spring" stiffness="3625" springlength="0.08219">
       <site site="spring_front_left_top"/>
       <site site="spring_front_left_tub"/>
     </spatial>
-    <spatial name="spring_front_right" class="spring" stiffness="3625" springlength="0.1004">
+    <spatial name="spring_front_right" class="spring" stiffness="3625" springlength="0.08219">
       <site site="spring_front_right_top"/>
       <site site="spring_front_right_tub"/>
     </spatial>
-    <spatial name="spring_rear_left" class="spring" stiffness="3625" springlength="0.1076">
+    <spatial name="spring_rear_left" class="spring" stiffness="3625" springlength="0.09527">
       <site site="spring_rear_left_top"/>
       <site site="spring_rear_left_tub"/>
     </spatial>
-    <spatial name="spring_rear_right" class="spring" stiffness="3625" springlength="0.1076">
+    <spatial name="spring_rear_right" class="spring" stiffness="3625" springlength="0.09527">
       <site site="spring_rear_right_top"/>
       <site site="spring_rear_right_tub"/>
     </spatial>
-    <!-- Two bottom dampers, 30 deg from vertical; 2 c cos^2(30 deg) = c_eq = 515 N s/m. -->
-    <spatial name="damper_left" class="damper" damping="343.33">
+    <!-- Two bottom dampers in a V, 25 deg from vertical: with the bellows share,
+         2 c cos^2(25 deg) + 2 c_b cos^2(30 deg) = c_eq = 515 N s/m (thesis Table 2.1). -->
+    <spatial name="damper_left" class="damper" damping="295.23">
       <site site="damper_left_base"/>
       <site site="damper_left_tub"/>
     </spatial>
-    <spatial name="damper_right" class="damper" damping="343.33">
+    <spatial name="damper_right" class="damper" damping="295.23">
       <site site="damper_right_base"/>
       <site site="damper_right_tub"/>
     </spatial>
     <!-- Bellows (door gasket): four elements around the door ring, 30 deg from radial. -->
-    <spatial name="bellows_top" class="bellows" stiffness="1000" springlength="0.15">
+    <spatial name="bellows_top" class="bellows" stiffness="1000" damping="20" springlength="0.15">
       <site site="bellows_top_tub"/>
       <site site="bellows_top_panel"/>
     </spatial>
-    <spatial name="bellows_bottom" class="bellows" stiffness="1000" springlength="0.15">
+    <spatial name="bellows_bottom" class="bellows" stiffness="1000" damping="20" springlength="0.15">
       <site site="bellows_bottom_tub"/>
       <site site="bellows_bottom_panel"/>
     </spatial>
-    <spatial name="bellows_left" class="bellows" stiffness="1000" springlength="0.15">
+    <spatial name="bellows_left" class="bellows" stiffness="1000" damping="20" springlength="0.15">
       <site site="bellows_left_tub"/>
       <site site="bellows_left_panel"/>
     </spatial>
-    <spatial name="bellows_right" class="bellows" stiffness="1000" springlength="0.15">
+    <spatial name="bellows_right" class="bellows" stiffness="1000" damping="20" springlength="0.15">
       <site site="bellows_right_tub"/>
       <site site="bellows_right_panel"/>
     </spatial>

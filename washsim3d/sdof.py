@@ -1,0 +1,181 @@
+"""The thesis's single-degree-of-freedom twin (eqs. 2.2-2.14, 3.1-3.6).
+
+Steady-state closed forms, time-domain integration of eq. 2.2 with any suspension force
+law, and the reduction of a parameter set or a compiled 3D model to (M, k_eq, c_eq).
+Speeds are in rad/s unless a name says ``_rpm``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from washsim3d import names
+from washsim3d.params import SdofParams
+
+RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
+
+
+def rpm_to_rad_s(speed_rpm: np.ndarray | float) -> np.ndarray | float:
+    return np.asarray(speed_rpm) * RPM if isinstance(speed_rpm, np.ndarray) else speed_rpm * RPM
+
+
+def frequency_ratio(omega: np.ndarray | float, p: SdofParams) -> np.ndarray | float:
+    """r = omega / omega_n (Table 2.1)."""
+    return omega / p.natural_frequency
+
+
+def amplitude(omega: np.ndarray | float, p: SdofParams) -> np.ndarray | float:
+    """Steady tub amplitude X, m (thesis eq. 2.5 with F_0 = m_u omega^2, eq. 2.3)."""
+    r = frequency_ratio(omega, p)
+    f0 = p.unbalance * omega**2
+    return (f0 / p.stiffness) / np.sqrt((1.0 - r**2) ** 2 + (2.0 * p.damping_ratio * r) ** 2)
+
+
+def phase(omega: np.ndarray | float, p: SdofParams) -> np.ndarray | float:
+    """Phase lag phi of x behind F(t), rad in [0, pi] (eq. 2.7, quadrant-correct arctan)."""
+    r = frequency_ratio(omega, p)
+    return np.arctan2(2.0 * p.damping_ratio * r, 1.0 - r**2)
+
+
+def vertical_force(omega: np.ndarray | float, p: SdofParams) -> np.ndarray | float:
+    """Amplitude of the vertically transmitted force F_ver = c x' + k x, N (eq. 2.9)."""
+    r = frequency_ratio(omega, p)
+    two_zeta_r = 2.0 * p.damping_ratio * r
+    return p.unbalance * omega**2 * np.sqrt(1.0 + two_zeta_r**2) / np.sqrt((1.0 - r**2) ** 2 + two_zeta_r**2)
+
+
+def resistive_sliding_force(omega: np.ndarray | float, p: SdofParams) -> np.ndarray | float:
+    """F_rsf = mu W - F_hor with F_hor = 0.25 F_ver and W the machine weight, N (eqs. 2.13-2.14).
+
+    The cabinet is predicted not to slide while F_rsf >= 0.
+    """
+    weight = p.machine_mass * p.gravity
+    return p.friction * weight - p.horizontal_ratio * vertical_force(omega, p)
+
+
+def dynamic_factor(r: np.ndarray | float, zeta: float) -> np.ndarray | float:
+    """H(r) = M X / m_u (eq. 3.5)."""
+    return r**2 / np.sqrt((1.0 - r**2) ** 2 + (2.0 * zeta * r) ** 2)
+
+
+def unbalance_from_amplitude(amplitude_m: float, mass: float, *, dynamic_factor_value: float = 1.0) -> float:
+    """Estimate m_u = M X / H from a measured amplitude (eq. 3.5; H -> 1 at high speed).
+
+    The thesis prints eq. 3.6 as m_u = 1/(M X); eq. 3.5 with H = 1 gives M X (errata).
+    """
+    return mass * amplitude_m / dynamic_factor_value
+
+
+def first_sliding_speed(p: SdofParams, speeds: np.ndarray) -> float | None:
+    """Lowest speed on the grid ``speeds`` (rad/s, ascending) where F_rsf < 0, or None."""
+    negative = np.nonzero(np.asarray(resistive_sliding_force(speeds, p)) < 0.0)[0]
+    return float(speeds[negative[0]]) if negative.size else None
+
+
+# --- time domain --------------------------------------------------------------------------
+
+SuspensionForce = Callable[[float, float, float], float]
+"""f(t, x, v) -> force of the suspension on the mass, N (positive up)."""
+
+
+def linear_suspension(p: SdofParams) -> SuspensionForce:
+    """The eq. 2.2 law: -(c_eq v + k_eq x)."""
+    return lambda t, x, v: -(p.damping * v + p.stiffness * x)
+
+
+@dataclass(frozen=True)
+class SdofTrajectory:
+    """Time series of the SDOF twin: time (s), x (m), v (m/s), suspension force (N)."""
+
+    time: np.ndarray
+    displacement: np.ndarray
+    velocity: np.ndarray
+    suspension_force: np.ndarray
+
+
+def integrate(
+    p: SdofParams,
+    *,
+    omega: float,
+    duration: float,
+    force: SuspensionForce | None = None,
+    samples_per_cycle: int = 200,
+    rtol: float = 1e-10,
+    atol: float = 1e-13,
+) -> SdofTrajectory:
+    """Integrate eq. 2.2, M x'' = f(t, x, v) + m_u omega^2 sin(omega t), from rest.
+
+    ``force`` is any suspension law (default: the linear one of eq. 2.2); solved with
+    scipy's DOP853 at tight tolerances and sampled ``samples_per_cycle`` times a cycle.
+    """
+    law = force if force is not None else linear_suspension(p)
+    f0 = p.unbalance * omega**2
+
+    def rhs(t: float, y: np.ndarray) -> list[float]:
+        x, v = y
+        return [v, (law(t, x, v) + f0 * math.sin(omega * t)) / p.mass]
+
+    period = 2.0 * math.pi / omega if omega > 0 else duration
+    n = max(int(duration / period * samples_per_cycle), 2)
+    t_eval = np.linspace(0.0, duration, n + 1)
+    sol = solve_ivp(rhs, (0.0, duration), [0.0, 0.0], method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol)
+    x, v = sol.y
+    f = np.array([law(t, xi, vi) for t, xi, vi in zip(sol.t, x, v, strict=True)])
+    return SdofTrajectory(time=sol.t, displacement=x, velocity=v, suspension_force=f)
+
+
+def harmonic_amplitude(time: np.ndarray, signal: np.ndarray, omega: float) -> tuple[float, float]:
+    """Amplitude and phase of the omega-component of ``signal`` (least squares with offset).
+
+    Use over a whole number of periods; returns (amplitude, phase of a sin(omega t + phase)).
+    """
+    basis = np.column_stack([np.sin(omega * time), np.cos(omega * time), np.ones_like(time)])
+    (a, b, _), *_ = np.linalg.lstsq(basis, signal, rcond=None)
+    return float(math.hypot(a, b)), float(math.atan2(b, a))
+
+
+# --- reduction of a compiled 3D model -----------------------------------------------------
+
+
+def reduce_model(model: mujoco.MjModel, *, step: float = 1e-6) -> SdofParams:
+    """(M, k_eq, c_eq, m_u, machine mass, mu) of a compiled washer, by linearisation at home.
+
+    M is the tub_z diagonal of the mass matrix; k_eq and c_eq are central differences of
+    the passive generalised force on tub_z with respect to its position and velocity, so
+    every spring, damper and bellows (and their geometry) counts.
+    """
+    data = mujoco.MjData(model)
+    z = model.joint(names.TUB_SLIDES[2])
+    qadr, vadr = int(z.qposadr[0]), int(z.dofadr[0])
+
+    def passive(dq: float = 0.0, dv: float = 0.0) -> float:
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        data.qpos[qadr] += dq
+        data.qvel[vadr] += dv
+        mujoco.mj_forward(model, data)
+        return float(data.qfrc_passive[vadr])
+
+    stiffness = -(passive(dq=step) - passive(dq=-step)) / (2.0 * step)
+    damping = -(passive(dv=step) - passive(dv=-step)) / (2.0 * step)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    unbalance = model.body(names.UNBALANCE)
+    radius = float(np.linalg.norm(unbalance.pos[1:]))
+    feet = [model.geom(f) for f in names.FEET]
+    return SdofParams(
+        mass=float(full[vadr, vadr]),
+        stiffness=stiffness,
+        damping=damping,
+        unbalance=float(unbalance.mass[0]) * radius,
+        machine_mass=float(model.body_subtreemass[model.body(names.CABINET).id]),
+        friction=float(np.mean([f.friction[0] for f in feet])),
+        gravity=float(-model.opt.gravity[2]) or 9.81,
+    )

@@ -1,0 +1,116 @@
+"""The first simulation path: the drum held at a constant speed until steady state.
+
+The drum's speed servo holds omega; after ``settle_s`` the tub displacement, its rotation
+and the cabinet's motion on the floor are recorded, and the steady amplitudes are the
+omega-harmonic of each signal over a whole number of revolutions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from washsim3d.errors import SimulationDiverged
+from washsim3d.physics import Washer
+from washsim3d.sdof import RPM, harmonic_amplitude
+
+AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """Steady response at one drum speed.
+
+    ``tub_amplitude`` (m) and ``tub_rotation_amplitude`` (rad) are per axis (x, y, z) of
+    the cabinet frame; the cabinet values are its motion on the floor over the whole run.
+    ``time`` (s), ``tub_displacement`` (n, 3) m, ``cabinet_position`` (n, 3) m and
+    ``cabinet_yaw`` (n,) rad are the recorded series (one sample per step).
+    """
+
+    speed_rpm: float
+    tub_amplitude: np.ndarray
+    tub_rotation_amplitude: np.ndarray
+    time: np.ndarray
+    tub_displacement: np.ndarray
+    cabinet_position: np.ndarray
+    cabinet_yaw: np.ndarray
+
+    @property
+    def cabinet_walk(self) -> float:
+        """Planar distance the cabinet moved from its start, m."""
+        return float(np.linalg.norm(self.cabinet_position[-1, :2] - self.cabinet_position[0, :2]))
+
+    def as_dict(self) -> dict[str, float]:
+        out = {"speed_rpm": self.speed_rpm}
+        for i, axis in enumerate(AXES):
+            out[f"tub_amplitude_{axis}_m"] = float(self.tub_amplitude[i])
+        for i, axis in enumerate(AXES):
+            out[f"tub_rotation_amplitude_{axis}_rad"] = float(self.tub_rotation_amplitude[i])
+        out["cabinet_walk_m"] = self.cabinet_walk
+        out["cabinet_yaw_rad"] = float(self.cabinet_yaw[-1] - self.cabinet_yaw[0])
+        return out
+
+
+def run_constant_speed(
+    model: mujoco.MjModel,
+    speed_rpm: float,
+    *,
+    settle_s: float = 4.0,
+    measure_revolutions: int = 20,
+    min_measure_s: float = 1.0,
+) -> SteadyState:
+    """Spin the drum at ``speed_rpm`` from home and measure the steady response.
+
+    Raises :class:`SimulationDiverged` if the state becomes non-finite or MuJoCo warns.
+    """
+    washer = Washer(model)
+    washer.reset_home()
+    omega = speed_rpm * RPM
+    data = washer.data
+    data.qvel[washer._drum_v] = omega  # start at speed: only the suspension transient remains
+    washer.hold_drum_speed(omega)
+    dt = model.opt.timestep
+    period = 2.0 * math.pi / omega
+    revolutions = max(measure_revolutions, math.ceil(min_measure_s / period))
+    n_settle = int(round(settle_s / dt))
+    n_measure = int(round(revolutions * period / dt))
+    n = n_settle + n_measure
+    time = np.empty(n)
+    tub = np.empty((n, 3))
+    rot = np.empty((n, 3))
+    cab = np.empty((n, 3))
+    yaw = np.empty(n)
+    for i in range(n):
+        mujoco.mj_step(model, data)
+        time[i] = data.time
+        tub[i] = washer.tub_displacement()
+        rot[i] = washer.tub_rotation()
+        cab[i] = washer.cabinet_position()
+        yaw[i] = washer.cabinet_yaw()
+        if i % 256 == 0:
+            check_health(model, data)
+    check_health(model, data)
+    window = slice(n_settle, n)
+    amp = np.array([harmonic_amplitude(time[window], tub[window, k], omega)[0] for k in range(3)])
+    rot_amp = np.array([harmonic_amplitude(time[window], rot[window, k], omega)[0] for k in range(3)])
+    return SteadyState(
+        speed_rpm=speed_rpm,
+        tub_amplitude=amp,
+        tub_rotation_amplitude=rot_amp,
+        time=time,
+        tub_displacement=tub,
+        cabinet_position=cab,
+        cabinet_yaw=yaw,
+    )
+
+
+def check_health(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Stop a run whose state is not finite or that MuJoCo warned about."""
+    if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+        raise SimulationDiverged(data.time, "non-finite state (qpos or qvel)")
+    for index, warning in enumerate(data.warning):
+        if warning.number > 0:
+            raise SimulationDiverged(data.time, f"MuJoCo warning {mujoco.mjtWarning(index).name}")
