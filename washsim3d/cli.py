@@ -138,7 +138,9 @@ def cmd_validate_sdof(args: argparse.Namespace) -> None:
     for name in configurations:
         if name not in known:
             raise InputError("--configurations", name, "comma-separated names from " + ", ".join(known))
-    speeds = _number_list("--speeds-rpm", args.speeds_rpm, minimum=1.0) if args.speeds_rpm else DEFAULT_SPEEDS_RPM
+    speeds = (
+        _number_list("--speeds-rpm", args.speeds_rpm, minimum=1.0) if args.speeds_rpm else DEFAULT_SPEEDS_RPM
+    )
     rows = compare(_machine(args), speeds_rpm=tuple(speeds), configurations=tuple(configurations))
     table = [f"{'configuration':<18} {'rpm':>7} {'SDOF X [mm]':>12} {'MJCF X [mm]':>12} {'error':>8}"]
     table += [
@@ -171,7 +173,8 @@ def cmd_spin(args: argparse.Namespace) -> None:
         f"mu = {params.floor.friction:g}, m_u = {params.load.unbalance_moment:.3f} kg m)",
         "tub amplitude [mm]     x {:.3f}   y {:.3f}   z {:.3f}".format(*(steady.tub_amplitude * 1e3)),
         f"SDOF amplitude [mm]    {row['sdof_amplitude_m'] * 1e3:.3f} (eq. 2.5)",
-        f"cabinet walk [mm]      {row['cabinet_walk_m'] * 1e3:.3f}   yaw [mrad] {row['cabinet_yaw_rad'] * 1e3:.3f}",
+        f"cabinet walk [mm]      {row['cabinet_walk_m'] * 1e3:.3f}   "
+        f"yaw [mrad] {row['cabinet_yaw_rad'] * 1e3:.3f}",
         f"SDOF F_rsf [N]         {row['sdof_f_rsf_n']:.1f} (eq. 2.14; < 0 predicts sliding)",
     ]
     _emit(args, row, table)
@@ -201,7 +204,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate-sdof", help="3D machine constrained to 1 DOF (and released) vs eq. 2.5")
     _add_machine_options(p)
     p.add_argument("--speeds-rpm", help="comma-separated drum speeds, rpm (default: 11 from 60 to 1400)")
-    p.add_argument("--configurations", help="comma-separated: vertical, vertical+rotation, tub_6dof, free_cabinet")
+    p.add_argument(
+        "--configurations", help="comma-separated: vertical, vertical+rotation, tub_6dof, free_cabinet"
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_validate_sdof)
 

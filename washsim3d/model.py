@@ -79,8 +79,11 @@ def suspension_anchors(params: MachineParams) -> dict[str, Anchor]:
         dy, dz = radial[element]
         tub = np.array([t.front_x, s.bellows_ring_radius * dy, s.bellows_ring_radius * dz])
         reach = np.array(
-            [s.bellows_length * math.sin(s.bellows_angle), dy * s.bellows_length * math.cos(s.bellows_angle),
-             dz * s.bellows_length * math.cos(s.bellows_angle)]
+            [
+                s.bellows_length * math.sin(s.bellows_angle),
+                dy * s.bellows_length * math.cos(s.bellows_angle),
+                dz * s.bellows_length * math.cos(s.bellows_angle),
+            ]
         )
         anchors[element] = Anchor(cabinet=center + tub + reach, tub=tub)
     return anchors
@@ -110,7 +113,14 @@ def box_shell_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarr
 
 def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     """Write every parameter value into the spec (the MJCF keeps only the topology)."""
-    p, c, t, d, load, s = params.physics, params.cabinet, params.tub, params.drum, params.load, params.suspension
+    p, c, t, d, load, s = (
+        params.physics,
+        params.cabinet,
+        params.tub,
+        params.drum,
+        params.load,
+        params.suspension,
+    )
     spec.option.timestep = p.timestep
     spec.option.integrator = {
         "Euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -293,8 +303,10 @@ def build_model(params: MachineParams, *, constraints: Constraints = FULL) -> mu
         rest = params.suspension.spring_length - tension / k
         if rest <= 0:
             raise InputError(
-                "suspension.spring_stiffness", k, f"> {tension / params.suspension.spring_length:.1f} N/m "
-                "(a softer spring would need a negative rest length)"
+                "suspension.spring_stiffness",
+                k,
+                f"> {tension / params.suspension.spring_length:.1f} N/m "
+                "(a softer spring would need a negative rest length)",
             )
         spec.tendon(spring).springlength = [rest, rest]
     model = spec.compile()

@@ -54,8 +54,12 @@ class Mode:
     shape: dict[str, float]
 
     def as_dict(self) -> dict[str, object]:
-        return {"freq_hz": self.freq_hz, "damping_ratio": self.damping_ratio, "label": self.label,
-                "shape": self.shape}
+        return {
+            "freq_hz": self.freq_hz,
+            "damping_ratio": self.damping_ratio,
+            "label": self.label,
+            "shape": self.shape,
+        }
 
 
 def dof_names(model: mujoco.MjModel) -> list[str]:
@@ -93,7 +97,9 @@ def modes(
     eigvals, eigvecs = np.linalg.eig(a)
     dt = model.opt.timestep
     labels = dof_names(model)
-    weight = np.array([CHARACTERISTIC_LENGTH if n.endswith(("roll", "pitch", "yaw")) else 1.0 for n in labels])
+    weight = np.array(
+        [CHARACTERISTIC_LENGTH if n.endswith(("roll", "pitch", "yaw")) else 1.0 for n in labels]
+    )
     found = []
     for lam_d, vec in zip(eigvals, eigvecs.T, strict=True):
         if lam_d.imag < -1e-12:  # keep one of each conjugate pair
@@ -139,4 +145,3 @@ def vertical_bounce(found: list[Mode]) -> Mode:
     if not bounce:
         raise LookupError("no mode dominated by tub_z")
     return bounce[0]
-

@@ -91,9 +91,7 @@ class SdofParams(_Checked):
     unbalance: float = quantity(0.7, unit="kg m", source=_THESIS + " Table 2.1", ge=0)
     machine_mass: float = quantity(77.0, unit="kg", source=_THESIS + " eq. 2.11", gt=0)
     friction: float = quantity(0.4, unit="1", source=_THESIS + " section 2.5", ge=0)
-    horizontal_ratio: float = quantity(
-        0.25, unit="1", source=_THESIS + " eq. 2.13 (F_hor = F_ver / 4)", ge=0
-    )
+    horizontal_ratio: float = quantity(0.25, unit="1", source=_THESIS + " eq. 2.13 (F_hor = F_ver / 4)", ge=0)
     gravity: float = quantity(9.81, unit="m/s^2", source=_THESIS + " eq. 2.11", gt=0)
 
     @property
@@ -115,7 +113,9 @@ class CabinetParams(_Checked):
     depth: float = quantity(0.60, unit="m", source=_OURS + " (x, typical 60 cm)", gt=0)
     width: float = quantity(0.60, unit="m", source=_OURS + " (y, typical 60 cm)", gt=0)
     height: float = quantity(0.85, unit="m", source=_OURS + " (typical 85 cm)", gt=0)
-    foot_radius: float = quantity(0.02, unit="m", source=_OURS + " (sphere feet slide closest to Coulomb)", gt=0)
+    foot_radius: float = quantity(
+        0.02, unit="m", source=_OURS + " (sphere feet slide closest to Coulomb)", gt=0
+    )
     foot_inset: float = quantity(0.04, unit="m", source=_OURS, ge=0)
     foot_timeconst: float = quantity(
         0.005, unit="s", source=_OURS + " (contact solref time constant, >= 2 sim steps)", gt=0
@@ -166,9 +166,7 @@ class LoadParams(_Checked):
     laundry_radius: float = quantity(0.22, unit="m", source=_OURS, gt=0)
     unbalance_mass: float = quantity(3.5, unit="kg", source=_THESIS + " Table 2.1 (0.7 kg m at 0.2 m)", ge=0)
     unbalance_radius: float = quantity(0.20, unit="m", source=_THESIS + " Table 2.1", ge=0)
-    unbalance_position: str = quantity(
-        "middle", unit="", source=_OURS, choices=UNBALANCE_POSITIONS
-    )
+    unbalance_position: str = quantity("middle", unit="", source=_OURS, choices=UNBALANCE_POSITIONS)
     unbalance_axial_offset: float = quantity(
         0.12, unit="m", source=_OURS + " (front/rear distance from drum centre)", ge=0
     )
@@ -306,7 +304,8 @@ def thesis_2002() -> MachineParams:
     suspension = dataclasses.replace(
         base,
         spring_stiffness=(target.stiffness - bellows_z * base.bellows_stiffness) / 4.0,
-        damper_damping=(target.damping - bellows_z * base.bellows_damping) / (2.0 * math.cos(base.damper_angle) ** 2),
+        damper_damping=(target.damping - bellows_z * base.bellows_damping)
+        / (2.0 * math.cos(base.damper_angle) ** 2),
     )
     return MachineParams(name="thesis_2002", suspension=suspension)
 
@@ -341,7 +340,9 @@ def _replace_path(obj: Any, parts: list[str], value: Any, path: str) -> Any:
     current = getattr(obj, head)
     if len(parts) == 1:
         if dataclasses.is_dataclass(current):
-            raise InputError(path, value, "a leaf parameter, e.g. " + f"{path}.{dataclasses.fields(current)[0].name}")
+            raise InputError(
+                path, value, "a leaf parameter, e.g. " + f"{path}.{dataclasses.fields(current)[0].name}"
+            )
         meta = dict(names[head].metadata)
         if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)

@@ -98,7 +98,7 @@
           <geom name="drum_shell" type="cylinder" size="0.24" fromto="-0.19 0 0 0.19 0 0"
             shellinertia="true" mass="11" rgba="0.75 0.75 0.78 0.5"/>
           <!-- Balanced laundry: a shell pressed to the drum wall. -->
-          <geom name="drum_laundry" type="cylinder" size="0.22" fromto="-0.17 0 0 0.17 0 0"
+          <geom name="drum_laundry" type="cylinder" size="0.22" fromto="-0.171 0 0 0.171 0 0"
             shellinertia="true" mass="4.5" rgba="0.3 0.5 0.8 0.3"/>
           <!-- Stripe so that the drum's rotation is visible. -->
           <geom name="drum_marker" class="visual" type="box" size="0.18 0.01 0.005" pos="0 0 0.235"

@@ -1,0 +1,93 @@
+"""The command line: stable JSON keys, thesis defaults, and one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from washsim3d import sdof
+from washsim3d.params import SdofParams
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "washsim3d", *args], capture_output=True, text=True, timeout=600, check=False
+    )
+
+
+def test_sdof_json_uses_thesis_defaults():
+    out = run_cli("sdof", "--speeds-rpm", "100,180,600", "--json")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads(out.stdout)
+    assert [r["speed_rpm"] for r in rows] == [100.0, 180.0, 600.0]
+    p = SdofParams()
+    for row in rows:
+        assert set(row) == {"speed_rpm", "amplitude_m", "phase_rad", "f_ver_n", "f_rsf_n"}
+        omega = row["speed_rpm"] * sdof.RPM
+        assert row["amplitude_m"] == pytest.approx(sdof.amplitude(omega, p), rel=1e-12)
+        assert row["f_rsf_n"] == pytest.approx(sdof.resistive_sliding_force(omega, p), rel=1e-12)
+    assert rows[1]["amplitude_m"] == pytest.approx(0.0221, abs=5e-5)  # thesis, 180 rpm
+
+
+def test_sdof_options_change_the_model():
+    out = run_cli("sdof", "--speeds-rpm", "180", "--damping", "1030", "--mu", "0.3", "--json")
+    row = json.loads(out.stdout)[0]
+    p = SdofParams(damping=1030.0, friction=0.3)
+    assert row["amplitude_m"] == pytest.approx(sdof.amplitude(180 * sdof.RPM, p), rel=1e-12)
+    assert row["f_rsf_n"] == pytest.approx(sdof.resistive_sliding_force(180 * sdof.RPM, p), rel=1e-12)
+
+
+def test_modes_json_keys():
+    out = run_cli("modes", "--params", "thesis_2002", "--json")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads(out.stdout)
+    assert rows and all(set(r) == {"freq_hz", "damping_ratio", "label", "shape"} for r in rows)
+    assert any(r["label"] == "tub vertical bounce" for r in rows)
+
+
+def test_validate_sdof_json_keys():
+    out = run_cli("validate-sdof", "--speeds-rpm", "180,600", "--configurations", "vertical", "--json")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads(out.stdout)
+    assert len(rows) == 2
+    for row in rows:
+        assert {"speed_rpm", "sdof_amplitude_m", "mjcf_amplitude_m", "rel_error"} <= set(row)
+        assert abs(row["rel_error"]) < 0.01
+
+
+@pytest.mark.parametrize(
+    ("args", "names_in_message"),
+    [
+        (("sdof", "--mass", "-5"), ("--mass", "-5", "> 0")),
+        (("sdof", "--mu", "-0.2"), ("--mu", "-0.2", ">= 0")),
+        (("sdof", "--speeds-rpm", "100,fast"), ("--speeds-rpm", "fast", "numbers")),
+        (("modes", "--set", "load.unbalnce_mass=1"), ("load.unbalnce_mass", "1", "known parameter")),
+        (("modes", "--set", "tub.shell_mass=-3"), ("tub.shell_mass", "-3", "> 0")),
+        (("modes", "--params", "nope"), ("params", "nope", "thesis_2002")),
+        (("spin", "--speed-rpm", "-10"), ("--speed-rpm", "-10", "> 0")),
+        (
+            ("validate-sdof", "--configurations", "upside_down"),
+            ("--configurations", "upside_down", "vertical"),
+        ),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args, names_in_message):
+    out = run_cli(*args)
+    assert out.returncode == 2
+    assert out.stdout == ""
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1, out.stderr
+    assert "Traceback" not in out.stderr
+    for text in names_in_message:
+        assert text in lines[0]
+
+
+def test_spin_reports_amplitude_and_walk():
+    out = run_cli("spin", "--speed-rpm", "600", "--settle-s", "1", "--json")
+    assert out.returncode == 0, out.stderr
+    row = json.loads(out.stdout)
+    assert row["tub_amplitude_z_m"] == pytest.approx(row["sdof_amplitude_m"], rel=0.1)
+    assert "cabinet_walk_m" in row and "cabinet_yaw_rad" in row
