@@ -241,3 +241,22 @@ def test_bad_parameters_name_the_field(changes, field):
 def test_unknown_parameter_set():
     with pytest.raises(InputError, match="thesis_2002"):
         parameter_set("nope")
+
+
+def test_contact_settings_hold_a_sustained_push_below_mu_n(model):
+    # A rigid Coulomb contact does not move under a constant push below mu N (exact).
+    # MuJoCo's soft contacts creep; with the chosen settings (elliptic, impratio 10,
+    # noslip 4) the measured creep at 0.8 mu m g is 0.0006 mm/s (default pyramidal: 3.6 mm/s,
+    # elliptic without noslip: 0.14 mm/s). Bound 0.01 mm/s: 10x margin over the measurement,
+    # 14x below the elliptic-only value, so it fails if noslip is dropped.
+    washer = Washer(model)
+    washer.reset_home()
+    push = 0.8 * 0.4 * 77.0 * 9.81
+    washer.data.xfrc_applied[washer.cabinet_body, 0] = push
+    for _ in range(int(5.0 / model.opt.timestep)):  # let the contact take up the load
+        mujoco.mj_step(model, washer.data)
+    start = washer.cabinet_position()[0]
+    for _ in range(int(5.0 / model.opt.timestep)):
+        mujoco.mj_step(model, washer.data)
+    creep = (washer.cabinet_position()[0] - start) / 5.0
+    assert abs(creep) < 1e-5
