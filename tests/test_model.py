@@ -39,7 +39,8 @@ def test_compiled_masses_equal_the_parameters(params, model):
         params.tub.shell_mass + params.tub.counterweight_front_mass + params.tub.counterweight_top_mass,
         rel=1e-12,
     )
-    assert body(names.DRUM) == pytest.approx(params.drum.mass + params.load.balanced_mass, rel=1e-12)
+    assert body(names.DRUM) == pytest.approx(params.drum.mass, rel=1e-12)
+    assert body(names.LAUNDRY) == pytest.approx(params.load.balanced_mass, rel=1e-12)
     assert body(names.UNBALANCE) == pytest.approx(params.load.unbalance_mass, rel=1e-12)
     tub_subtree = float(model.body_subtreemass[model.body(names.TUB).id])
     assert tub_subtree == pytest.approx(61.0, rel=1e-12)
@@ -158,8 +159,9 @@ def test_static_sag_is_mg_over_k(params):
 
 
 def test_energy_is_conserved_without_dissipation(params):
-    # Damping, friction and motor off, cabinet fixed, drum free: the tub swings and the
-    # unbalanced drum spins freely, so total mechanical energy is a conserved quantity
+    # Damping (suspension and drum bearing), friction and motor off, cabinet fixed, drum
+    # free: the tub swings and the unbalanced drum spins freely, so total mechanical energy
+    # is a conserved quantity
     # (exact solution). RK4 at 1 ms: < 0.1 % drift over 10 s (the bound).
     lossless = override(
         params,
@@ -167,6 +169,8 @@ def test_energy_is_conserved_without_dissipation(params):
             "suspension.damper_damping": 0.0,
             "suspension.bellows_damping": 0.0,
             "drum.servo_gain": 0.0,
+            "drum.bearing_damping": 0.0,
+            "drum.bearing_damping_per_kg": 0.0,
             "physics.integrator": "RK4",
             "physics.timestep": 0.001,
         },

@@ -170,8 +170,14 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     drum = spec.geom(names.DRUM_SHELL)
     drum.size = [d.radius, 0, 0]
     drum.fromto = [-d.half_length, 0, 0, d.half_length, 0, 0]
-    drum.mass = d.mass
-    laundry = spec.geom(names.DRUM_LAUNDRY)
+    drum_body = spec.body(names.DRUM)
+    drum_body.mass = d.mass
+    drum_body.inertia = [d.axial_inertia, d.transverse_inertia, d.transverse_inertia]
+    bearing = d.bearing_damping + d.bearing_damping_per_kg * load.balanced_mass
+    if bearing < 0:
+        raise InputError("load.balanced_mass", load.balanced_mass, "a load whose fitted bearing damping B >= 0")
+    spec.joint(names.DRUM_SPIN).damping = [bearing, 0.0, 0.0]
+    laundry = spec.geom(names.LAUNDRY_SHELL)
     laundry.size = [load.laundry_radius, 0, 0]
     laundry.fromto = [-0.9 * d.half_length, 0, 0, 0.9 * d.half_length, 0, 0]
     laundry.mass = load.balanced_mass

@@ -11,6 +11,7 @@ SCENE_XML = MJCF_DIR / "scene.xml"
 CABINET = "cabinet"
 TUB = "tub"
 DRUM = "drum"
+LAUNDRY = "laundry"
 UNBALANCE = "unbalance"
 
 # Joints
@@ -26,7 +27,7 @@ TUB_SHELL = "tub_shell"
 TUB_COUNTERWEIGHT_FRONT = "tub_counterweight_front"
 TUB_COUNTERWEIGHT_TOP = "tub_counterweight_top"
 DRUM_SHELL = "drum_shell"
-DRUM_LAUNDRY = "drum_laundry"
+LAUNDRY_SHELL = "laundry_shell"
 CABINET_WALLS = ("cabinet_base", "cabinet_top", "cabinet_left", "cabinet_right", "cabinet_back")
 
 # Tendons (force elements) and their anchor sites: (cabinet side, tub side)

@@ -72,7 +72,7 @@ def check_value(name: str, value: Any, meta: dict[str, Any]) -> None:
         raise InputError(name, value, _allowed_text(meta))
 
 
-class _Checked:
+class Checked:
     """Validates every field against its metadata when the dataclass is created."""
 
     def __post_init__(self) -> None:
@@ -82,7 +82,7 @@ class _Checked:
 
 
 @dataclass(frozen=True, kw_only=True)
-class SdofParams(_Checked):
+class SdofParams(Checked):
     """The thesis's single-degree-of-freedom model, eq. 2.2, with its walk quantities."""
 
     mass: float = quantity(61.0, unit="kg", source=_THESIS + " Table 2.1", gt=0)
@@ -106,7 +106,7 @@ class SdofParams(_Checked):
 
 
 @dataclass(frozen=True, kw_only=True)
-class CabinetParams(_Checked):
+class CabinetParams(Checked):
     """The free cabinet on four feet."""
 
     mass: float = quantity(16.0, unit="kg", source="77 kg machine (eq. 2.11) - 61 kg suspended", gt=0)
@@ -123,14 +123,14 @@ class CabinetParams(_Checked):
 
 
 @dataclass(frozen=True, kw_only=True)
-class FloorParams(_Checked):
+class FloorParams(Checked):
     """Floor friction at the feet (thesis: wet 0.3, dry 0.5, nominal 0.4)."""
 
     friction: float = quantity(0.4, unit="1", source=_THESIS + " eqs. 2.11-2.12", ge=0, le=5)
 
 
 @dataclass(frozen=True, kw_only=True)
-class TubParams(_Checked):
+class TubParams(Checked):
     """Tub shell with counterweights; the tub frame is the tub axis centre."""
 
     shell_mass: float = quantity(24.0, unit="kg", source=_OURS + " (M = 61 kg split)", gt=0)
@@ -144,10 +144,21 @@ class TubParams(_Checked):
 
 
 @dataclass(frozen=True, kw_only=True)
-class DrumParams(_Checked):
-    """Drum (with the motor rotor and shaft) on a hinge along the tub axis."""
+class DrumParams(Checked):
+    """Drum (with the motor rotor and shaft) on a hinge along the tub axis.
+
+    J_dsm and the bearing/air damping B = B0 + B1 m_balanced are a least-squares fit of the
+    thesis's coast-down time constants 3.2, 5.3, 7.6, 10.5 s at 0, 3, 6, 9 kg (section
+    3.3.2, eq. 3.27) with this laundry shell (``washsim3d.drive.fit_coast_down``).
+    """
 
     mass: float = quantity(11.0, unit="kg", source=_OURS + " (M = 61 kg split)", gt=0)
+    axial_inertia: float = quantity(0.22594, unit="kg m^2", source="coast-down fit (J_dsm, eq. 3.24)", gt=0)
+    transverse_inertia: float = quantity(0.45, unit="kg m^2", source=_OURS + " (shell estimate)", gt=0)
+    bearing_damping: float = quantity(0.070321, unit="N m s/rad", source="coast-down fit (B0)", ge=0)
+    bearing_damping_per_kg: float = quantity(
+        -0.0017059, unit="N m s/(rad kg)", source="coast-down fit (B1: losses fall slightly with load)"
+    )
     radius: float = quantity(0.24, unit="m", source=_OURS, gt=0)
     half_length: float = quantity(0.19, unit="m", source=_OURS, gt=0)
     servo_gain: float = quantity(
@@ -159,7 +170,7 @@ UNBALANCE_POSITIONS = ("front", "middle", "rear")
 
 
 @dataclass(frozen=True, kw_only=True)
-class LoadParams(_Checked):
+class LoadParams(Checked):
     """Laundry: a balanced shell on the drum wall and a point unbalance."""
 
     balanced_mass: float = quantity(4.5, unit="kg", source=_OURS + " (M = 61 kg split)", ge=0)
@@ -184,7 +195,7 @@ class LoadParams(_Checked):
 
 
 @dataclass(frozen=True, kw_only=True)
-class SuspensionParams(_Checked):
+class SuspensionParams(Checked):
     """Four top springs, two bottom dampers and the front bellows.
 
     Springs hang vertically from the cabinet top; dampers lean by ``damper_angle`` from
@@ -236,7 +247,7 @@ INTEGRATORS = ("implicitfast", "implicit", "RK4", "Euler")
 
 
 @dataclass(frozen=True, kw_only=True)
-class PhysicsParams(_Checked):
+class PhysicsParams(Checked):
     """MuJoCo options (contact settings: REFERENCES.md, mujoco issue #3328)."""
 
     timestep: float = quantity(0.0005, unit="s", source=_OURS + " (see README, step study)", gt=0, le=0.01)

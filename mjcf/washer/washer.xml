@@ -94,15 +94,20 @@
         <site name="bellows_right_tub" pos="0.22 -0.15 0"/>
 
         <body name="drum" pos="0 0 0">
-          <joint name="drum_spin" type="hinge" axis="1 0 0"/>
-          <geom name="drum_shell" type="cylinder" size="0.24" fromto="-0.19 0 0 0.19 0 0"
-            shellinertia="true" mass="11" rgba="0.75 0.75 0.78 0.5"/>
-          <!-- Balanced laundry: a shell pressed to the drum wall. -->
-          <geom name="drum_laundry" type="cylinder" size="0.22" fromto="-0.171 0 0 0.171 0 0"
-            shellinertia="true" mass="4.5" rgba="0.3 0.5 0.8 0.3"/>
+          <!-- Bearing and air damping B and the axial inertia J_dsm fit the thesis's
+               coast-down time constants (section 3.3.2); see washsim3d.drive. -->
+          <joint name="drum_spin" type="hinge" axis="1 0 0" damping="0.07032"/>
+          <inertial pos="0 0 0" mass="11" diaginertia="0.22594 0.45 0.45"/>
+          <geom name="drum_shell" class="visual" type="cylinder" size="0.24"
+            fromto="-0.19 0 0 0.19 0 0" rgba="0.75 0.75 0.78 0.5"/>
           <!-- Stripe so that the drum's rotation is visible. -->
           <geom name="drum_marker" class="visual" type="box" size="0.18 0.01 0.005" pos="0 0 0.235"
             rgba="0.9 0.2 0.2 1"/>
+          <!-- Balanced laundry: a shell pressed to the drum wall. -->
+          <body name="laundry" pos="0 0 0">
+            <geom name="laundry_shell" type="cylinder" size="0.22" fromto="-0.171 0 0 0.171 0 0"
+              shellinertia="true" mass="4.5" rgba="0.3 0.5 0.8 0.3"/>
+          </body>
           <site name="drum_axis" pos="0 0 0"/>
           <!-- m_u = 0.7 kg m = 3.5 kg at r = 0.2 m (thesis Table 2.1). -->
           <body name="unbalance" pos="0 0 -0.2">

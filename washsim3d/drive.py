@@ -1,0 +1,107 @@
+"""The drum drive of thesis section 3.3: a direct-drive DC motor under PI speed control.
+
+Armature (eqs. 3.14-3.18): L di/dt = V - R i - K_m w; torque T = K_T i (eq. 3.19) on the
+drum hinge; the drum's J and bearing/air damping B (eqs. 3.21-3.24) are in the MJCF (body
+inertia, joint damping). PI control (eq. 3.30) with the saturation of eq. 3.31.
+
+Unit interpretation (thesis errata, eqs. 3.31-3.32): the thesis multiplies K_m = 4 by
+w = 100 rpm to get 484 V. Read with w in rad/s, as eq. 3.15 requires, K_m = 4 V s/rad and
+K_T = 4 N m/A (equal in SI), and V_max(100 rpm) = 7 x 12 + 4 x 10.47 = 125.9 V. The PI
+gains K_p = 5, K_I = 25 act on the speed error in rpm and give volts (the thesis's
+e(t) = 100 - w(t) is in rpm).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from washsim3d.params import Checked, quantity
+
+RPM = 2.0 * math.pi / 60.0
+_THESIS = "thesis (ITU 2002)"
+
+
+@dataclass(frozen=True, kw_only=True)
+class MotorParams(Checked):
+    """Brushless direct-drive motor (thesis section 3.3.1, eq. 3.32)."""
+
+    resistance: float = quantity(12.0, unit="ohm", source=_THESIS + " eq. 3.32", gt=0)
+    inductance: float = quantity(
+        0.05, unit="H", source="washsim3d choice: not given in the thesis; L/R = 4 ms", gt=0
+    )
+    back_emf: float = quantity(4.0, unit="V s/rad", source=_THESIS + " eq. 3.32 (K_m = 4, SI reading)", gt=0)
+    torque_constant: float = quantity(4.0, unit="N m/A", source="= K_m in SI (eq. 3.19)", gt=0)
+    current_limit: float = quantity(7.0, unit="A", source=_THESIS + " section 3.3.3", gt=0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PIParams(Checked):
+    """PI speed controller of eq. 3.30 (error in rpm, output in volts)."""
+
+    kp: float = quantity(5.0, unit="V/rpm", source=_THESIS + " section 3.3.3", ge=0)
+    ki: float = quantity(25.0, unit="V/(rpm s)", source=_THESIS + " section 3.3.3", ge=0)
+
+
+def voltage_limit(motor: MotorParams, speed: float) -> float:
+    """V_max = i_max R + K_m |w| (eq. 3.31), evaluated at the present speed w (rad/s)."""
+    return motor.current_limit * motor.resistance + motor.back_emf * abs(speed)
+
+
+@dataclass
+class Drive:
+    """Motor electrics and PI speed control, stepped once per physics step.
+
+    State: armature current i (A) and the PI integral (rpm s). ``step`` takes the drum
+    speed (rad/s) and the reference (rpm, or None to switch the motor off and let the drum
+    coast) and returns the motor torque (N m).
+    """
+
+    motor: MotorParams
+    pi: PIParams
+    current: float = 0.0
+    integral: float = 0.0
+    voltage: float = 0.0
+
+    def step(self, speed: float, reference_rpm: float | None, dt: float) -> float:
+        m = self.motor
+        if reference_rpm is None:  # coast: the driver opens the circuit
+            self.current = 0.0
+            self.integral = 0.0
+            self.voltage = 0.0
+            return 0.0
+        error = reference_rpm - speed / RPM
+        limit = voltage_limit(m, speed)
+        command = self.pi.kp * error + self.pi.ki * self.integral
+        self.voltage = min(max(command, -limit), limit)
+        if self.voltage == command or (command > limit) != (error > 0):
+            self.integral += error * dt  # conditional integration: no wind-up in saturation
+        # exact solution of L di/dt = V - R i - K_m w over the step (V, w held)
+        steady = (self.voltage - m.back_emf * speed) / m.resistance
+        decay = math.exp(-m.resistance * dt / m.inductance)
+        self.current = steady + (self.current - steady) * decay
+        self.current = min(max(self.current, -m.current_limit), m.current_limit)
+        return m.torque_constant * self.current
+
+
+THESIS_COAST_DOWN = {0.0: 3.2, 3.0: 5.3, 6.0: 7.6, 9.0: 10.5}
+"""Coast-down time constants tau (s) per balanced load (kg), thesis section 3.3.2."""
+
+
+def fit_coast_down(
+    taus: dict[float, float], *, laundry_inertia_per_kg: float, unbalance_inertia: float = 0.0
+) -> tuple[float, float, float]:
+    """(J_dsm, B0, B1): drum inertia and bearing damping B = B0 + B1 m_b fitted to tau(m_b).
+
+    tau = J / B (eq. 3.27) with J = J_dsm + j m_b + J_u (eq. 3.24) gives the linear system
+    tau (B0 + B1 m_b) - J_dsm = j m_b + J_u... solved by least squares. A constant B cannot
+    fit the thesis's four values within 5 % (they are not linear in load): B1 takes it up.
+    """
+    masses = np.array(sorted(taus))
+    tau = np.array([taus[m] for m in masses])
+    a = np.column_stack([tau, tau * masses, -np.ones_like(masses)])
+    b = laundry_inertia_per_kg * masses + unbalance_inertia
+    (b0, b1, j_dsm), *_ = np.linalg.lstsq(a, b, rcond=None)
+    return float(j_dsm), float(b0), float(b1)
