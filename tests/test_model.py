@@ -140,8 +140,8 @@ def test_home_is_static_equilibrium(model):
 
 def test_static_sag_is_mg_over_k(params):
     # Removing gravity, the tub rises by the static sag M g / k_eq = 37.4 mm (Table 2.1).
-    # Tolerance 1 %: the bellows elements are linear tendons whose geometry turns slightly
-    # over 37 mm of travel (third-order term, estimated 0.2 %).
+    # Tolerance 1 %: the bellows is progressive (cubic term) and its elements turn over
+    # 37 mm of travel; measured -0.74 %.
     model = build_model(params, constraints=VERTICAL)
     data = mujoco.MjData(model)
     z = model.joint("tub_z")

@@ -197,10 +197,15 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     for spring in names.SPRINGS:
         spec.tendon(spring).stiffness = [s.spring_stiffness, 0, 0]
     for damper in names.DAMPERS:
-        spec.tendon(damper).damping = [s.damper_damping, 0, 0]
+        tendon = spec.tendon(damper)
+        # mr: the whole force comes from the callback; friction: MuJoCo's frictionloss gives
+        # true stiction (a constraint, not a smoothed sign); bingham: updated at run time.
+        tendon.damping = [0.0 if s.damper_kind == "mr" else s.damper_damping, 0, 0]
+        tendon.frictionloss = s.damper_friction if s.damper_kind == "friction" else 0.0
     for element in names.BELLOWS:
         tendon = spec.tendon(element)
-        tendon.stiffness = [s.bellows_stiffness, 0, 0]
+        # progressive law F = k_b d + k3 d^3 with k3 = k_b / d_p^2 (tendon polynomial stiffness)
+        tendon.stiffness = [s.bellows_stiffness, 0, s.bellows_stiffness / s.bellows_progression_length**2]
         tendon.damping = [s.bellows_damping, 0, 0]
         tendon.springlength = [s.bellows_length, s.bellows_length]
 

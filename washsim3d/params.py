@@ -167,6 +167,8 @@ class DrumParams(Checked):
 
 
 UNBALANCE_POSITIONS = ("front", "middle", "rear")
+DAMPER_KINDS = ("viscous", "friction", "mr", "bingham")
+MR_SETS = ("washer_mr", "spencer_1997")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -208,7 +210,19 @@ class SuspensionParams(Checked):
     spring_rear_x: float = quantity(-0.12, unit="m", source=_OURS + " (tub frame)")
     spring_y: float = quantity(0.15, unit="m", source=_OURS + " (tub frame, +/-)", gt=0)
     spring_length: float = quantity(0.13, unit="m", source=_OURS + " (at equilibrium)", gt=0)
-    damper_damping: float = quantity(343.33, unit="N s/m", source="thesis_2002 reduction", ge=0)
+    damper_kind: str = quantity(
+        "viscous",
+        unit="",
+        source="viscous (thesis eq. 2.2), friction (eq. 2.1), mr (Spencer 1997), bingham (eq. 4.3)",
+        choices=DAMPER_KINDS,
+    )
+    damper_damping: float = quantity(
+        343.33, unit="N s/m", source="thesis_2002 reduction (viscous part of every kind but mr)", ge=0
+    )
+    damper_friction: float = quantity(
+        0.0, unit="N", source="Coulomb level F_C of eq. 2.1 per damper (Tuerkay et al. 1995: 44 N)", ge=0
+    )
+    damper_mr_set: str = quantity("washer_mr", unit="", source="washsim3d.elements", choices=MR_SETS)
     damper_angle: float = quantity(
         math.radians(-25.0),
         unit="rad",
@@ -221,6 +235,12 @@ class SuspensionParams(Checked):
     bellows_stiffness: float = quantity(1000.0, unit="N/m", source=_OURS + " (per element)", ge=0)
     bellows_damping: float = quantity(
         20.0, unit="N s/m", source=_OURS + " (per element; rubber loss factor ~0.25 at 2 Hz)", ge=0
+    )
+    bellows_progression_length: float = quantity(
+        0.12,
+        unit="m",
+        source=_OURS + " (k3 = k_b / d^2: tangent stiffness +8 % at 20 mm, x4 at d; static sag within 1 %)",
+        gt=0,
     )
     bellows_ring_radius: float = quantity(0.15, unit="m", source=_OURS + " (door opening)", gt=0)
     bellows_length: float = quantity(0.15, unit="m", source=_OURS, gt=0)

@@ -150,20 +150,21 @@
       <site site="damper_right_base"/>
       <site site="damper_right_tub"/>
     </spatial>
-    <!-- Bellows (door gasket): four elements around the door ring, 30 deg from radial. -->
-    <spatial name="bellows_top" class="bellows" stiffness="1000" damping="20" springlength="0.15">
+    <!-- Bellows (door gasket): four elements around the door ring, 30 deg from radial, each
+         F = k_b d + k3 d^3 (progressive; k3 = k_b / (0.12 m)^2). -->
+    <spatial name="bellows_top" class="bellows" stiffness="1000 0 69444" damping="20" springlength="0.15">
       <site site="bellows_top_tub"/>
       <site site="bellows_top_panel"/>
     </spatial>
-    <spatial name="bellows_bottom" class="bellows" stiffness="1000" damping="20" springlength="0.15">
+    <spatial name="bellows_bottom" class="bellows" stiffness="1000 0 69444" damping="20" springlength="0.15">
       <site site="bellows_bottom_tub"/>
       <site site="bellows_bottom_panel"/>
     </spatial>
-    <spatial name="bellows_left" class="bellows" stiffness="1000" damping="20" springlength="0.15">
+    <spatial name="bellows_left" class="bellows" stiffness="1000 0 69444" damping="20" springlength="0.15">
       <site site="bellows_left_tub"/>
       <site site="bellows_left_panel"/>
     </spatial>
-    <spatial name="bellows_right" class="bellows" stiffness="1000" damping="20" springlength="0.15">
+    <spatial name="bellows_right" class="bellows" stiffness="1000 0 69444" damping="20" springlength="0.15">
       <site site="bellows_right_tub"/>
       <site site="bellows_right_panel"/>
     </spatial>

@@ -1,0 +1,161 @@
+"""Wash programs as data: segments of drum speed over time (thesis Fig. 2.5, section 3.4).
+
+A program file (TOML) is a list of ``[[segment]]`` tables:
+
+- ``kind = "tumble"``: reversing wash at ``speed_rpm`` (52), ``turn_s`` in each direction
+  with ``pause_s`` at rest between turns;
+- ``kind = "hold"``: constant ``speed_rpm`` (e.g. the 100 rpm distribution plateau, a spin);
+- ``kind = "ramp"``: linear from the previous segment's end speed to ``to_rpm``;
+- ``kind = "coast"``: motor off, the drum runs down on its bearing damping.
+
+Every segment has ``duration_s``. Errors name the file, the key path and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from washsim3d.errors import InputError
+
+KINDS = ("tumble", "hold", "ramp", "coast")
+MAX_SPEED_RPM = 1600.0
+"""rpm: the fastest spin the drive and the model are meant for (production machines: 1600)."""
+
+_KEYS = {
+    "tumble": {"kind", "duration_s", "speed_rpm", "turn_s", "pause_s"},
+    "hold": {"kind", "duration_s", "speed_rpm"},
+    "ramp": {"kind", "duration_s", "to_rpm"},
+    "coast": {"kind", "duration_s"},
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Segment:
+    kind: str
+    duration_s: float
+    speed_rpm: float = 0.0
+    to_rpm: float = 0.0
+    turn_s: float = 12.0
+    pause_s: float = 3.0
+
+
+@dataclass(frozen=True)
+class Program:
+    """A sequence of segments; :meth:`reference` gives the speed command at a time."""
+
+    name: str
+    segments: tuple[Segment, ...]
+
+    @property
+    def duration_s(self) -> float:
+        return sum(s.duration_s for s in self.segments)
+
+    def _starts(self) -> list[tuple[float, float, Segment]]:
+        """(start time, speed at start, segment) for each segment."""
+        out, t, speed = [], 0.0, 0.0
+        for seg in self.segments:
+            out.append((t, speed, seg))
+            t += seg.duration_s
+            speed = _end_speed(seg, speed)
+        return out
+
+    def reference(self, time_s: float) -> float | None:
+        """Drum speed command (rpm, signed) at ``time_s``; None while coasting or after the end."""
+        for start, speed0, seg in self._starts():
+            if time_s < start + seg.duration_s:
+                return _segment_reference(seg, time_s - start, speed0)
+        return None
+
+    def segment_at(self, time_s: float) -> tuple[int, Segment] | None:
+        for index, (start, _, seg) in enumerate(self._starts()):
+            if time_s < start + seg.duration_s:
+                return index, seg
+        return None
+
+
+def _end_speed(seg: Segment, speed0: float) -> float:
+    return {"tumble": 0.0, "hold": seg.speed_rpm, "ramp": seg.to_rpm, "coast": 0.0}[seg.kind]
+
+
+def _segment_reference(seg: Segment, t: float, speed0: float) -> float | None:
+    if seg.kind == "hold":
+        return seg.speed_rpm
+    if seg.kind == "ramp":
+        return speed0 + (seg.to_rpm - speed0) * t / seg.duration_s
+    if seg.kind == "tumble":
+        cycle = 2.0 * (seg.turn_s + seg.pause_s)
+        phase = math.fmod(t, cycle)
+        if phase < seg.turn_s:
+            return seg.speed_rpm
+        if seg.turn_s + seg.pause_s <= phase < 2 * seg.turn_s + seg.pause_s:
+            return -seg.speed_rpm
+        return 0.0
+    return None  # coast
+
+
+def constant_speed(speed_rpm: float, duration_s: float) -> Program:
+    return Program(name=f"hold_{speed_rpm:g}", segments=(Segment(kind="hold", duration_s=duration_s,
+                                                                  speed_rpm=speed_rpm),))
+
+
+def program_from_dict(data: dict[str, Any], *, where: str = "program") -> Program:
+    """Validate a parsed program table; errors name ``where`` and the key path."""
+    segments_raw = data.get("segment")
+    if not isinstance(segments_raw, list) or not segments_raw:
+        raise InputError("segment", segments_raw, "a non-empty list of [[segment]] tables", where=where)
+    unknown = set(data) - {"name", "segment", "description"}
+    if unknown:
+        key = sorted(unknown)[0]
+        raise InputError(key, data[key], "only name, description and [[segment]] at the top level", where=where)
+    segments = []
+    for i, raw in enumerate(segments_raw):
+        path = f"segment[{i}]"
+        if not isinstance(raw, dict):
+            raise InputError(path, raw, "a table", where=where)
+        kind = raw.get("kind")
+        if kind not in KINDS:
+            raise InputError(f"{path}.kind", kind, "one of " + ", ".join(KINDS), where=where)
+        extra = set(raw) - _KEYS[kind]
+        if extra:
+            key = sorted(extra)[0]
+            raise InputError(f"{path}.{key}", raw[key], f"keys of a {kind} segment: "
+                             + ", ".join(sorted(_KEYS[kind])), where=where)
+        for key in sorted(_KEYS[kind] - {"kind"}):
+            if key not in raw and key in ("duration_s", "speed_rpm", "to_rpm"):
+                raise InputError(f"{path}.{key}", None, "a number (required)", where=where)
+            if key not in raw:
+                continue
+            value = raw[key]
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise InputError(f"{path}.{key}", value, "a finite number", where=where)
+            low = 0.0 if key != "duration_s" else 1e-9
+            if key in ("speed_rpm", "to_rpm"):
+                if not 0.0 <= value <= MAX_SPEED_RPM:
+                    raise InputError(f"{path}.{key}", value, f"0 to {MAX_SPEED_RPM:g} rpm (the drive's reach)",
+                                     where=where)
+            elif value < low:
+                allowed = "a duration > 0 s" if key == "duration_s" else "a time >= 0 s"
+                raise InputError(f"{path}.{key}", value, allowed, where=where)
+        segments.append(Segment(**{k: float(v) if k != "kind" else v for k, v in raw.items()}))
+    name = data.get("name", where)
+    return Program(name=str(name), segments=tuple(segments))
+
+
+def load_program(path: str | Path) -> Program:
+    """Read and validate a program file."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError("program", str(path), "an existing TOML file") from None
+    except tomllib.TOMLDecodeError as err:
+        raise InputError("program", str(path), f"valid TOML ({err})") from None
+    return program_from_dict(data, where=str(path))
+
+
+PROGRAM_DIR = Path(__file__).resolve().parent.parent / "experiments" / "programs"
+DEFAULT_PROGRAM = PROGRAM_DIR / "default_1000.toml"
