@@ -4,11 +4,14 @@ Armature (eqs. 3.14-3.18): L di/dt = V - R i - K_m w; torque T = K_T i (eq. 3.19
 drum hinge; the drum's J and bearing/air damping B (eqs. 3.21-3.24) are in the MJCF (body
 inertia, joint damping). PI control (eq. 3.30) with the saturation of eq. 3.31.
 
-Unit interpretation (thesis errata, eqs. 3.31-3.32): the thesis multiplies K_m = 4 by
-w = 100 rpm to get 484 V. Read with w in rad/s, as eq. 3.15 requires, K_m = 4 V s/rad and
+Unit interpretation (thesis errata, eqs. 3.30-3.32): the thesis multiplies K_m = 4 by
+w = 100 rpm to get 484 V. Read in SI, as eq. 3.15 requires, K_m = 4 V s/rad and
 K_T = 4 N m/A (equal in SI), and V_max(100 rpm) = 7 x 12 + 4 x 10.47 = 125.9 V. The PI
-gains K_p = 5, K_I = 25 act on the speed error in rpm and give volts (the thesis's
-e(t) = 100 - w(t) is in rpm).
+gains K_p = 5 V s/rad and K_I = 25 V/rad act on the speed error in rad/s (eq. 3.30 writes
+e = 100 - w with w in rpm). Measured on the 3D machine at 800 g: with the error in rpm
+the loop is 9.5 x stiffer and the speed-ripple deviation *rises* with balanced load
+(0.71 rpm at 0 kg, 0.91 rpm at 9 kg), against Fig. 3.9; read in rad/s it falls, as
+Fig. 3.9 shows (docs/thesis_errata.md).
 """
 
 from __future__ import annotations
@@ -39,10 +42,10 @@ class MotorParams(Checked):
 
 @dataclass(frozen=True, kw_only=True)
 class PIParams(Checked):
-    """PI speed controller of eq. 3.30 (error in rpm, output in volts)."""
+    """PI speed controller of eq. 3.30 (error in rad/s, output in volts)."""
 
-    kp: float = quantity(5.0, unit="V/rpm", source=_THESIS + " section 3.3.3", ge=0)
-    ki: float = quantity(25.0, unit="V/(rpm s)", source=_THESIS + " section 3.3.3", ge=0)
+    kp: float = quantity(5.0, unit="V s/rad", source=_THESIS + " section 3.3.3 (SI reading)", ge=0)
+    ki: float = quantity(25.0, unit="V/rad", source=_THESIS + " section 3.3.3 (SI reading)", ge=0)
 
 
 def voltage_limit(motor: MotorParams, speed: float) -> float:
@@ -54,7 +57,7 @@ def voltage_limit(motor: MotorParams, speed: float) -> float:
 class Drive:
     """Motor electrics and PI speed control, stepped once per physics step.
 
-    State: armature current i (A) and the PI integral (rpm s). ``step`` takes the drum
+    State: armature current i (A) and the PI integral (rad). ``step`` takes the drum
     speed (rad/s) and the reference (rpm, or None to switch the motor off and let the drum
     coast) and returns the motor torque (N m).
     """
@@ -72,7 +75,7 @@ class Drive:
             self.integral = 0.0
             self.voltage = 0.0
             return 0.0
-        error = reference_rpm - speed / RPM
+        error = reference_rpm * RPM - speed
         limit = voltage_limit(m, speed)
         command = self.pi.kp * error + self.pi.ki * self.integral
         self.voltage = min(max(command, -limit), limit)
