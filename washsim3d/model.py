@@ -122,6 +122,9 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
         params.suspension,
     )
     spec.option.timestep = p.timestep
+    if p.friction_timeconst < 2 * p.timestep:
+        raise InputError("physics.friction_timeconst", p.friction_timeconst,
+                         f">= 2 x physics.timestep = {2 * p.timestep:g} s (MuJoCo's stability rule)")
     spec.option.integrator = {
         "Euler": mujoco.mjtIntegrator.mjINT_EULER,
         "RK4": mujoco.mjtIntegrator.mjINT_RK4,
@@ -202,6 +205,7 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
         # true stiction (a constraint, not a smoothed sign); bingham: updated at run time.
         tendon.damping = [0.0 if s.damper_kind == "mr" else s.damper_damping, 0, 0]
         tendon.frictionloss = s.damper_friction if s.damper_kind == "friction" else 0.0
+        tendon.solref_friction = [p.friction_timeconst, 1.0]
     for element in names.BELLOWS:
         tendon = spec.tendon(element)
         # progressive law F = k_b d + k3 d^3 with k3 = k_b / d_p^2 (tendon polynomial stiffness)

@@ -274,6 +274,12 @@ class PhysicsParams(Checked):
     integrator: str = quantity("implicitfast", unit="", source=_OURS, choices=INTEGRATORS)
     impratio: float = quantity(10.0, unit="1", source="REFERENCES.md (creep 0.42 -> 0.02 mm/s)", ge=1)
     noslip_iterations: int = quantity(4, unit="1", source="REFERENCES.md (removes residual creep)", ge=0)
+    friction_timeconst: float = quantity(
+        0.002,
+        unit="s",
+        source=_OURS + " (dry-friction dampers: 4 % of the Coulomb energy lost at MuJoCo's 0.02 s, 0.1 % here)",
+        gt=0,
+    )
     gravity: float = quantity(9.81, unit="m/s^2", source=_THESIS + " eq. 2.11", ge=0)
 
 

@@ -26,7 +26,7 @@
         <tendon width="0.006" rgba="0.8 0.7 0.1 1"/>
       </default>
       <default class="damper">
-        <tendon width="0.012" rgba="0.3 0.3 0.35 1"/>
+        <tendon width="0.012" rgba="0.3 0.3 0.35 1" solreffriction="0.002 1"/>
       </default>
       <default class="bellows">
         <tendon width="0.008" rgba="0.1 0.1 0.1 1"/>
