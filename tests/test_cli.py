@@ -91,3 +91,32 @@ def test_spin_reports_amplitude_and_walk():
     row = json.loads(out.stdout)
     assert row["tub_amplitude_z_m"] == pytest.approx(row["sdof_amplitude_m"], rel=0.1)
     assert "cabinet_walk_m" in row and "cabinet_yaw_rad" in row
+
+
+def test_mr_loop_json_and_files(tmp_path):
+    out = run_cli("mr-loop", "--volts", "0,2.25", "--out", str(tmp_path / "loops"), "--json")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads(out.stdout)
+    assert [r["volts"] for r in rows] == [0.0, 2.25]
+    assert all({"volts", "f_max_n", "f_min_n"} <= set(r) for r in rows)
+    assert rows[0]["f_max_n"] == pytest.approx(478.0, rel=0.03)  # REFERENCES.md, Spencer 0 V
+    assert (tmp_path / "loops" / "mr_loops.npz").exists()
+    again = run_cli("mr-loop", "--volts", "0", "--out", str(tmp_path / "loops"))
+    assert again.returncode == 2 and "--force" in again.stderr  # nothing overwritten silently
+
+
+@pytest.mark.parametrize(
+    ("args", "names_in_message"),
+    [
+        (("mr-loop", "--volts", "3.5"), ("--volts", "3.5", "0 to 2.25 V")),
+        (("mr-loop", "--params", "lord"), ("--params", "lord", "spencer_1997")),
+        (("estimate-unbalance", "--balanced-kg", "12"), ("--balanced-kg", "12", "0 to 9 kg")),
+        (("estimate-unbalance", "--unbalance-kg", "-1"), ("--unbalance-kg", "-1", "0 to 1.6 kg")),
+    ],
+)
+def test_issue_3_commands_refuse_bad_input(args, names_in_message):
+    out = run_cli(*args)
+    assert out.returncode == 2
+    line = out.stderr.strip().splitlines()[-1]
+    for text in names_in_message:
+        assert text in line

@@ -144,8 +144,15 @@ def test_friction_damper_sticks_until_the_coulomb_level():
     # A force rising slowly (10 N/s) from 0 to 1.5 x that: below 95 % of it the tub moves
     # < 0.1 mm (MuJoCo's dry friction is a soft constraint: a small elastic give), above it
     # the tub follows (F - F_hold) / k.
-    params = override(thesis_2002(), {"suspension.damper_kind": "friction", "suspension.damper_friction": 50.0,
-                                      "suspension.damper_damping": 0.0, "suspension.bellows_damping": 0.0})
+    params = override(
+        thesis_2002(),
+        {
+            "suspension.damper_kind": "friction",
+            "suspension.damper_friction": 50.0,
+            "suspension.damper_damping": 0.0,
+            "suspension.bellows_damping": 0.0,
+        },
+    )
     sim = Simulation(params, constraints=VERTICAL, hold_rpm=0.0)
     m, d = sim.model, sim.washer.data
     hold = 2 * 50.0 * math.cos(math.radians(25.0))
@@ -171,8 +178,14 @@ def test_friction_damper_dissipates_4_fc_x_per_cycle():
     # the last five revolutions. 2 %: the friction constraint's soft regularisation (0.1 %
     # measured with friction_timeconst = 2 ms; 4.4 % with MuJoCo's default 20 ms).
     damping = 100.0
-    params = override(thesis_2002(), {"suspension.damper_kind": "friction", "suspension.damper_friction": 30.0,
-                                      "suspension.damper_damping": damping})
+    params = override(
+        thesis_2002(),
+        {
+            "suspension.damper_kind": "friction",
+            "suspension.damper_friction": 30.0,
+            "suspension.damper_damping": damping,
+        },
+    )
     sim = Simulation(params, constraints=VERTICAL, hold_rpm=300.0, sample_dt=5e-4)
     trajectory = sim.run(4.0)
     period = 60.0 / 300.0

@@ -180,6 +180,116 @@ def cmd_spin(args: argparse.Namespace) -> None:
     _emit(args, row, table)
 
 
+def cmd_mr_loop(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    import numpy as np
+
+    from washsim3d.elements import check_voltage, mr_loop, mr_parameter_set
+
+    volts = [check_voltage(v, field="--volts") for v in _number_list("--volts", args.volts)]
+    if not (args.freq_hz > 0 and math.isfinite(args.freq_hz)):
+        raise InputError("--freq-hz", args.freq_hz, "a frequency > 0 Hz")
+    if not (args.amplitude_m > 0 and math.isfinite(args.amplitude_m)):
+        raise InputError("--amplitude-m", args.amplitude_m, "an amplitude > 0 m")
+    p = mr_parameter_set(args.params)
+    out = Path(args.out)
+    target = out / "mr_loops.npz"
+    if target.exists() and not args.force:
+        raise InputError("--out", str(out), "a directory without mr_loops.npz, or --force to overwrite")
+    loops = [mr_loop(p, volts=v, freq_hz=args.freq_hz, amplitude_m=args.amplitude_m) for v in volts]
+    rows = []
+    for loop in loops:
+        last = loop.time >= loop.time[-1] - 1.0 / args.freq_hz
+        rows.append(
+            {
+                "volts": loop.volts,
+                "f_max_n": float(loop.force[last].max()),
+                "f_min_n": float(loop.force[last].min()),
+                "energy_j": loop.energy_per_cycle(args.freq_hz),
+            }
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / "mr_loops.tmp.npz"
+    np.savez_compressed(
+        tmp,
+        volts=np.array(volts),
+        time=np.array([lp.time for lp in loops]),
+        x=np.array([lp.x for lp in loops]),
+        v=np.array([lp.v for lp in loops]),
+        force=np.array([lp.force for lp in loops]),
+        freq_hz=args.freq_hz,
+        amplitude_m=args.amplitude_m,
+        params_name=args.params,
+    )
+    tmp.replace(target)
+    figure = "matplotlib not installed (pip install -e '.[figures]')"
+    from viz.figures import have_matplotlib, mr_loops_figure
+
+    if have_matplotlib():
+        mr_loops_figure(target, out / "mr_loops.png")
+        figure = str(out / "mr_loops.png")
+    table = [f"MR damper {args.params}: x = {args.amplitude_m:g} m sin(2 pi {args.freq_hz:g} t)"]
+    table += [f"{'V':>5} {'F_max [N]':>10} {'F_min [N]':>10} {'E/cycle [J]':>12}"]
+    table += [
+        f"{r['volts']:5.2f} {r['f_max_n']:10.1f} {r['f_min_n']:10.1f} {r['energy_j']:12.3f}" for r in rows
+    ]
+    table += [f"loops: {target}", f"figure: {figure}"]
+    _emit(args, rows, table)
+
+
+def cmd_estimate_unbalance(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from washsim3d.unbalance import (
+        BALANCED_GRID_KG,
+        THESIS_800G_STD_RPM,
+        UNBALANCE_GRID_KG,
+        cached_table,
+        ripple_std,
+    )
+
+    grid = BALANCED_GRID_KG
+    if not grid[0] <= args.balanced_kg <= grid[-1]:
+        raise InputError("--balanced-kg", args.balanced_kg, f"a load from {grid[0]:g} to {grid[-1]:g} kg")
+    if not 0.0 <= args.unbalance_kg <= UNBALANCE_GRID_KG[-1]:
+        raise InputError(
+            "--unbalance-kg", args.unbalance_kg, f"a mass from 0 to {UNBALANCE_GRID_KG[-1]:g} kg"
+        )
+    params = _machine(args)
+    # the table columns that bracket the load (one column when it is on the grid)
+    loads = tuple(
+        sorted({max(g for g in grid if g <= args.balanced_kg), min(g for g in grid if g >= args.balanced_kg)})
+    )
+    path = (
+        Path(args.table)
+        if args.table
+        else Path("runs") / f"unbalance_table_{'_'.join(f'{g:g}' for g in loads)}.json"
+    )
+    print(
+        f"look-up table: {len(loads) * len(UNBALANCE_GRID_KG)} runs of 26 s at 100 rpm (cached in {path})",
+        file=sys.stderr,
+    )
+    table = cached_table(
+        params, path, balanced_kg=loads, unbalance_kg=UNBALANCE_GRID_KG, workers=args.workers
+    )
+    std = ripple_std(params, balanced_kg=args.balanced_kg, unbalance_kg=args.unbalance_kg)
+    row = {
+        "std_rpm": std,
+        "estimated_unbalance_kg": table.estimate(std, args.balanced_kg),
+        "true_unbalance_kg": args.unbalance_kg,
+        "balanced_kg": args.balanced_kg,
+        "thesis_measured_std_rpm_at_800g": THESIS_800G_STD_RPM,
+    }
+    table_text = [
+        f"speed-ripple std at 100 rpm (eq. 3.13): {std:.3f} rpm "
+        f"(thesis, measured at 800 g: {THESIS_800G_STD_RPM} rpm)",
+        f"estimated unbalance: {row['estimated_unbalance_kg'] * 1e3:.0f} g "
+        f"(true {args.unbalance_kg * 1e3:.0f} g, balanced load {args.balanced_kg:g} kg)",
+    ]
+    _emit(args, row, table_text)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="washsim3d", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -216,6 +326,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--settle-s", type=float, default=4.0, help="time before measuring, s")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_spin)
+
+    p = sub.add_parser("mr-loop", help="MR damper force loops under sinusoidal motion (thesis Fig. 4.7)")
+    p.add_argument("--volts", default="0,0.75,1.5,2.25", help="comma-separated commanded voltages, 0-2.25 V")
+    p.add_argument("--freq-hz", type=float, default=2.5)
+    p.add_argument("--amplitude-m", type=float, default=0.015)
+    p.add_argument("--params", default="spencer_1997", help="spencer_1997 or washer_mr")
+    p.add_argument("--out", default="runs/mr-loop", help="directory for mr_loops.npz and the figure")
+    p.add_argument("--force", action="store_true", help="overwrite existing loops")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_mr_loop)
+
+    p = sub.add_parser("estimate-unbalance", help="unbalance from the 100 rpm speed ripple (thesis ch. 3)")
+    _add_machine_options(p)
+    p.add_argument("--balanced-kg", type=float, default=3.0)
+    p.add_argument("--unbalance-kg", type=float, default=0.8)
+    p.add_argument("--table", help="look-up table cache file (default runs/unbalance_table_<loads>.json)")
+    p.add_argument("--workers", type=int, default=2, help="processes for the table (default 2)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_estimate_unbalance)
     return parser
 
 

@@ -59,8 +59,20 @@ class SpencerParams(Checked):
 
     def kernel_args(self) -> tuple[float, ...]:
         """The coefficients in the order the kernels take them."""
-        return (self.c0a, self.c0b, self.k0, self.c1a, self.c1b, self.alpha_a, self.alpha_b,
-                self.gamma, self.beta, self.a, self.n, self.eta)
+        return (
+            self.c0a,
+            self.c0b,
+            self.k0,
+            self.c1a,
+            self.c1b,
+            self.alpha_a,
+            self.alpha_b,
+            self.gamma,
+            self.beta,
+            self.a,
+            self.n,
+            self.eta,
+        )
 
     def scaled(self, factor: float) -> SpencerParams:
         """Every force coefficient times ``factor``: the force scales exactly by it, while
@@ -161,14 +173,20 @@ def _force(y, z, u, x, v, k1, x0, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamm
     return c1 * ydot + k1 * (x - x0)
 
 
-def _rk4(y, z, u, x, v, volts, dt, substeps, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta):  # noqa: ANN001, ANN202
+def _rk4(
+    y, z, u, x, v, volts, dt, substeps, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta
+):  # noqa: ANN001, ANN202
     h = dt / substeps
     coeffs = (c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta)
     for k in range(substeps):
         xk = x + v * k * h
         y1, z1, u1 = _derivatives(y, z, u, xk, v, volts, *coeffs)
-        y2, z2, u2 = _derivatives(y + 0.5 * h * y1, z + 0.5 * h * z1, u + 0.5 * h * u1, xk + 0.5 * h * v, v, volts, *coeffs)
-        y3, z3, u3 = _derivatives(y + 0.5 * h * y2, z + 0.5 * h * z2, u + 0.5 * h * u2, xk + 0.5 * h * v, v, volts, *coeffs)
+        y2, z2, u2 = _derivatives(
+            y + 0.5 * h * y1, z + 0.5 * h * z1, u + 0.5 * h * u1, xk + 0.5 * h * v, v, volts, *coeffs
+        )
+        y3, z3, u3 = _derivatives(
+            y + 0.5 * h * y2, z + 0.5 * h * z2, u + 0.5 * h * u2, xk + 0.5 * h * v, v, volts, *coeffs
+        )
         y4, z4, u4 = _derivatives(y + h * y3, z + h * z3, u + h * u3, xk + h * v, v, volts, *coeffs)
         y = y + h / 6.0 * (y1 + 2.0 * y2 + 2.0 * y3 + y4)
         z = z + h / 6.0 * (z1 + 2.0 * z2 + 2.0 * z3 + z4)
@@ -182,14 +200,75 @@ _force_fast = numba.njit(cache=True)(_force)
 
 
 @numba.njit(cache=True)
-def _rk4_fast(y, z, u, x, v, volts, dt, substeps, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta):  # noqa: ANN001, ANN202
+def _rk4_fast(
+    y, z, u, x, v, volts, dt, substeps, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta
+):  # noqa: ANN001, ANN202
     h = dt / substeps
     for k in range(substeps):
         xk = x + v * k * h
-        y1, z1, u1 = _derivatives_fast(y, z, u, xk, v, volts, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta)
-        y2, z2, u2 = _derivatives_fast(y + 0.5 * h * y1, z + 0.5 * h * z1, u + 0.5 * h * u1, xk + 0.5 * h * v, v, volts, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta)
-        y3, z3, u3 = _derivatives_fast(y + 0.5 * h * y2, z + 0.5 * h * z2, u + 0.5 * h * u2, xk + 0.5 * h * v, v, volts, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta)
-        y4, z4, u4 = _derivatives_fast(y + h * y3, z + h * z3, u + h * u3, xk + h * v, v, volts, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta)
+        y1, z1, u1 = _derivatives_fast(
+            y, z, u, xk, v, volts, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta
+        )
+        y2, z2, u2 = _derivatives_fast(
+            y + 0.5 * h * y1,
+            z + 0.5 * h * z1,
+            u + 0.5 * h * u1,
+            xk + 0.5 * h * v,
+            v,
+            volts,
+            c0a,
+            c0b,
+            k0,
+            c1a,
+            c1b,
+            alpha_a,
+            alpha_b,
+            gamma,
+            beta,
+            a,
+            n,
+            eta,
+        )
+        y3, z3, u3 = _derivatives_fast(
+            y + 0.5 * h * y2,
+            z + 0.5 * h * z2,
+            u + 0.5 * h * u2,
+            xk + 0.5 * h * v,
+            v,
+            volts,
+            c0a,
+            c0b,
+            k0,
+            c1a,
+            c1b,
+            alpha_a,
+            alpha_b,
+            gamma,
+            beta,
+            a,
+            n,
+            eta,
+        )
+        y4, z4, u4 = _derivatives_fast(
+            y + h * y3,
+            z + h * z3,
+            u + h * u3,
+            xk + h * v,
+            v,
+            volts,
+            c0a,
+            c0b,
+            k0,
+            c1a,
+            c1b,
+            alpha_a,
+            alpha_b,
+            gamma,
+            beta,
+            a,
+            n,
+            eta,
+        )
         y = y + h / 6.0 * (y1 + 2.0 * y2 + 2.0 * y3 + y4)
         z = z + h / 6.0 * (z1 + 2.0 * z2 + 2.0 * z3 + z4)
         u = u + h / 6.0 * (u1 + 2.0 * u2 + 2.0 * u3 + u4)

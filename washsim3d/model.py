@@ -123,8 +123,11 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     )
     spec.option.timestep = p.timestep
     if p.friction_timeconst < 2 * p.timestep:
-        raise InputError("physics.friction_timeconst", p.friction_timeconst,
-                         f">= 2 x physics.timestep = {2 * p.timestep:g} s (MuJoCo's stability rule)")
+        raise InputError(
+            "physics.friction_timeconst",
+            p.friction_timeconst,
+            f">= 2 x physics.timestep = {2 * p.timestep:g} s (MuJoCo's stability rule)",
+        )
     spec.option.integrator = {
         "Euler": mujoco.mjtIntegrator.mjINT_EULER,
         "RK4": mujoco.mjtIntegrator.mjINT_RK4,
@@ -178,7 +181,9 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     drum_body.inertia = [d.axial_inertia, d.transverse_inertia, d.transverse_inertia]
     bearing = d.bearing_damping + d.bearing_damping_per_kg * load.balanced_mass
     if bearing < 0:
-        raise InputError("load.balanced_mass", load.balanced_mass, "a load whose fitted bearing damping B >= 0")
+        raise InputError(
+            "load.balanced_mass", load.balanced_mass, "a load whose fitted bearing damping B >= 0"
+        )
     spec.joint(names.DRUM_SPIN).damping = [bearing, 0.0, 0.0]
     laundry = spec.geom(names.LAUNDRY_SHELL)
     laundry.size = [load.laundry_radius, 0, 0]

@@ -277,7 +277,8 @@ class PhysicsParams(Checked):
     friction_timeconst: float = quantity(
         0.002,
         unit="s",
-        source=_OURS + " (dry-friction dampers: 4 % of the Coulomb energy lost at MuJoCo's 0.02 s, 0.1 % here)",
+        source=_OURS
+        + " (dry-friction dampers: 4 % of the Coulomb energy lost at MuJoCo's 0.02 s, 0.1 % here)",
         gt=0,
     )
     gravity: float = quantity(9.81, unit="m/s^2", source=_THESIS + " eq. 2.11", ge=0)

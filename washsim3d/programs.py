@@ -98,8 +98,10 @@ def _segment_reference(seg: Segment, t: float, speed0: float) -> float | None:
 
 
 def constant_speed(speed_rpm: float, duration_s: float) -> Program:
-    return Program(name=f"hold_{speed_rpm:g}", segments=(Segment(kind="hold", duration_s=duration_s,
-                                                                  speed_rpm=speed_rpm),))
+    return Program(
+        name=f"hold_{speed_rpm:g}",
+        segments=(Segment(kind="hold", duration_s=duration_s, speed_rpm=speed_rpm),),
+    )
 
 
 def program_from_dict(data: dict[str, Any], *, where: str = "program") -> Program:
@@ -110,7 +112,9 @@ def program_from_dict(data: dict[str, Any], *, where: str = "program") -> Progra
     unknown = set(data) - {"name", "segment", "description"}
     if unknown:
         key = sorted(unknown)[0]
-        raise InputError(key, data[key], "only name, description and [[segment]] at the top level", where=where)
+        raise InputError(
+            key, data[key], "only name, description and [[segment]] at the top level", where=where
+        )
     segments = []
     for i, raw in enumerate(segments_raw):
         path = f"segment[{i}]"
@@ -122,8 +126,12 @@ def program_from_dict(data: dict[str, Any], *, where: str = "program") -> Progra
         extra = set(raw) - _KEYS[kind]
         if extra:
             key = sorted(extra)[0]
-            raise InputError(f"{path}.{key}", raw[key], f"keys of a {kind} segment: "
-                             + ", ".join(sorted(_KEYS[kind])), where=where)
+            raise InputError(
+                f"{path}.{key}",
+                raw[key],
+                f"keys of a {kind} segment: " + ", ".join(sorted(_KEYS[kind])),
+                where=where,
+            )
         for key in sorted(_KEYS[kind] - {"kind"}):
             if key not in raw and key in ("duration_s", "speed_rpm", "to_rpm"):
                 raise InputError(f"{path}.{key}", None, "a number (required)", where=where)
@@ -135,8 +143,9 @@ def program_from_dict(data: dict[str, Any], *, where: str = "program") -> Progra
             low = 0.0 if key != "duration_s" else 1e-9
             if key in ("speed_rpm", "to_rpm"):
                 if not 0.0 <= value <= MAX_SPEED_RPM:
-                    raise InputError(f"{path}.{key}", value, f"0 to {MAX_SPEED_RPM:g} rpm (the drive's reach)",
-                                     where=where)
+                    raise InputError(
+                        f"{path}.{key}", value, f"0 to {MAX_SPEED_RPM:g} rpm (the drive's reach)", where=where
+                    )
             elif value < low:
                 allowed = "a duration > 0 s" if key == "duration_s" else "a time >= 0 s"
                 raise InputError(f"{path}.{key}", value, allowed, where=where)

@@ -70,7 +70,9 @@ class Trajectory:
         return self.signals[name]
 
     def save(self, path: str | Path) -> None:
-        np.savez_compressed(path, **self.signals, **{f"unit__{k}": np.array(v) for k, v in self.units.items()})
+        np.savez_compressed(
+            path, **self.signals, **{f"unit__{k}": np.array(v) for k, v in self.units.items()}
+        )
 
     @classmethod
     def load(cls, path: str | Path) -> Trajectory:
@@ -121,7 +123,8 @@ class Simulation:
         if kind in ("mr", "bingham") or program is not None:
             if params.physics.integrator == "RK4":
                 raise InputError(
-                    "physics.integrator", "RK4",
+                    "physics.integrator",
+                    "RK4",
                     "implicitfast, implicit or Euler with callback elements (RK4 calls them 4 times a step)",
                 )
         if program is not None:
@@ -143,12 +146,22 @@ class Simulation:
         self._mr: list[_MRDamper] = []
         if kind == "mr":
             p = mr_parameter_set(params.suspension.damper_mr_set)
-            for tendon, actuator, home in zip(self._damper_tendons, self._damper_actuators, self._home_lengths,
-                                              strict=True):
+            for tendon, actuator, home in zip(
+                self._damper_tendons, self._damper_actuators, self._home_lengths, strict=True
+            ):
                 # The accumulator's static force k1 (0 - x0) is carried by the springs: the
                 # applied force is taken relative to it, so home stays the equilibrium.
-                self._mr.append(_MRDamper(tendon=tendon, actuator=actuator, home_length=float(home),
-                                          static_force=-p.k1 * p.x0, args=p.kernel_args(), k1=p.k1, x0=p.x0))
+                self._mr.append(
+                    _MRDamper(
+                        tendon=tendon,
+                        actuator=actuator,
+                        home_length=float(home),
+                        static_force=-p.k1 * p.x0,
+                        args=p.kernel_args(),
+                        k1=p.k1,
+                        x0=p.x0,
+                    )
+                )
             self._mr_params = p
         if hold_rpm is not None:
             omega = hold_rpm * RPM
@@ -167,7 +180,9 @@ class Simulation:
                 x = d.ten_length[damper.tendon] - damper.home_length
                 v = d.ten_velocity[damper.tendon]
                 y, z, u = damper.state
-                damper.force = _force_fast(y, z, u, x, v, damper.k1, damper.x0, *damper.args) - damper.static_force
+                damper.force = (
+                    _force_fast(y, z, u, x, v, damper.k1, damper.x0, *damper.args) - damper.static_force
+                )
                 d.ctrl[damper.actuator] = -damper.force  # resists extension
                 substeps = spencer_substeps(self._mr_params, dt, speed=v)
                 damper.state = _rk4_fast(y, z, u, x, v, self.volts, dt, substeps, *damper.args)
@@ -219,10 +234,14 @@ class Simulation:
         drive = self.drive
         out["motor_current_a"].append(drive.current if drive else 0.0)
         out["motor_voltage_v"].append(drive.voltage if drive else 0.0)
-        out["motor_torque_nm"].append(d.actuator_force[w.motor] + (d.actuator_force[w.servo] if w.servo >= 0 else 0))
+        out["motor_torque_nm"].append(
+            d.actuator_force[w.motor] + (d.actuator_force[w.servo] if w.servo >= 0 else 0)
+        )
         out["tub_displacement_m"].append(w.tub_displacement())
         out["tub_rotation_rad"].append(w.tub_rotation())
-        out["tub_acceleration_m_s2"].append(d.sensordata[self.model.sensor(names.TUB_ACCEL).adr[0]:][:3].copy())
+        out["tub_acceleration_m_s2"].append(
+            d.sensordata[self.model.sensor(names.TUB_ACCEL).adr[0] :][:3].copy()
+        )
         out["cabinet_position_m"].append(w.cabinet_position())
         out["cabinet_yaw_rad"].append(w.cabinet_yaw())
         out["damper_stroke_m"].append(w.damper_strokes() - self._home_lengths)

@@ -72,14 +72,21 @@ class LookupTable:
         """
         loads = np.array(self.balanced_kg)
         if not loads.min() <= balanced_kg <= loads.max():
-            raise InputError("--balanced-kg", balanced_kg, f"a load from {loads.min():g} to {loads.max():g} kg")
-        curve = np.array([np.interp(balanced_kg, loads, self.std_rpm[:, j]) for j in range(len(self.unbalance_kg))])
+            raise InputError(
+                "--balanced-kg", balanced_kg, f"a load from {loads.min():g} to {loads.max():g} kg"
+            )
+        curve = np.array(
+            [np.interp(balanced_kg, loads, self.std_rpm[:, j]) for j in range(len(self.unbalance_kg))]
+        )
         order = np.argsort(curve)
         return float(np.interp(std_rpm, curve[order], np.array(self.unbalance_kg)[order]))
 
     def to_json(self) -> dict:
-        return {"balanced_kg": list(self.balanced_kg), "unbalance_kg": list(self.unbalance_kg),
-                "std_rpm": self.std_rpm.tolist()}
+        return {
+            "balanced_kg": list(self.balanced_kg),
+            "unbalance_kg": list(self.unbalance_kg),
+            "std_rpm": self.std_rpm.tolist(),
+        }
 
     @classmethod
     def from_json(cls, data: dict) -> LookupTable:
