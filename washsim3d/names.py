@@ -13,6 +13,8 @@ TUB = "tub"
 DRUM = "drum"
 LAUNDRY = "laundry"
 UNBALANCE = "unbalance"
+POSE_BODIES = ("cabinet", "tub", "drum", "unbalance")
+"""Bodies whose world poses a trajectory records (for the 3D view)."""
 
 # Joints
 CABINET_FREE = "cabinet_free"

@@ -38,6 +38,17 @@ class Washer:
         self.motor = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.DRUM_MOTOR)
         self._foot_sensors = [model.sensor(s) for s in names.FOOT_FORCES]
         self._tendon = {t: model.tendon(t).id for t in (*names.SPRINGS, *names.DAMPERS, *names.BELLOWS)}
+        self._element_sites = []  # (tendon id, cabinet site id, tub site id, actuator id or -1)
+        for tendon in (*names.SPRINGS, *names.DAMPERS, *names.BELLOWS):
+            if tendon in names.SPRINGS:
+                cab, tub = names.spring_sites(tendon)
+            elif tendon in names.DAMPERS:
+                cab, tub = names.damper_sites(tendon)
+            else:
+                cab, tub = names.bellows_sites(tendon)
+            actuator = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{tendon}_force")
+            self._element_sites.append((self._tendon[tendon], model.site(cab).id, model.site(tub).id, actuator))
+        self.pose_bodies = [model.body(b).id for b in names.POSE_BODIES]
 
     def _qadr(self, joint: str) -> int:
         j = _id(self.model, mujoco.mjtObj.mjOBJ_JOINT, joint)
@@ -114,6 +125,47 @@ class Washer:
     def damper_strokes(self) -> np.ndarray:
         """Damper lengths, m (order: names.DAMPERS)."""
         return self.tendon_lengths(names.DAMPERS)
+
+    def tendon_forces(self) -> np.ndarray:
+        """Scalar force of every suspension tendon (names.SPRINGS, DAMPERS, BELLOWS order), N.
+
+        Positive pushes the ends apart (MuJoCo's sign): spring and bellows polynomial
+        stiffness, viscous damping, dry friction (constraint force) and callback actuators.
+        """
+        m, d = self.model, self.data
+        out = np.empty(len(self._element_sites))
+        friction = {}
+        rows = np.nonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)[0]
+        for row in rows:
+            friction[int(d.efc_id[row])] = float(d.efc_force[row])
+        for i, (t, _, _, actuator) in enumerate(self._element_sites):
+            low, high = m.tendon_lengthspring[t]
+            length = d.ten_length[t]
+            stretch = length - high if length > high else (length - low if length < low else 0.0)
+            b, c = m.tendon_stiffnesspoly[t]
+            spring = -(m.tendon_stiffness[t] * stretch + b * stretch * abs(stretch) + c * stretch**3)
+            v = d.ten_velocity[t]
+            db, dc = m.tendon_dampingpoly[t]
+            damping = -(m.tendon_damping[t] * v + db * v * abs(v) + dc * v**3)
+            out[i] = spring + damping + friction.get(t, 0.0) + (d.actuator_force[actuator] if actuator >= 0 else 0.0)
+        return out
+
+    def suspension_force_on_cabinet(self) -> np.ndarray:
+        """Total force the springs, dampers and bellows exert on the cabinet, world frame, N.
+
+        A tendon's scalar force f (positive pushes apart) acts on its cabinet anchor as
+        -f times the unit vector from that anchor to the tub anchor.
+        """
+        xpos = self.data.site_xpos
+        total = np.zeros(3)
+        for force, (_, cab, tub, _) in zip(self.tendon_forces(), self._element_sites, strict=True):
+            direction = xpos[tub] - xpos[cab]
+            total -= force * direction / np.linalg.norm(direction)
+        return total
+
+    def body_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """World positions (4, 3) and quaternions wxyz (4, 4) of cabinet, tub, drum, unbalance."""
+        return self.data.xpos[self.pose_bodies].copy(), self.data.xquat[self.pose_bodies].copy()
 
     def damper_velocities(self) -> np.ndarray:
         """Damper extension rates, m/s."""

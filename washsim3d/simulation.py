@@ -54,9 +54,14 @@ SIGNAL_UNITS = {
     "damper_force_n": "N",
     "mr_filtered_volts": "V",
     "foot_force_n": "N",
+    "suspension_force_n": "N",
+    "body_pos_m": "m",
+    "body_quat_wxyz": "1",
 }
 """Every recorded signal and its unit; multi-axis signals have trailing axes (x, y, z),
-dampers (names.DAMPERS) or feet (names.FEET)."""
+dampers (names.DAMPERS) or feet (names.FEET). ``suspension_force_n`` is the force of the
+springs, dampers and bellows on the cabinet (world frame; -M g at rest); ``body_pos_m``
+and ``body_quat_wxyz`` are the world poses of names.POSE_BODIES."""
 
 
 @dataclass
@@ -249,6 +254,10 @@ class Simulation:
         out["damper_force_n"].append(self.damper_forces())
         out["mr_filtered_volts"].append(self.filtered_volts())
         out["foot_force_n"].append(w.foot_forces())
+        out["suspension_force_n"].append(w.suspension_force_on_cabinet())
+        pos, quat = w.body_poses()
+        out["body_pos_m"].append(pos)
+        out["body_quat_wxyz"].append(quat)
 
     def run(self, duration_s: float | None = None) -> Trajectory:
         """Step to ``duration_s`` (default: the program's length), sampling every sample_dt.
