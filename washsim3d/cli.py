@@ -290,6 +290,67 @@ def cmd_estimate_unbalance(args: argparse.Namespace) -> None:
     _emit(args, row, table_text)
 
 
+def cmd_run(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from washsim3d.experiment import run_scenario
+    from washsim3d.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out) if args.out else Path("runs") / scenario.name
+    stages = 2 if scenario.data.run.baseline else 1
+    total = scenario.duration_s * stages
+    bar = tqdm(total=round(total), unit="sim s", disable=args.json or not sys.stderr.isatty(), file=sys.stderr)
+    done = {"machine": 0.0, "baseline": 0.0}
+
+    def progress(stage: str, t: float) -> None:
+        done[stage] = t
+        bar.n = round(done["machine"] + done["baseline"])
+        bar.set_description(stage)
+        bar.refresh()
+
+    try:
+        summary = run_scenario(scenario, out, force=args.force, progress=progress)
+    finally:
+        bar.close()
+    mm = 1e3
+    most = summary.get("walked_most_in") or {}
+    table = [
+        f"{scenario.name}: {scenario.duration_s:g} s program, run directory {out}",
+        f"walk [mm]               {summary['walk_m'] * mm:9.3f}   (baseline without unbalance: "
+        + (f"{summary['baseline_walk_m'] * mm:.3f})" if summary["baseline_walk_m"] is not None else "not run)"),
+        f"walk yaw [mrad]         {summary['walk_yaw_rad'] * mm:9.3f}",
+        f"max tub amplitude [mm]  {summary['max_tub_amplitude_m'] * mm:9.3f}   "
+        f"min clearance [mm] {summary['min_clearance_m'] * mm:.1f}, strikes {len(summary['strikes'])}",
+        f"max F_ver, F_hor [N]    {summary['max_f_ver_n']:9.1f} {summary['max_f_hor_n']:9.1f}   "
+        f"ratio {summary['f_hor_over_f_ver']:.2f} (thesis: 0.25)",
+        "first slide [rpm]       "
+        + ("none" if summary["first_slide_rpm"] is None else f"{summary['first_slide_rpm']:.0f}")
+        + "   SDOF (eq. 2.14): "
+        + ("none" if summary["sdof_first_slide_rpm"] is None else f"{summary['sdof_first_slide_rpm']:.0f}"),
+        f"lift-off [s]            {summary['lift_off_s']:9.3f}",
+        f"walked most in          segment {most.get('segment')} ({most.get('kind')}, "
+        f"{most.get('speed_rpm_min', 0):.0f}-{most.get('speed_rpm_max', 0):.0f} rpm): "
+        f"{most.get('path_m', 0) * mm:.2f} mm of path",
+        f"SDOF vs 3D              {summary['sdof_vs_3d']}",
+    ]
+    _emit(args, summary, table)
+
+
+def cmd_view(args: argparse.Namespace) -> None:
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    recording = Path(args.run_dir) / "recording.rrd"
+    if not recording.exists():
+        raise InputError("RUN_DIR", args.run_dir, "a run directory with recording.rrd (washsim3d run writes it)")
+    viewer = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    subprocess.run([viewer, str(recording)], check=False)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="washsim3d", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -326,6 +387,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--settle-s", type=float, default=4.0, help="time before measuring, s")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_spin)
+
+    p = sub.add_parser("run", help="run a scenario file headless and write its run directory")
+    p.add_argument("scenario", help="scenario TOML file (experiments/*.toml)")
+    p.add_argument("--out", help="run directory (default runs/<scenario name>)")
+    p.add_argument("--force", action="store_true", help="overwrite a finished run directory")
+    p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
+    p.set_defaults(run=cmd_run)
+
+    p = sub.add_parser("view", help="open a run's recording in the Rerun viewer")
+    p.add_argument("run_dir")
+    p.set_defaults(run=cmd_view)
 
     p = sub.add_parser("mr-loop", help="MR damper force loops under sinusoidal motion (thesis Fig. 4.7)")
     p.add_argument("--volts", default="0,0.75,1.5,2.25", help="comma-separated commanded voltages, 0-2.25 V")

@@ -156,13 +156,14 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     for name, (size, pos) in walls.items():
         spec.geom(name).size = size
         spec.geom(name).pos = pos
-    for foot in names.FEET:
+    for index, foot in enumerate(names.FEET):
         geom = spec.geom(foot)
         sx = 1.0 if "front" in foot else -1.0
         sy = 1.0 if "left" in foot else -1.0
-        geom.pos = [sx * (hx - c.foot_inset), sy * (hy - c.foot_inset), c.foot_radius]
+        # a positive offset lengthens the foot (its sphere sits lower)
+        geom.pos = [sx * (hx - c.foot_inset), sy * (hy - c.foot_inset), c.foot_radius - c.foot_height_offsets[index]]
         geom.size = [c.foot_radius, 0, 0]
-        geom.friction = [params.floor.friction, 0.005, 0.0001]
+        geom.friction = [params.floor.foot_friction(index), 0.005, 0.0001]
         geom.solref = [c.foot_timeconst, 1.0]
 
     spec.body(names.TUB).pos = [t.center_x, 0.0, t.center_z]

@@ -32,9 +32,14 @@ def quantity(
     le: float | None = None,
     lt: float | None = None,
     choices: tuple[str, ...] | None = None,
+    length: tuple[int, ...] | None = None,
 ) -> Any:
-    """A dataclass field that carries its unit, its source and its allowed range."""
-    meta = {"unit": unit, "source": source, "ge": ge, "gt": gt, "le": le, "lt": lt, "choices": choices}
+    """A dataclass field that carries its unit, its source and its allowed range.
+
+    ``length``: the field is a tuple of numbers with one of these lengths, each in range.
+    """
+    meta = {"unit": unit, "source": source, "ge": ge, "gt": gt, "le": le, "lt": lt, "choices": choices,
+            "length": length}
     return field(default=default, metadata=meta)
 
 
@@ -56,6 +61,14 @@ def _allowed_text(meta: dict[str, Any]) -> str:
 
 def check_value(name: str, value: Any, meta: dict[str, Any]) -> None:
     """Raise :class:`InputError` unless ``value`` satisfies the field metadata ``meta``."""
+    if meta.get("length") is not None:
+        lengths = meta["length"]
+        if not isinstance(value, (tuple, list)) or len(value) not in lengths:
+            raise InputError(name, value, "a list of " + " or ".join(str(n) for n in lengths) + " numbers, "
+                             + _allowed_text(meta).removeprefix("a finite number ") + " each")
+        for item in value:
+            check_value(name, item, {**meta, "length": None})
+        return
     if meta["choices"] is not None:
         if value not in meta["choices"]:
             raise InputError(name, value, _allowed_text(meta))
@@ -117,6 +130,14 @@ class CabinetParams(Checked):
         0.02, unit="m", source=_OURS + " (sphere feet slide closest to Coulomb)", gt=0
     )
     foot_inset: float = quantity(0.04, unit="m", source=_OURS, ge=0)
+    foot_height_offsets: tuple[float, ...] = quantity(
+        (0.0, 0.0, 0.0, 0.0),
+        unit="m",
+        source="a machine that is not level: each foot's height change (order names.FEET)",
+        ge=-0.01,
+        le=0.01,
+        length=(4,),
+    )
     foot_timeconst: float = quantity(
         0.005, unit="s", source=_OURS + " (contact solref time constant, >= 2 sim steps)", gt=0
     )
@@ -127,6 +148,13 @@ class FloorParams(Checked):
     """Floor friction at the feet (thesis: wet 0.3, dry 0.5, nominal 0.4)."""
 
     friction: float = quantity(0.4, unit="1", source=_THESIS + " eqs. 2.11-2.12", ge=0, le=5)
+    friction_per_foot: tuple[float, ...] = quantity(
+        (), unit="1", source="per-foot mu (order names.FEET); empty: every foot has `friction`", ge=0, le=5,
+        length=(0, 4),
+    )
+
+    def foot_friction(self, index: int) -> float:
+        return self.friction_per_foot[index] if self.friction_per_foot else self.friction
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -384,6 +412,8 @@ def _replace_path(obj: Any, parts: list[str], value: Any, path: str) -> Any:
         meta = dict(names[head].metadata)
         if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
+        if isinstance(current, tuple) and isinstance(value, list):
+            value = tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value)
         try:
             check_value(head, value, meta)
         except InputError as err:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -259,8 +259,10 @@ class Simulation:
         out["body_pos_m"].append(pos)
         out["body_quat_wxyz"].append(quat)
 
-    def run(self, duration_s: float | None = None) -> Trajectory:
+    def run(self, duration_s: float | None = None, *, progress: Callable[[float], None] | None = None) -> Trajectory:
         """Step to ``duration_s`` (default: the program's length), sampling every sample_dt.
+
+        ``progress(t)`` is called about once a simulated second.
 
         Raises :class:`~washsim3d.errors.SimulationDiverged` on non-finite state or a
         MuJoCo warning.
@@ -273,6 +275,7 @@ class Simulation:
             raise InputError("duration_s", duration_s, "a duration > 0 s")
         m, d = self.model, self.washer.data
         steps = int(round(duration_s / m.opt.timestep))
+        report_every = max(1, int(round(1.0 / m.opt.timestep)))
         out: dict[str, list] = {k: [] for k in SIGNAL_UNITS}
         mujoco.mj_forward(m, d)  # before installing: a callback call advances element states
         self._sample(out, self._reference(d.time))
@@ -282,6 +285,8 @@ class Simulation:
                 if step % self.sample_every == 0:
                     self._sample(out, self._reference(d.time))
                     check_health(m, d)
+                if progress is not None and step % report_every == 0:
+                    progress(d.time)
         check_health(m, d)
         return Trajectory(signals={k: np.asarray(v) for k, v in out.items()})
 
