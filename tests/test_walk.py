@@ -168,3 +168,83 @@ def test_every_experiment_file_validates():
     for path in sorted(EXPERIMENTS.glob("*.toml")):
         scenario = load_scenario(path)
         assert scenario.duration_s > 0
+
+
+# --- sweeps ---------------------------------------------------------------------------------
+
+MINI_SWEEP = """
+name = "mini"
+scenario = "short.toml"
+[grid]
+"load.unbalance_kg" = [0.0, 3.5]
+"program.spin_rpm" = [400.0, 600.0]
+[set]
+"run.baseline" = false
+"outputs.trajectory" = false
+"""
+
+
+@pytest.fixture
+def mini_sweep(tmp_path):
+    import tomli_w
+
+    from washsim3d.scenario import scenario_from_dict as parse
+
+    short = dict(SHORT)
+    parse(short, where="check", base_dir=None)
+    (tmp_path / "short.toml").write_text(tomli_w.dumps(short))
+    path = tmp_path / "mini_sweep.toml"
+    path.write_text(MINI_SWEEP)
+    return path
+
+
+def test_sweep_table_and_resume_only_the_missing_runs(mini_sweep, tmp_path):
+    import csv
+
+    from washsim3d.sweep import run_sweep
+
+    out = tmp_path / "sweep"
+    results = run_sweep(mini_sweep, out, workers=2)
+    rows = list(csv.DictReader(results.open()))
+    assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
+    heavy = [float(r["walk_m"]) for r in rows if r["load.unbalance_kg"] == "3.5"]
+    light = [float(r["walk_m"]) for r in rows if r["load.unbalance_kg"] == "0.0"]
+    assert min(heavy) > 10 * max(light)
+    # an interrupted sweep: one run's summary is missing; re-running redoes only that one
+    victim = out / rows[1]["run_id"] / "summary.json"
+    victim.unlink()
+    kept = {r["run_id"]: (out / r["run_id"] / "summary.json").stat().st_mtime_ns for r in rows if r != rows[1]}
+    redone = []
+    run_sweep(mini_sweep, out, workers=1, on_done=lambda run_id, _: redone.append(run_id))
+    assert redone == [rows[1]["run_id"]]
+    for run_id, mtime in kept.items():
+        assert (out / run_id / "summary.json").stat().st_mtime_ns == mtime
+    again = list(csv.DictReader((out / "results.csv").open()))
+    assert [r["walk_m"] for r in again] == [r["walk_m"] for r in rows]
+
+
+def test_killed_sweep_resumes(mini_sweep, tmp_path):
+    # SIGKILL the sweep as soon as its first run has finished; finished runs stay whole
+    # and the next invocation completes the rest.
+    import csv
+    import time
+
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "washsim3d", "sweep", str(mini_sweep), "--out", str(out),
+                             "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if (out / "results.csv").exists() and len((out / "results.csv").read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.05)
+    proc.kill()
+    proc.wait(timeout=30)
+    finished = list(csv.DictReader((out / "results.csv").open()))
+    assert 1 <= len(finished) < 4
+    for row in finished:
+        json.loads((out / row["run_id"] / "summary.json").read_text())  # whole, parseable
+    done = subprocess.run([sys.executable, "-m", "washsim3d", "sweep", str(mini_sweep), "--out", str(out),
+                           "--workers", "2"], capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)

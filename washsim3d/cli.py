@@ -339,6 +339,35 @@ def cmd_run(args: argparse.Namespace) -> None:
     _emit(args, summary, table)
 
 
+def cmd_sweep(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from washsim3d.sweep import load_sweep, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", args.workers, "a whole number >= 1")
+    sweep = load_sweep(args.sweep)
+    out = Path(args.out) if args.out else Path("runs") / sweep.name
+    done = {"n": 0}
+
+    def on_done(run_id: str, summary: dict) -> None:
+        done["n"] += 1
+        if not args.json:
+            status = summary.get("status", "ok")
+            walk = summary.get("walk_m")
+            detail = f"walk {walk * 1e3:.2f} mm" if walk is not None else summary.get("cause", "")
+            print(f"[{done['n']}] {run_id}: {status} {detail}", file=sys.stderr)
+
+    results = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done)
+    figure = None
+    from viz.figures import have_matplotlib, walk_map_figure
+
+    if have_matplotlib() and {"load.unbalance_kg", "program.spin_rpm"} <= set(sweep.grid_keys):
+        figure = walk_map_figure(results, out / "walk_map.png", base=sweep.base)
+    rows = {"results": str(results), "runs": len(sweep.runs), "figure": str(figure) if figure else None}
+    _emit(args, rows, [f"{len(sweep.runs)} runs: {results}" + (f"; walk map: {figure}" if figure else "")])
+
+
 def cmd_view(args: argparse.Namespace) -> None:
     import shutil
     import subprocess
@@ -394,6 +423,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="overwrite a finished run directory")
     p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
     p.set_defaults(run=cmd_run)
+
+    p = sub.add_parser("sweep", help="run a grid of scenarios (resumable) into one results table")
+    p.add_argument("sweep", help="sweep TOML file (experiments/*_sweep.toml)")
+    p.add_argument("--out", help="directory (default runs/<sweep name>)")
+    p.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    p.add_argument("--scheduler", help="Dask scheduler address (needs the 'dask' extra)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_sweep)
 
     p = sub.add_parser("view", help="open a run's recording in the Rerun viewer")
     p.add_argument("run_dir")
