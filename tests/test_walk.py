@@ -24,12 +24,16 @@ from washsim3d.simulation import Simulation, Trajectory
 EXPERIMENTS = Path(__file__).resolve().parent.parent / "experiments"
 
 
-def _push(mu: float, ratio: float, *, freq_hz: float = 2.0, duration_s: float = 4.0) -> tuple[np.ndarray, np.ndarray]:
+def _push(
+    mu: float, ratio: float, *, freq_hz: float = 2.0, duration_s: float = 4.0
+) -> tuple[np.ndarray, np.ndarray]:
     """The rigid machine (tub and drum locked) pushed by P cos(wt), P = ratio mu N, at floor
     level under its centre of mass (a rigid block does not rock). Starts at the steady
     no-drift velocity of the Den Hartog solution. Returns time and cabinet x."""
-    model = build_model(override(thesis_2002(), {"floor.friction": mu}),
-                        constraints=Constraints(tub_dofs=(), drum_locked=True))
+    model = build_model(
+        override(thesis_2002(), {"floor.friction": mu}),
+        constraints=Constraints(tub_dofs=(), drum_locked=True),
+    )
     washer = Washer(model)
     washer.reset_home()
     d = washer.data
@@ -88,12 +92,14 @@ SHORT = {
     "name": "short_walk",
     "load": {"unbalance_kg": 3.5},
     "floor": {"mu": 0.3},
-    "program": {"segment": [
-        {"kind": "ramp", "to_rpm": 100.0, "duration_s": 3.0},
-        {"kind": "hold", "speed_rpm": 100.0, "duration_s": 3.0},
-        {"kind": "ramp", "to_rpm": 600.0, "duration_s": 10.0},
-        {"kind": "hold", "speed_rpm": 600.0, "duration_s": 4.0},
-    ]},
+    "program": {
+        "segment": [
+            {"kind": "ramp", "to_rpm": 100.0, "duration_s": 3.0},
+            {"kind": "hold", "speed_rpm": 100.0, "duration_s": 3.0},
+            {"kind": "ramp", "to_rpm": 600.0, "duration_s": 10.0},
+            {"kind": "hold", "speed_rpm": 600.0, "duration_s": 4.0},
+        ]
+    },
     "outputs": {"recording": False},
 }
 
@@ -109,8 +115,19 @@ def test_heavy_unbalance_on_a_wet_floor_walks_and_says_where(short_run):
     # 3.5 kg at 0.2 m through resonance on mu = 0.3: the 3D machine walks measurably; the
     # summary says in which segment and at which speeds, and gives the baseline.
     out, summary = short_run
-    for key in ("walk_m", "walk_yaw_rad", "baseline_walk_m", "max_tub_amplitude_m", "max_f_ver_n", "max_f_hor_n",
-                "f_hor_over_f_ver", "first_slide_rpm", "sdof_first_slide_rpm", "lift_off_s", "min_clearance_m"):
+    for key in (
+        "walk_m",
+        "walk_yaw_rad",
+        "baseline_walk_m",
+        "max_tub_amplitude_m",
+        "max_f_ver_n",
+        "max_f_hor_n",
+        "f_hor_over_f_ver",
+        "first_slide_rpm",
+        "sdof_first_slide_rpm",
+        "lift_off_s",
+        "min_clearance_m",
+    ):
         assert key in summary
     assert summary["walk_m"] > 0.005
     assert summary["baseline_walk_m"] < 1e-3
@@ -145,10 +162,15 @@ def test_run_directory_is_not_overwritten_without_force(short_run):
     [
         ('name = "x"\ncolour = "red"\n[program]\nfile = "programs/default_1000.toml"\n', "colour"),
         ('name = "x"\n[floor]\nmu = "wet"\n[program]\nfile = "programs/default_1000.toml"\n', "floor.mu"),
-        ('name = "x"\n[run]\nduration_s = -5.0\n[program]\nfile = "programs/default_1000.toml"\n', "run.duration_s"),
+        (
+            'name = "x"\n[run]\nduration_s = -5.0\n[program]\nfile = "programs/default_1000.toml"\n',
+            "run.duration_s",
+        ),
         ('name = "x"\n[floor]\nmu = 0.3\n', "program"),
-        ('name = "x"\n[load]\nunbalance_radius_m = 0.3\n[program]\nfile = "programs/default_1000.toml"\n',
-         "load.unbalance_radius_m"),
+        (
+            'name = "x"\n[load]\nunbalance_radius_m = 0.3\n[program]\nfile = "programs/default_1000.toml"\n',
+            "load.unbalance_radius_m",
+        ),
     ],
 )
 def test_bad_scenario_files_exit_2_naming_key_and_file(tmp_path, text, key):
@@ -156,8 +178,13 @@ def test_bad_scenario_files_exit_2_naming_key_and_file(tmp_path, text, key):
     path.write_text(text)
     (tmp_path / "programs").mkdir()
     (tmp_path / "programs" / "default_1000.toml").write_text(DEFAULT_PROGRAM.read_text())
-    out = subprocess.run([sys.executable, "-m", "washsim3d", "run", str(path), "--out", str(tmp_path / "run")],
-                         capture_output=True, text=True, timeout=120, check=False)
+    out = subprocess.run(
+        [sys.executable, "-m", "washsim3d", "run", str(path), "--out", str(tmp_path / "run")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert out.returncode == 2
     line = out.stderr.strip().splitlines()[-1]
     assert "Traceback" not in out.stderr
@@ -213,7 +240,9 @@ def test_sweep_table_and_resume_only_the_missing_runs(mini_sweep, tmp_path):
     # an interrupted sweep: one run's summary is missing; re-running redoes only that one
     victim = out / rows[1]["run_id"] / "summary.json"
     victim.unlink()
-    kept = {r["run_id"]: (out / r["run_id"] / "summary.json").stat().st_mtime_ns for r in rows if r != rows[1]}
+    kept = {
+        r["run_id"]: (out / r["run_id"] / "summary.json").stat().st_mtime_ns for r in rows if r != rows[1]
+    }
     redone = []
     run_sweep(mini_sweep, out, workers=1, on_done=lambda run_id, _: redone.append(run_id))
     assert redone == [rows[1]["run_id"]]
@@ -230,8 +259,11 @@ def test_killed_sweep_resumes(mini_sweep, tmp_path):
     import time
 
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "washsim3d", "sweep", str(mini_sweep), "--out", str(out),
-                             "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "washsim3d", "sweep", str(mini_sweep), "--out", str(out), "--workers", "1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         if (out / "results.csv").exists() and len((out / "results.csv").read_text().splitlines()) >= 2:
@@ -243,8 +275,13 @@ def test_killed_sweep_resumes(mini_sweep, tmp_path):
     assert 1 <= len(finished) < 4
     for row in finished:
         json.loads((out / row["run_id"] / "summary.json").read_text())  # whole, parseable
-    done = subprocess.run([sys.executable, "-m", "washsim3d", "sweep", str(mini_sweep), "--out", str(out),
-                           "--workers", "2"], capture_output=True, text=True, timeout=300, check=False)
+    done = subprocess.run(
+        [sys.executable, "-m", "washsim3d", "sweep", str(mini_sweep), "--out", str(out), "--workers", "2"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
     assert done.returncode == 0, done.stderr
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)

@@ -76,7 +76,9 @@ def walk_map_figure(results_csv: Path, out_png: Path, *, base) -> Path:  # noqa:
     unit = params.to_sdof()
     f_ver_per_mu = np.array([sdof.vertical_force(w * sdof.RPM, unit) / unit.unbalance for w in line_speeds])
     # F_rsf = mu W - 0.25 m_u T(w) = 0  ->  m_u = mu W / (0.25 T(w)); m_u / r is the mass
-    critical = unit.friction * unit.machine_mass * unit.gravity / (unit.horizontal_ratio * f_ver_per_mu) / radius
+    critical = (
+        unit.friction * unit.machine_mass * unit.gravity / (unit.horizontal_ratio * f_ver_per_mu) / radius
+    )
     ax.plot(line_speeds, critical, "w--", label="SDOF F_rsf = 0 (eq. 2.14)")
     ax.set_xlabel("spin speed [rpm]")
     ax.set_ylabel(f"unbalance mass at r = {radius:g} m [kg]")
@@ -86,3 +88,220 @@ def walk_map_figure(results_csv: Path, out_png: Path, *, base) -> Path:  # noqa:
     fig.savefig(out_png, dpi=110)
     plt.close(fig)
     return out_png
+
+
+# --- the thesis's SDOF figures and their 3D counterparts ------------------------------------
+
+
+def sdof_figure_data(path: Path) -> Path:
+    """Compute every SDOF curve the thesis figures show and save them (npz); the figures are
+    drawn from this file."""
+    from washsim3d import sdof
+    from washsim3d.params import SdofParams
+
+    p = SdofParams()
+    rpm = np.linspace(10.0, 1400.0, 1400)
+    w = rpm * sdof.RPM
+    data: dict[str, np.ndarray] = {"rpm": rpm}
+    for k in (8000.0, 16000.0, 32000.0):
+        q = SdofParams(stiffness=k)
+        data[f"x_k{k:.0f}"] = sdof.amplitude(w, q)
+        data[f"frsf_k{k:.0f}"] = sdof.resistive_sliding_force(w, q)
+    for c in (515.0, 750.0, 1000.0):
+        q = SdofParams(damping=c)
+        data[f"x_c{c:.0f}"] = sdof.amplitude(w, q)
+        data[f"frsf_c{c:.0f}"] = sdof.resistive_sliding_force(w, q)
+        data[f"fhor_c{c:.0f}"] = p.horizontal_ratio * sdof.vertical_force(w, q)
+    optimum = sdof.optimum_damping(w, p)
+    data["c_opt"] = optimum
+    data["x_opt"] = np.array(
+        [sdof.amplitude(wi, SdofParams(damping=ci)) for wi, ci in zip(w, optimum, strict=True)]
+    )
+    data["frsf_opt"] = np.array(
+        [sdof.resistive_sliding_force(wi, SdofParams(damping=ci)) for wi, ci in zip(w, optimum, strict=True)]
+    )
+    r = np.linspace(0.0, 5.0, 500)
+    data["r"] = r
+    for zeta in (0.1, 0.261, 0.5, 1.0):
+        data[f"h_z{zeta:g}"] = sdof.dynamic_factor(r, zeta)
+    for speed in (180.0, 600.0):
+        traj = sdof.integrate(p, omega=speed * sdof.RPM, duration=3.0)
+        data[f"t_{speed:.0f}"] = traj.time
+        data[f"xt_{speed:.0f}"] = traj.displacement
+        force = -traj.suspension_force  # c x' + k x, the force into the base
+        data[f"frsft_{speed:.0f}"] = p.friction * p.machine_mass * p.gravity - p.horizontal_ratio * np.abs(
+            force
+        )
+    np.savez_compressed(path, **data)
+    return path
+
+
+def _plot(
+    out: Path,
+    name: str,
+    title: str,
+    xlabel: str,
+    ylabel: str,
+    curves: list[tuple],
+    *,
+    hline: float | None = None,
+) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.2), constrained_layout=True)
+    for x, y, label in curves:
+        ax.plot(x, y, label=label)
+    if hline is not None:
+        ax.axhline(hline, color="k", lw=0.8)
+    ax.set(title=title, xlabel=xlabel, ylabel=ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    path = out / f"{name}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def thesis_figures(data_path: Path, out: Path) -> list[Path]:
+    """Figs. 2.6, 2.10-2.14, 3.1, 5.1-5.2 of the thesis, from :func:`sdof_figure_data`."""
+    d = np.load(data_path)
+    rpm = d["rpm"]
+    made = [
+        _plot(
+            out,
+            "fig_2_6",
+            "Fig. 2.6: horizontal force F_hor = F_ver/4 (eq. 2.9)",
+            "drum speed [rpm]",
+            "F_hor [N]",
+            [(rpm, d["fhor_c515"], "c = 515 N s/m"), (rpm, d["fhor_c1000"], "c = 1000 N s/m")],
+        ),
+        _plot(
+            out,
+            "fig_2_10",
+            "Fig. 2.10: amplitude (eq. 2.5), c = 515 N s/m",
+            "drum speed [rpm]",
+            "X [m]",
+            [(rpm, d[f"x_k{k}"], f"k = {k} N/m") for k in (8000, 16000, 32000)],
+        ),
+        _plot(
+            out,
+            "fig_2_11",
+            "Fig. 2.11: F_rsf (eq. 2.14), c = 515 N s/m",
+            "drum speed [rpm]",
+            "F_rsf [N]",
+            [(rpm, d[f"frsf_k{k}"], f"k = {k} N/m") for k in (8000, 16000, 32000)],
+            hline=0.0,
+        ),
+        _plot(
+            out,
+            "fig_2_12",
+            "Fig. 2.12: amplitude (eq. 2.5), k = 16000 N/m",
+            "drum speed [rpm]",
+            "X [m]",
+            [(rpm, d[f"x_c{c}"], f"c = {c} N s/m") for c in (515, 750, 1000)],
+        ),
+        _plot(
+            out,
+            "fig_2_13",
+            "Fig. 2.13: F_rsf (eq. 2.14), k = 16000 N/m",
+            "drum speed [rpm]",
+            "F_rsf [N]",
+            [(rpm, d[f"frsf_c{c}"], f"c = {c} N s/m") for c in (515, 750, 1000)],
+            hline=0.0,
+        ),
+        _plot(
+            out,
+            "fig_3_1",
+            "Fig. 3.1: dynamic factor H(r) (eq. 3.5)",
+            "r = w / w_n",
+            "H",
+            [(d["r"], d[f"h_z{z}"], f"zeta = {z}") for z in ("0.1", "0.261", "0.5", "1")],
+        ),
+    ]
+    made.append(_optimum_figure(d, out / "fig_2_14.png"))
+    for speed, fig in (("180", "5_1"), ("600", "5_2")):
+        made.append(
+            _plot(
+                out,
+                f"fig_{fig}",
+                f"Fig. {fig.replace('_', '.')}: SDOF response at {speed} rpm",
+                "time [s]",
+                "x [m] / F_rsf x 1e-4 [N]",
+                [
+                    (d[f"t_{speed}"], d[f"xt_{speed}"], "x(t)"),
+                    (d[f"t_{speed}"], d[f"frsft_{speed}"] * 1e-4, "F_rsf(t) x 1e-4"),
+                ],
+            )
+        )
+    return made
+
+
+def _optimum_figure(d: np.lib.npyio.NpzFile, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True, constrained_layout=True)
+    for ax, key, label in zip(
+        axes,
+        ("c_opt", "x_opt", "frsf_opt"),
+        ("optimum c [N s/m]", "X [m] (eq. 2.5)", "F_rsf [N] (eq. 2.14)"),
+        strict=True,
+    ):
+        ax.plot(d["rpm"], d[key])
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[2].axhline(50.0, color="k", lw=0.8)
+    axes[2].set_xlabel("drum speed [rpm]")
+    axes[0].set_title("Fig. 2.14: c minimising X subject to F_rsf >= 50 N")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run_figures(run_dir: Path, out: Path) -> list[Path]:
+    """3D counterparts from a saved run: F_rsf against speed, SDOF (eq. 2.14) beside the
+    margin measured at the feet; tub displacement and cabinet walk over the program."""
+    import json
+
+    summary = json.loads((run_dir / "summary.json").read_text())
+    rows = summary["f_rsf_by_speed"]
+    speeds = [r["speed_rpm"] for r in rows]
+    made = [
+        _plot(
+            out,
+            "run_f_rsf_vs_speed",
+            f"{summary['scenario']}: resistive sliding force",
+            "drum speed [rpm]",
+            "F_rsf [N]",
+            [
+                (speeds, [r["sdof_f_rsf_n"] for r in rows], "SDOF twin (eq. 2.14)"),
+                (speeds, [r["measured_min_f_rsf_n"] for r in rows], "3D, measured at the feet (minimum)"),
+            ],
+            hline=0.0,
+        )
+    ]
+    trajectory_path = run_dir / "trajectory.npz"
+    if trajectory_path.exists():
+        t = np.load(trajectory_path)
+        time = t["time"]
+        walk = np.linalg.norm(t["cabinet_position_m"][:, :2] - t["cabinet_position_m"][0, :2], axis=1)
+        made.append(
+            _plot(
+                out,
+                "run_walk",
+                f"{summary['scenario']}: tub displacement and walk",
+                "time [s]",
+                "m",
+                [
+                    (time, t["tub_displacement_m"][:, 2], "tub z"),
+                    (time, t["tub_displacement_m"][:, 1], "tub y"),
+                    (time, walk, "cabinet walk"),
+                ],
+            )
+        )
+    return made

@@ -302,7 +302,9 @@ def cmd_run(args: argparse.Namespace) -> None:
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     stages = 2 if scenario.data.run.baseline else 1
     total = scenario.duration_s * stages
-    bar = tqdm(total=round(total), unit="sim s", disable=args.json or not sys.stderr.isatty(), file=sys.stderr)
+    bar = tqdm(
+        total=round(total), unit="sim s", disable=args.json or not sys.stderr.isatty(), file=sys.stderr
+    )
     done = {"machine": 0.0, "baseline": 0.0}
 
     def progress(stage: str, t: float) -> None:
@@ -320,7 +322,11 @@ def cmd_run(args: argparse.Namespace) -> None:
     table = [
         f"{scenario.name}: {scenario.duration_s:g} s program, run directory {out}",
         f"walk [mm]               {summary['walk_m'] * mm:9.3f}   (baseline without unbalance: "
-        + (f"{summary['baseline_walk_m'] * mm:.3f})" if summary["baseline_walk_m"] is not None else "not run)"),
+        + (
+            f"{summary['baseline_walk_m'] * mm:.3f})"
+            if summary["baseline_walk_m"] is not None
+            else "not run)"
+        ),
         f"walk yaw [mrad]         {summary['walk_yaw_rad'] * mm:9.3f}",
         f"max tub amplitude [mm]  {summary['max_tub_amplitude_m'] * mm:9.3f}   "
         f"min clearance [mm] {summary['min_clearance_m'] * mm:.1f}, strikes {len(summary['strikes'])}",
@@ -368,6 +374,34 @@ def cmd_sweep(args: argparse.Namespace) -> None:
     _emit(args, rows, [f"{len(sweep.runs)} runs: {results}" + (f"; walk map: {figure}" if figure else "")])
 
 
+def cmd_figures(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from viz import figures
+
+    if not figures.have_matplotlib():
+        raise InputError("figures", "matplotlib", "installed: pip install -e '.[figures]'")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    data = figures.sdof_figure_data(out / "sdof_curves.npz")
+    made = figures.thesis_figures(data, out)
+    loops = Path(args.mr_loops)
+    if loops.exists():
+        figures.mr_loops_figure(loops, out / "fig_4_7.png")
+        made.append(out / "fig_4_7.png")
+    notes = []
+    if not loops.exists():
+        notes.append(f"Fig. 4.7: no {loops} (run washsim3d mr-loop first)")
+    run_dir = Path(args.run_dir)
+    if (run_dir / "summary.json").exists():
+        made += figures.run_figures(run_dir, out)
+    else:
+        notes.append(
+            f"3D run figures: no {run_dir}/summary.json (run washsim3d run experiments/walk_nominal.toml)"
+        )
+    _emit(args, {"figures": [str(p) for p in made], "notes": notes}, [str(p) for p in made] + notes)
+
+
 def cmd_view(args: argparse.Namespace) -> None:
     import shutil
     import subprocess
@@ -375,7 +409,9 @@ def cmd_view(args: argparse.Namespace) -> None:
 
     recording = Path(args.run_dir) / "recording.rrd"
     if not recording.exists():
-        raise InputError("RUN_DIR", args.run_dir, "a run directory with recording.rrd (washsim3d run writes it)")
+        raise InputError(
+            "RUN_DIR", args.run_dir, "a run directory with recording.rrd (washsim3d run writes it)"
+        )
     viewer = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
     subprocess.run([viewer, str(recording)], check=False)
 
@@ -431,6 +467,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", help="Dask scheduler address (needs the 'dask' extra)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_sweep)
+
+    p = sub.add_parser("figures", help="the thesis's SDOF figures and their 3D counterparts (matplotlib)")
+    p.add_argument("--out", default="figures", help="directory (default figures/)")
+    p.add_argument(
+        "--run", dest="run_dir", default="runs/walk_nominal", help="run directory for the 3D figures"
+    )
+    p.add_argument("--mr-loops", default="runs/mr-loop/mr_loops.npz", help="saved loops for Fig. 4.7")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_figures)
 
     p = sub.add_parser("view", help="open a run's recording in the Rerun viewer")
     p.add_argument("run_dir")

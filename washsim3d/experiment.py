@@ -41,12 +41,15 @@ def write_text(path: Path, text: str) -> None:
 def prepare_run_dir(out: Path, *, force: bool) -> None:
     """Refuse to overwrite a finished run unless ``force``."""
     if (out / SUMMARY).exists() and not force:
-        raise InputError("--out", str(out), "a new run directory (this one holds a run; pass --force to overwrite)")
+        raise InputError(
+            "--out", str(out), "a new run directory (this one holds a run; pass --force to overwrite)"
+        )
     out.mkdir(parents=True, exist_ok=True)
 
 
-def simulate(scenario: Scenario, *, unbalance: bool = True,
-             progress: Callable[[float], None] | None = None) -> tuple[Simulation, Trajectory]:
+def simulate(
+    scenario: Scenario, *, unbalance: bool = True, progress: Callable[[float], None] | None = None
+) -> tuple[Simulation, Trajectory]:
     params = scenario.params
     if not unbalance:
         params = replace(params, load=replace(params.load, unbalance_mass=0.0))
@@ -56,11 +59,16 @@ def simulate(scenario: Scenario, *, unbalance: bool = True,
     return sim, sim.run(scenario.duration_s, progress=progress)
 
 
-def summarise(scenario: Scenario, sim: Simulation, trajectory: Trajectory,
-              baseline: Trajectory | None) -> dict[str, Any]:
+def summarise(
+    scenario: Scenario, sim: Simulation, trajectory: Trajectory, baseline: Trajectory | None
+) -> dict[str, Any]:
     params = scenario.params
-    summary: dict[str, Any] = {"status": "ok", "scenario": scenario.name, "washsim3d_version": __version__,
-                               "duration_s": float(trajectory["time"][-1])}
+    summary: dict[str, Any] = {
+        "status": "ok",
+        "scenario": scenario.name,
+        "washsim3d_version": __version__,
+        "duration_s": float(trajectory["time"][-1]),
+    }
     summary.update(metrics.walk_metrics(trajectory, sim.model, params))
     summary.update(metrics.force_metrics(trajectory, params))
     summary.update(metrics.vibration_metrics(trajectory, params))
@@ -125,9 +133,16 @@ def _write_recording(out: Path, scenario: Scenario, sim: Simulation, trajectory:
     except ImportError:  # the viz package is part of this repository; absent only in odd installs
         return None
     path = out / "recording.rrd"
-    _atomic_write(path, lambda tmp: write_recording(tmp, trajectory, sim.model,
-                                                    application_id=f"washsim3d_{scenario.name}",
-                                                    friction=scenario.params.floor.friction))
+    _atomic_write(
+        path,
+        lambda tmp: write_recording(
+            tmp,
+            trajectory,
+            sim.model,
+            application_id=f"washsim3d_{scenario.name}",
+            friction=scenario.params.floor.friction,
+        ),
+    )
     return str(path)
 
 

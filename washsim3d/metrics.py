@@ -57,10 +57,12 @@ def tub_clearance(trajectory: Trajectory, params: MachineParams, *, points: int 
     """
     t, c = params.tub, params.cabinet
     angles = np.linspace(0.0, 2 * math.pi, points, endpoint=False)
-    rim = np.concatenate([
-        np.column_stack([np.full(points, x), t.radius * np.cos(angles), t.radius * np.sin(angles)])
-        for x in (t.rear_x, t.front_x)
-    ])
+    rim = np.concatenate(
+        [
+            np.column_stack([np.full(points, x), t.radius * np.cos(angles), t.radius * np.sin(angles)])
+            for x in (t.rear_x, t.front_x)
+        ]
+    )
     centre = np.array([t.center_x, 0.0, t.center_z]) + trajectory["tub_displacement_m"]
     rot = Rotation.from_rotvec(trajectory["tub_rotation_rad"])
     hx, hy = c.depth / 2, c.width / 2
@@ -68,8 +70,16 @@ def tub_clearance(trajectory: Trajectory, params: MachineParams, *, points: int 
     clearance = np.full(len(centre), np.inf)
     for p in rim:
         world = centre + rot.apply(p)
-        gaps = np.stack([hy - np.abs(world[:, 1]), world[:, 2] - floor_z, top_z - world[:, 2],
-                         world[:, 0] + hx, hx - world[:, 0]], axis=1)
+        gaps = np.stack(
+            [
+                hy - np.abs(world[:, 1]),
+                world[:, 2] - floor_z,
+                top_z - world[:, 2],
+                world[:, 0] + hx,
+                hx - world[:, 0],
+            ],
+            axis=1,
+        )
         clearance = np.minimum(clearance, gaps.min(axis=1))
     return clearance
 
@@ -137,8 +147,10 @@ def vibration_metrics(trajectory: Trajectory, params: MachineParams) -> dict[str
         "max_tub_amplitude_m": float(np.max(np.hypot(disp[:, 1], disp[:, 2]))),
         "max_tub_displacement_m": dict(zip(("x", "y", "z"), np.abs(disp).max(axis=0).tolist(), strict=True)),
         "min_clearance_m": float(clearance.min()),
-        "strikes": [{"time_s": float(trajectory["time"][i]), "speed_rpm": float(trajectory["drum_speed_rpm"][i])}
-                    for i in strikes],
+        "strikes": [
+            {"time_s": float(trajectory["time"][i]), "speed_rpm": float(trajectory["drum_speed_rpm"][i])}
+            for i in strikes
+        ],
     }
 
 
@@ -154,22 +166,26 @@ def by_segment(trajectory: Trajectory, program: Program) -> list[dict[str, Any]]
             part = xy[inside]
             steps = np.linalg.norm(np.diff(part, axis=0), axis=1)
             rate = steps / np.diff(time[inside])
-            rows.append({
-                "segment": index,
-                "kind": seg.kind,
-                "start_s": start,
-                "end_s": end,
-                "speed_rpm_min": float(speed[inside].min()),
-                "speed_rpm_max": float(speed[inside].max()),
-                "walk_m": float(np.linalg.norm(part[-1] - part[0])),
-                "path_m": float(steps.sum()),
-                "fastest_walk_rpm": float(speed[inside][1:][np.argmax(rate)]) if len(rate) else None,
-            })
+            rows.append(
+                {
+                    "segment": index,
+                    "kind": seg.kind,
+                    "start_s": start,
+                    "end_s": end,
+                    "speed_rpm_min": float(speed[inside].min()),
+                    "speed_rpm_max": float(speed[inside].max()),
+                    "walk_m": float(np.linalg.norm(part[-1] - part[0])),
+                    "path_m": float(steps.sum()),
+                    "fastest_walk_rpm": float(speed[inside][1:][np.argmax(rate)]) if len(rate) else None,
+                }
+            )
         start = end
     return rows
 
 
-def sdof_comparison(trajectory: Trajectory, params: MachineParams, *, bin_rpm: float = 50.0) -> dict[str, Any]:
+def sdof_comparison(
+    trajectory: Trajectory, params: MachineParams, *, bin_rpm: float = 50.0
+) -> dict[str, Any]:
     """The SDOF twin's F_rsf(w) (eq. 2.14) beside the measured margin, per speed bin, and the
     speed at which the SDOF first predicts sliding along this run's speed history."""
     p = params.to_sdof()
@@ -185,11 +201,13 @@ def sdof_comparison(trajectory: Trajectory, params: MachineParams, *, bin_rpm: f
         inside = (speed >= low) & (speed < low + bin_rpm)
         if inside.any():
             centre = low + bin_rpm / 2
-            rows.append({
-                "speed_rpm": float(centre),
-                "sdof_f_rsf_n": float(sdof.resistive_sliding_force(centre * sdof.RPM, p)),
-                "measured_min_f_rsf_n": float(margin[inside].min()),
-            })
+            rows.append(
+                {
+                    "speed_rpm": float(centre),
+                    "sdof_f_rsf_n": float(sdof.resistive_sliding_force(centre * sdof.RPM, p)),
+                    "measured_min_f_rsf_n": float(margin[inside].min()),
+                }
+            )
     return {
         "sdof_first_slide_rpm": float(speed[negative[0]]) if negative.size else None,
         "sdof_first_slide_s": float(trajectory["time"][negative[0]]) if negative.size else None,

@@ -161,7 +161,11 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
         sx = 1.0 if "front" in foot else -1.0
         sy = 1.0 if "left" in foot else -1.0
         # a positive offset lengthens the foot (its sphere sits lower)
-        geom.pos = [sx * (hx - c.foot_inset), sy * (hy - c.foot_inset), c.foot_radius - c.foot_height_offsets[index]]
+        geom.pos = [
+            sx * (hx - c.foot_inset),
+            sy * (hy - c.foot_inset),
+            c.foot_radius - c.foot_height_offsets[index],
+        ]
         geom.size = [c.foot_radius, 0, 0]
         geom.friction = [params.floor.foot_friction(index), 0.005, 0.0001]
         geom.solref = [c.foot_timeconst, 1.0]

@@ -38,8 +38,16 @@ def quantity(
 
     ``length``: the field is a tuple of numbers with one of these lengths, each in range.
     """
-    meta = {"unit": unit, "source": source, "ge": ge, "gt": gt, "le": le, "lt": lt, "choices": choices,
-            "length": length}
+    meta = {
+        "unit": unit,
+        "source": source,
+        "ge": ge,
+        "gt": gt,
+        "le": le,
+        "lt": lt,
+        "choices": choices,
+        "length": length,
+    }
     return field(default=default, metadata=meta)
 
 
@@ -64,8 +72,15 @@ def check_value(name: str, value: Any, meta: dict[str, Any]) -> None:
     if meta.get("length") is not None:
         lengths = meta["length"]
         if not isinstance(value, (tuple, list)) or len(value) not in lengths:
-            raise InputError(name, value, "a list of " + " or ".join(str(n) for n in lengths) + " numbers, "
-                             + _allowed_text(meta).removeprefix("a finite number ") + " each")
+            raise InputError(
+                name,
+                value,
+                "a list of "
+                + " or ".join(str(n) for n in lengths)
+                + " numbers, "
+                + _allowed_text(meta).removeprefix("a finite number ")
+                + " each",
+            )
         for item in value:
             check_value(name, item, {**meta, "length": None})
         return
@@ -149,7 +164,11 @@ class FloorParams(Checked):
 
     friction: float = quantity(0.4, unit="1", source=_THESIS + " eqs. 2.11-2.12", ge=0, le=5)
     friction_per_foot: tuple[float, ...] = quantity(
-        (), unit="1", source="per-foot mu (order names.FEET); empty: every foot has `friction`", ge=0, le=5,
+        (),
+        unit="1",
+        source="per-foot mu (order names.FEET); empty: every foot has `friction`",
+        ge=0,
+        le=5,
         length=(0, 4),
     )
 

@@ -47,7 +47,9 @@ class Washer:
             else:
                 cab, tub = names.bellows_sites(tendon)
             actuator = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{tendon}_force")
-            self._element_sites.append((self._tendon[tendon], model.site(cab).id, model.site(tub).id, actuator))
+            self._element_sites.append(
+                (self._tendon[tendon], model.site(cab).id, model.site(tub).id, actuator)
+            )
         self.pose_bodies = [model.body(b).id for b in names.POSE_BODIES]
 
     def _qadr(self, joint: str) -> int:
@@ -147,7 +149,12 @@ class Washer:
             v = d.ten_velocity[t]
             db, dc = m.tendon_dampingpoly[t]
             damping = -(m.tendon_damping[t] * v + db * v * abs(v) + dc * v**3)
-            out[i] = spring + damping + friction.get(t, 0.0) + (d.actuator_force[actuator] if actuator >= 0 else 0.0)
+            out[i] = (
+                spring
+                + damping
+                + friction.get(t, 0.0)
+                + (d.actuator_force[actuator] if actuator >= 0 else 0.0)
+            )
         return out
 
     def suspension_force_on_cabinet(self) -> np.ndarray:

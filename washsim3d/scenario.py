@@ -53,7 +53,9 @@ class LoadSection(_Section):
 
 class FloorSection(_Section):
     mu: Annotated[float, Field(ge=0.0, le=5.0)] = 0.4
-    foot_mu: Annotated[list[Annotated[float, Field(ge=0.0, le=5.0)]], Field(min_length=4, max_length=4)] | None = None
+    foot_mu: (
+        Annotated[list[Annotated[float, Field(ge=0.0, le=5.0)]], Field(min_length=4, max_length=4)] | None
+    ) = None
     foot_height_offsets_m: (
         Annotated[list[Annotated[float, Field(ge=-0.01, le=0.01)]], Field(min_length=4, max_length=4)] | None
     ) = None
@@ -120,7 +122,9 @@ class ScenarioFile(_Section):
 class Scenario:
     """A validated scenario: its file data, the machine parameters and the program."""
 
-    def __init__(self, data: ScenarioFile, *, path: Path | None, program: Program, params: MachineParams) -> None:
+    def __init__(
+        self, data: ScenarioFile, *, path: Path | None, program: Program, params: MachineParams
+    ) -> None:
         self.data = data
         self.path = path
         self.program = program
@@ -158,8 +162,12 @@ class Scenario:
 
 
 def _segment_dict(seg: Segment) -> dict[str, Any]:
-    keys = {"tumble": ("speed_rpm", "turn_s", "pause_s"), "hold": ("speed_rpm",), "ramp": ("to_rpm",),
-            "coast": ()}[seg.kind]
+    keys = {
+        "tumble": ("speed_rpm", "turn_s", "pause_s"),
+        "hold": ("speed_rpm",),
+        "ramp": ("to_rpm",),
+        "coast": (),
+    }[seg.kind]
     return {"kind": seg.kind, "duration_s": seg.duration_s, **{k: getattr(seg, k) for k in keys}}
 
 
@@ -189,12 +197,18 @@ def scenario_from_dict(raw: dict[str, Any], *, where: str, base_dir: Path | None
         if not program_path.is_absolute() and base_dir is not None:
             program_path = base_dir / program_path
         if not program_path.exists():
-            raise InputError("program.file", data.program.file, "an existing program file (relative to the "
-                             "scenario file)", where=where)
+            raise InputError(
+                "program.file",
+                data.program.file,
+                "an existing program file (relative to the scenario file)",
+                where=where,
+            )
         program = load_program(program_path)
     else:
-        program = program_from_dict({"name": data.program.name or data.name, "segment": data.program.segment},
-                                    where=f"{where} [program]")
+        program = program_from_dict(
+            {"name": data.program.name or data.name, "segment": data.program.segment},
+            where=f"{where} [program]",
+        )
     if data.program.spin_rpm is not None:
         program = with_spin_speed(program, data.program.spin_rpm)
     # --- machine
@@ -202,10 +216,7 @@ def scenario_from_dict(raw: dict[str, Any], *, where: str, base_dir: Path | None
         params = parameter_set(data.machine.params)
     except InputError as err:
         raise InputError("machine.params", err.value, err.allowed, where=where) from None
-    changes: dict[str, Any] = {}
-    for key, value in data.machine.set.items():
-        changes[key] = value
-    load = data.load
+    changes: dict[str, Any] = dict(data.machine.set)
     scenario_keys = {
         "load.balanced_mass": "load.balanced_kg",
         "load.unbalance_mass": "load.unbalance_kg",
@@ -225,19 +236,35 @@ def scenario_from_dict(raw: dict[str, Any], *, where: str, base_dir: Path | None
     try:
         params = override(params, changes)
     except InputError as err:
-        key = f"machine.set.{err.field}" if err.field in data.machine.set else scenario_keys.get(err.field, err.field)
+        key = (
+            f"machine.set.{err.field}"
+            if err.field in data.machine.set
+            else scenario_keys.get(err.field, err.field)
+        )
         raise InputError(key, err.value, err.allowed, where=where) from None
     params = replace(params, name=f"{data.machine.params}+{data.name}")
     # --- cross-field rules
     if params.load.unbalance_radius >= params.drum.radius:
-        raise InputError("load.unbalance_radius_m", params.load.unbalance_radius,
-                         f"a radius inside the drum (< {params.drum.radius:g} m)", where=where)
+        raise InputError(
+            "load.unbalance_radius_m",
+            params.load.unbalance_radius,
+            f"a radius inside the drum (< {params.drum.radius:g} m)",
+            where=where,
+        )
     if data.controller.kind == "mr_constant" and params.suspension.damper_kind not in ("mr", "bingham"):
-        raise InputError("controller.kind", "mr_constant", "passive, unless machine.set sets "
-                         "suspension.damper_kind to 'mr' or 'bingham'", where=where)
+        raise InputError(
+            "controller.kind",
+            "mr_constant",
+            "passive, unless machine.set sets suspension.damper_kind to 'mr' or 'bingham'",
+            where=where,
+        )
     if data.run.duration_s is not None and data.run.duration_s > program.duration_s + 1e-9:
-        raise InputError("run.duration_s", data.run.duration_s,
-                         f"at most the program's length, {program.duration_s:g} s", where=where)
+        raise InputError(
+            "run.duration_s",
+            data.run.duration_s,
+            f"at most the program's length, {program.duration_s:g} s",
+            where=where,
+        )
     return Scenario(data, path=None, program=program, params=params)
 
 

@@ -179,3 +179,40 @@ def reduce_model(model: mujoco.MjModel, *, step: float = 1e-6) -> SdofParams:
         friction=float(np.mean([f.friction[0] for f in feet])),
         gravity=float(-model.opt.gravity[2]) or 9.81,
     )
+
+
+def optimum_damping(
+    omega: np.ndarray,
+    p: SdofParams,
+    *,
+    margin_n: float = 50.0,
+    damping_range: tuple[float, float] = (100.0, 3000.0),
+) -> np.ndarray:
+    """Speed-scheduled damping of Tuerkay & Taspinar 1995 (thesis section 2.5, Fig. 2.14).
+
+    At each speed the amplitude (eq. 2.5) is minimised subject to F_rsf >= ``margin_n``
+    (eq. 2.14, 50 N safety margin). Amplitude falls monotonically with c, so the optimum is
+    the largest c in ``damping_range`` whose F_rsf still meets the margin (found by
+    bisection on F_rsf, which falls with c above r = 1/sqrt(2)); the lower bound where even
+    it cannot.
+    """
+    from dataclasses import replace
+
+    low, high = damping_range
+    out = np.empty(len(omega))
+    for i, w in enumerate(np.atleast_1d(omega)):
+
+        def f_rsf(c: float, w: float = w) -> float:
+            return float(resistive_sliding_force(w, replace(p, damping=c))) - margin_n
+
+        if f_rsf(high) >= 0:
+            out[i] = high
+        elif f_rsf(low) < 0:
+            out[i] = low
+        else:
+            a, b = low, high
+            for _ in range(60):
+                mid = 0.5 * (a + b)
+                a, b = (mid, b) if f_rsf(mid) >= 0 else (a, mid)
+            out[i] = a
+    return out

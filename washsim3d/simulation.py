@@ -259,7 +259,9 @@ class Simulation:
         out["body_pos_m"].append(pos)
         out["body_quat_wxyz"].append(quat)
 
-    def run(self, duration_s: float | None = None, *, progress: Callable[[float], None] | None = None) -> Trajectory:
+    def run(
+        self, duration_s: float | None = None, *, progress: Callable[[float], None] | None = None
+    ) -> Trajectory:
         """Step to ``duration_s`` (default: the program's length), sampling every sample_dt.
 
         ``progress(t)`` is called about once a simulated second.

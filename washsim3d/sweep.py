@@ -35,8 +35,17 @@ from washsim3d.errors import InputError, SimulationDiverged
 from washsim3d.scenario import Scenario, load_scenario
 
 RESULT_KEYS = (
-    "walk_m", "walk_yaw_rad", "baseline_walk_m", "max_tub_amplitude_m", "max_f_ver_n", "max_f_hor_n",
-    "f_hor_over_f_ver", "first_slide_rpm", "sdof_first_slide_rpm", "lift_off_s", "min_clearance_m",
+    "walk_m",
+    "walk_yaw_rad",
+    "baseline_walk_m",
+    "max_tub_amplitude_m",
+    "max_f_ver_n",
+    "max_f_hor_n",
+    "f_hor_over_f_ver",
+    "first_slide_rpm",
+    "sdof_first_slide_rpm",
+    "lift_off_s",
+    "min_clearance_m",
     "min_f_rsf_measured_n",
 )
 
@@ -69,7 +78,9 @@ def load_sweep(path: str | Path) -> Sweep:
         key = sorted(unknown)[0]
         raise InputError(key, raw[key], "name, description, scenario, [grid] and [set]", where=str(path))
     if "scenario" not in raw:
-        raise InputError("scenario", None, "the base scenario file (relative to the sweep file)", where=str(path))
+        raise InputError(
+            "scenario", None, "the base scenario file (relative to the sweep file)", where=str(path)
+        )
     base = load_scenario(path.parent / raw["scenario"])
     grid = raw.get("grid", {})
     if not isinstance(grid, dict) or not grid:
@@ -86,7 +97,9 @@ def load_sweep(path: str | Path) -> Sweep:
         try:
             base.with_changes(changes)  # validate every run before any starts
         except InputError as err:
-            raise InputError(err.field, err.value, err.allowed, where=f"{path} (run {index}: {changes})") from None
+            raise InputError(
+                err.field, err.value, err.allowed, where=f"{path} (run {index}: {changes})"
+            ) from None
         runs.append(SweepRun(run_id=f"{index:04d}_{digest}", changes=changes))
     return Sweep(name=str(raw.get("name", path.stem)), base=base, runs=tuple(runs), grid_keys=keys)
 
@@ -123,8 +136,14 @@ def write_results(out: Path, sweep: Sweep, summaries: dict[str, dict[str, Any]])
             continue
         status = summary.get("status", "ok")
         metrics = [summary.get(k) if status == "ok" else None for k in RESULT_KEYS]
-        writer.writerow([run.run_id, *(run.changes[k] for k in sweep.grid_keys), status,
-                         *("" if m is None else m for m in metrics)])
+        writer.writerow(
+            [
+                run.run_id,
+                *(run.changes[k] for k in sweep.grid_keys),
+                status,
+                *("" if m is None else m for m in metrics),
+            ]
+        )
     path = out / "results.csv"
     tmp = out / ".results.csv.tmp"
     tmp.write_text(buffer.getvalue())
@@ -161,19 +180,26 @@ def run_sweep(
     return out / "results.csv"
 
 
-def _execute(todo: list[SweepRun], base_path: str, out: Path, *, workers: int | None,
-             scheduler: str | None) -> Iterable[tuple[str, dict[str, Any]]]:
+def _execute(
+    todo: list[SweepRun], base_path: str, out: Path, *, workers: int | None, scheduler: str | None
+) -> Iterable[tuple[str, dict[str, Any]]]:
     if not todo:
         return
     if scheduler is not None:
         try:
-            from dask.distributed import Client, as_completed as dask_completed
+            from dask.distributed import Client
+            from dask.distributed import as_completed as dask_completed
         except ImportError:
-            raise InputError("--scheduler", scheduler, "an address usable with the 'dask' extra installed "
-                             "(pip install -e '.[dask]')") from None
+            raise InputError(
+                "--scheduler",
+                scheduler,
+                "an address usable with the 'dask' extra installed (pip install -e '.[dask]')",
+            ) from None
         with Client(scheduler) as client:
-            futures = {client.submit(_run_one, base_path, r.changes, str(out / r.run_id), pure=False): r.run_id
-                       for r in todo}
+            futures = {
+                client.submit(_run_one, base_path, r.changes, str(out / r.run_id), pure=False): r.run_id
+                for r in todo
+            }
             for future in dask_completed(futures):
                 yield futures[future], future.result()
         return

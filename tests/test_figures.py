@@ -1,0 +1,45 @@
+"""Figures are drawn from saved data, and the data is the SDOF module's own."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from viz import figures
+from washsim3d import sdof
+from washsim3d.params import SdofParams
+
+pytestmark = pytest.mark.skipif(
+    not figures.have_matplotlib(), reason="matplotlib (figures extra) not installed"
+)
+
+
+def test_thesis_figures_from_saved_data(tmp_path):
+    data = figures.sdof_figure_data(tmp_path / "curves.npz")
+    made = figures.thesis_figures(data, tmp_path)
+    assert {p.name for p in made} >= {
+        "fig_2_6.png",
+        "fig_2_10.png",
+        "fig_2_14.png",
+        "fig_3_1.png",
+        "fig_5_2.png",
+    }
+    assert all(p.stat().st_size > 10_000 for p in made)
+    saved = np.load(data)
+    # the saved curve is eq. 2.5 itself (Fig. 2.12, c = 750)
+    i = 500
+    expected = sdof.amplitude(saved["rpm"][i] * sdof.RPM, SdofParams(damping=750.0))
+    assert saved["x_c750"][i] == pytest.approx(expected, rel=1e-12)
+
+
+def test_optimum_damping_keeps_the_margin():
+    # Thesis section 2.5: amplitude minimised subject to F_rsf >= 50 N: wherever the
+    # optimum is below the upper bound, the constraint is active (F_rsf = 50 N within 1e-6).
+    p = SdofParams()
+    w = np.array([300.0, 600.0, 1000.0, 1400.0]) * sdof.RPM
+    c = sdof.optimum_damping(w, p)
+    for wi, ci in zip(w, c, strict=True):
+        f = sdof.resistive_sliding_force(wi, SdofParams(damping=ci))
+        assert f >= 50.0 - 1e-6
+        if ci < 3000.0:
+            assert f == pytest.approx(50.0, abs=1e-6)
