@@ -1,0 +1,116 @@
+"""The Rerun layout of a washsim3d recording: entity paths, plot groups and the blueprint (as code).
+
+The 3D scene lives under ``world/`` (one entity per posed body, its geoms as children),
+the time series under ``plots/`` (one entity per plot, one series per scalar instance).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import rerun as rr
+import rerun.blueprint as rrb
+
+TIMELINE = "sim_time"
+"""The duration timeline every temporal row is logged on (seconds of simulated time)."""
+
+WORLD = "world"
+FLOOR = "world/floor"
+SUSPENSION = "world/suspension"
+SPRINGS = "world/suspension/springs"
+DAMPERS = "world/suspension/dampers"
+BELLOWS = "world/suspension/bellows"
+FOOT_FORCES = "world/foot_forces"
+FLOOR_TRACE = "world/floor_trace"
+FLOOR_TRACE_ORIGIN = "world/floor_trace/origin"
+FLOOR_TRACE_DOOR = "world/floor_trace/door"
+
+
+def body_path(body: str) -> str:
+    """Entity path of a posed body (its transform is the body's world pose)."""
+    return f"{WORLD}/{body}"
+
+
+@dataclass(frozen=True)
+class PlotGroup:
+    """One time-series plot: its entity, title, unit and the names/colours of its series."""
+
+    path: str
+    title: str
+    unit: str
+    series: tuple[str, ...]
+    colors: tuple[tuple[int, int, int], ...]
+
+
+_RGB = ((214, 39, 40), (44, 160, 44), (31, 119, 180))
+_PAIR = ((31, 119, 180), (255, 127, 14))
+
+TUB_DISPLACEMENT = PlotGroup("plots/tub_displacement", "Tub displacement", "mm", ("x", "y", "z"), _RGB)
+DRUM_SPEED = PlotGroup(
+    "plots/drum_speed", "Drum speed", "rpm", ("speed", "reference"), ((31, 119, 180), (120, 120, 120))
+)
+DAMPER_FORCE = PlotGroup("plots/damper_force", "Damper force", "N", ("left", "right"), _PAIR)
+MR_VOLTS = PlotGroup("plots/mr_volts", "MR filtered voltage", "V", ("left", "right"), _PAIR)
+TRANSMITTED_FORCE = PlotGroup(
+    "plots/transmitted_force", "Transmitted force", "N", ("F_ver (dynamic)", "F_hor"), _PAIR
+)
+SLIDING_MARGIN = PlotGroup(
+    "plots/sliding_margin", "Sliding margin F_rsf", "N", ("F_rsf",), ((148, 103, 189),)
+)
+WALK_DISTANCE = PlotGroup("plots/walk/distance", "Walk distance", "mm", ("distance",), ((140, 86, 75),))
+WALK_YAW = PlotGroup("plots/walk/yaw", "Cabinet yaw", "deg", ("yaw",), ((227, 119, 194),))
+
+PLOT_GROUPS = (
+    TUB_DISPLACEMENT,
+    DRUM_SPEED,
+    DAMPER_FORCE,
+    MR_VOLTS,
+    TRANSMITTED_FORCE,
+    SLIDING_MARGIN,
+    WALK_DISTANCE,
+    WALK_YAW,
+)
+"""Every plot, in layout order (two columns of four, read down then across)."""
+
+
+def _trace_overrides() -> list[rrb.VisibleTimeRanges | rrb.Visualizer]:
+    """A trace entity shows all its rows from the start up to the time cursor (it grows)."""
+    return [
+        rrb.VisibleTimeRanges(
+            timeline=TIMELINE,
+            start=rr.TimeRangeBoundary.infinite(),
+            end=rr.TimeRangeBoundary.cursor_relative(),
+        ),
+        rr.LineStrips3D.from_fields().visualizer(),
+    ]
+
+
+def make_blueprint() -> rrb.Blueprint:
+    """The default layout: the 3D machine on the left, two columns of time series on the right."""
+    scene = rrb.Spatial3DView(
+        origin=WORLD,
+        contents=f"{WORLD}/**",
+        name="Machine",
+        line_grid=rrb.LineGrid3D(visible=True, spacing=0.1),
+        eye_controls=rrb.EyeControls3D(
+            kind=rrb.Eye3DKind.Orbital,
+            position=(1.35, -1.05, 0.95),
+            look_target=(0.0, 0.0, 0.4),
+            eye_up=(0.0, 0.0, 1.0),
+        ),
+        overrides={path: _trace_overrides() for path in (FLOOR_TRACE_ORIGIN, FLOOR_TRACE_DOOR)},
+    )
+    plots = [
+        rrb.TimeSeriesView(origin=group.path, name=f"{group.title} [{group.unit}]") for group in PLOT_GROUPS
+    ]
+    half = len(plots) // 2
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            scene,
+            rrb.Vertical(*plots[:half]),
+            rrb.Vertical(*plots[half:]),
+            column_shares=(2.2, 1.0, 1.0),
+        ),
+        rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
+        collapse_panels=True,
+    )

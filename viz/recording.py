@@ -1,0 +1,412 @@
+"""A Rerun recording (.rrd) of a simulated run: the 3D machine in motion beside its time series.
+
+Everything temporal goes in with one ``send_columns`` call per entity on the ``sim_time``
+duration timeline; the geometry is static, read from the compiled MuJoCo model. The 3D
+scene is decimated to ``max_rate_hz``, the time series to ``scalar_rate_hz``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+from viz import blueprint as bp
+from washsim3d import names
+from washsim3d.errors import InputError
+from washsim3d.simulation import Trajectory
+
+FORCE_SCALE_M_PER_N = 1e-3
+"""Default length of a foot-force arrow per newton (1 mm per N)."""
+
+DOOR_MARK_X_M = 0.4
+"""Cabinet-frame x [m] of the second traced floor point, in front of the door (the origin's
+trace lies under the cabinet base, out of sight from most viewpoints)."""
+
+TRACE_LIFT_M = 0.001
+"""Height of the floor trace above the floor, m (keeps it from fighting with the floor)."""
+
+FLOOR_HALF_SIZE_M = (0.8, 0.8, 0.005)
+"""Half extents of the floor slab drawn under the machine, m; its top face is at z = 0."""
+
+_SUSPENSION_STYLE = {
+    # path: (element names, site pairs, colour, radius m)
+    bp.SPRINGS: (names.SPRINGS, tuple(names.spring_sites(s) for s in names.SPRINGS), (40, 120, 220), 0.006),
+    bp.DAMPERS: (names.DAMPERS, tuple(names.damper_sites(s) for s in names.DAMPERS), (230, 120, 20), 0.010),
+    bp.BELLOWS: (names.BELLOWS, tuple(names.bellows_sites(s) for s in names.BELLOWS), (60, 170, 90), 0.004),
+}
+
+_REQUIRED = (
+    "time",
+    "reference_rpm",
+    "drum_speed_rpm",
+    "tub_displacement_m",
+    "cabinet_position_m",
+    "cabinet_yaw_rad",
+    "damper_force_n",
+    "mr_filtered_volts",
+    "foot_force_n",
+    "suspension_force_n",
+    "body_pos_m",
+    "body_quat_wxyz",
+)
+
+_APP_ID_BAD = re.compile(r"[^A-Za-z0-9_.\-]+")
+
+
+# --- small, tested helpers ----------------------------------------------------------------
+def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
+    """MuJoCo quaternion(s) (..., 4) as (w, x, y, z) to Rerun's (..., 4) as (x, y, z, w)."""
+    q = np.asarray(q, dtype=float)
+    if q.shape[-1:] != (4,):
+        raise InputError("quaternion", q.shape, "an array whose last axis has length 4 (w, x, y, z)")
+    return q[..., [1, 2, 3, 0]]
+
+
+def quat_rotate(q_wxyz: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors v (..., 3) by unit quaternions q (..., 4, w first); broadcasts, returns (..., 3)."""
+    q = np.asarray(q_wxyz, dtype=float)
+    v = np.asarray(v, dtype=float)
+    w, u = q[..., :1], q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def quat_multiply(a_wxyz: np.ndarray, b_wxyz: np.ndarray) -> np.ndarray:
+    """Hamilton product a * b of (..., 4) quaternions, w first (rotation b, then a)."""
+    a = np.asarray(a_wxyz, dtype=float)
+    b = np.asarray(b_wxyz, dtype=float)
+    aw, av = a[..., :1], a[..., 1:]
+    bw, bv = b[..., :1], b[..., 1:]
+    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
+    v = aw * bv + bw * av + np.cross(av, bv)
+    return np.concatenate([w, v], axis=-1)
+
+
+def sanitize_application_id(application_id: str) -> str:
+    """A Rerun-safe application id: runs of characters other than ``[A-Za-z0-9_.-]`` (``/``,
+    spaces) become ``_``. Rerun 0.41 would otherwise rewrite a ``/`` itself, with a warning."""
+    if not isinstance(application_id, str) or not application_id.strip():
+        raise InputError(
+            "application_id", application_id, "a non-empty string, e.g. 'washsim3d_<experiment>'"
+        )
+    clean = _APP_ID_BAD.sub("_", application_id.strip()).strip("_")
+    if not clean:
+        raise InputError("application_id", application_id, "at least one letter, digit, '_', '.' or '-'")
+    return clean
+
+
+def decimation_indices(time: np.ndarray, max_rate_hz: float) -> np.ndarray:
+    """Sample indices (k,) at a fixed stride so rows come at most ``max_rate_hz`` [Hz] apart
+    (from the median sample step of ``time`` (n,) [s]); the last sample is always kept."""
+    if not (math.isfinite(max_rate_hz) and max_rate_hz > 0):
+        raise InputError("max_rate_hz", max_rate_hz, "a finite rate > 0 Hz")
+    n = len(time)
+    if n <= 2:
+        return np.arange(n)
+    dt = float(np.median(np.diff(time)))
+    if not dt > 0:
+        raise InputError("time", dt, "strictly increasing sample times")
+    stride = max(1, math.ceil(1.0 / (max_rate_hz * dt) - 1e-9))
+    idx = np.arange(0, n, stride)
+    if idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return idx
+
+
+def derived_series(trajectory: Trajectory, friction: float) -> dict[str, np.ndarray]:
+    """The plotted quantities computed from the trajectory, each (n,), SI units.
+
+    ``f_ver`` [N]: dynamic vertical force on the cabinet, -F_z(t) + F_z(0) (the static -M g
+    is the first sample); ``f_hor`` [N]: |F_xy| of the suspension force; ``f_rsf`` [N]:
+    friction * sum of foot normal forces - |sum of foot horizontal forces| (> 0: no sliding);
+    ``walk`` [m]: planar distance of the cabinet from its start; ``yaw`` [rad].
+    """
+    if not (math.isfinite(friction) and friction >= 0):
+        raise InputError("friction", friction, "a finite friction coefficient >= 0")
+    suspension = np.asarray(trajectory["suspension_force_n"], dtype=float)
+    feet = np.asarray(trajectory["foot_force_n"], dtype=float).sum(axis=1)
+    cabinet = np.asarray(trajectory["cabinet_position_m"], dtype=float)
+    return {
+        "f_ver": -(suspension[:, 2] - suspension[0, 2]),
+        "f_hor": np.hypot(suspension[:, 0], suspension[:, 1]),
+        "f_rsf": friction * feet[:, 2] - np.hypot(feet[:, 0], feet[:, 1]),
+        "walk": np.hypot(cabinet[:, 0] - cabinet[0, 0], cabinet[:, 1] - cabinet[0, 1]),
+        "yaw": np.asarray(trajectory["cabinet_yaw_rad"], dtype=float),
+    }
+
+
+# --- model frames -------------------------------------------------------------------------
+def pose_frame(
+    model: mujoco.MjModel, body_id: int, pos: np.ndarray | None = None, quat_wxyz: np.ndarray | None = None
+) -> tuple[int | None, np.ndarray, np.ndarray]:
+    """A frame (pos (3,) m, quat (4,) w first) given on ``body_id``, re-expressed on the nearest
+    ancestor among names.POSE_BODIES; returns (its index in POSE_BODIES or None for the world,
+    pos, quat). Bodies passed on the way must be welded (no joints)."""
+    p = np.zeros(3) if pos is None else np.asarray(pos, dtype=float)
+    q = np.array([1.0, 0.0, 0.0, 0.0]) if quat_wxyz is None else np.asarray(quat_wxyz, dtype=float)
+    b = int(body_id)
+    while b != 0:
+        name = model.body(b).name
+        if name in names.POSE_BODIES:
+            return names.POSE_BODIES.index(name), p, q
+        if model.body_jntnum[b] != 0:
+            raise InputError("body", name, f"a body welded to one of {names.POSE_BODIES} (it has joints)")
+        p = model.body_pos[b] + quat_rotate(model.body_quat[b], p)
+        q = quat_multiply(model.body_quat[b], q)
+        b = int(model.body_parentid[b])
+    return None, p, q
+
+
+def site_world_positions(
+    model: mujoco.MjModel, body_pos: np.ndarray, body_quat: np.ndarray, sites: Sequence[str]
+) -> np.ndarray:
+    """World positions (n, len(sites), 3) [m] of model sites from recorded body poses
+    (body_pos (n, 4, 3) m, body_quat (n, 4, 4) w first, bodies in names.POSE_BODIES order)."""
+    out = np.empty((body_pos.shape[0], len(sites), 3))
+    for k, site in enumerate(sites):
+        s = model.site(site)
+        index, p, _ = pose_frame(
+            model, int(model.site_bodyid[s.id]), model.site_pos[s.id], model.site_quat[s.id]
+        )
+        if index is None:
+            out[:, k] = p
+        else:
+            out[:, k] = body_pos[:, index] + quat_rotate(body_quat[:, index], p)
+    return out
+
+
+# --- the recording ------------------------------------------------------------------------
+def _rgba(rgba: np.ndarray) -> np.ndarray:
+    return np.clip(np.round(np.asarray(rgba) * 255.0), 0, 255).astype(np.uint8)
+
+
+def _check_trajectory(trajectory: Trajectory) -> int:
+    missing = [k for k in _REQUIRED if k not in trajectory.signals]
+    if missing:
+        raise InputError("trajectory", missing, "a trajectory with every signal of SIGNAL_UNITS")
+    n = len(trajectory["time"])
+    nb = len(names.POSE_BODIES)
+    if n < 1:
+        raise InputError("trajectory", n, "at least one sample")
+    if trajectory["body_pos_m"].shape != (n, nb, 3) or trajectory["body_quat_wxyz"].shape != (n, nb, 4):
+        raise InputError(
+            "body_pos_m/body_quat_wxyz",
+            (trajectory["body_pos_m"].shape, trajectory["body_quat_wxyz"].shape),
+            f"shapes ({n}, {nb}, 3) and ({n}, {nb}, 4), bodies {names.POSE_BODIES}",
+        )
+    return n
+
+
+def _log_geometry(rec: rr.RecordingStream, model: mujoco.MjModel) -> None:
+    """Static shapes: each geom under its posed body (or the world), in the body's frame."""
+    half = np.asarray(FLOOR_HALF_SIZE_M)
+    rec.log(
+        bp.FLOOR,
+        rr.Boxes3D(half_sizes=[half], centers=[(0.0, 0.0, -half[2])], colors=[(150, 150, 150, 255)]),
+        static=True,
+        strict=True,
+    )
+    for g in range(model.ngeom):
+        kind = int(model.geom_type[g])
+        if kind == mujoco.mjtGeom.mjGEOM_PLANE:
+            continue  # the floor slab stands in for planes
+        index, pos, quat = pose_frame(model, int(model.geom_bodyid[g]), model.geom_pos[g], model.geom_quat[g])
+        parent = bp.WORLD if index is None else bp.body_path(names.POSE_BODIES[index])
+        name = model.geom(g).name or f"geom_{g}"
+        size = model.geom_size[g]
+        color = [_rgba(model.geom_rgba[g])]
+        xyzw = [wxyz_to_xyzw(quat)]
+        if kind == mujoco.mjtGeom.mjGEOM_BOX:
+            shape = rr.Boxes3D(
+                half_sizes=[size], centers=[pos], quaternions=xyzw, colors=color, fill_mode="solid"
+            )
+        elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            shape = rr.Ellipsoids3D(radii=[size[0]], centers=[pos], colors=color, fill_mode="solid")
+        elif kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+            shape = rr.Ellipsoids3D(
+                half_sizes=[size], centers=[pos], quaternions=xyzw, colors=color, fill_mode="solid"
+            )
+        elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            shape = rr.Cylinders3D(
+                lengths=[2.0 * size[1]],
+                radii=[size[0]],
+                centers=[pos],
+                quaternions=xyzw,
+                colors=color,
+                fill_mode="solid",
+            )
+        elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            start = pos - quat_rotate(quat, np.array([0.0, 0.0, size[1]]))
+            shape = rr.Capsules3D(
+                lengths=[2.0 * size[1]], radii=[size[0]], translations=[start], quaternions=xyzw, colors=color
+            )
+        else:
+            continue  # meshes and height fields are not drawn
+        rec.log(f"{parent}/{name}", shape, static=True, strict=True)
+
+
+def write_recording(
+    path: Path,
+    trajectory: Trajectory,
+    model: mujoco.MjModel,
+    *,
+    application_id: str,
+    friction: float,
+    max_rate_hz: float = 30.0,
+    scalar_rate_hz: float = 100.0,
+    force_scale_m_per_n: float = FORCE_SCALE_M_PER_N,
+) -> Path:
+    """Write the trajectory as a Rerun .rrd file at ``path`` (with the default blueprint); returns it.
+
+    ``friction`` is the foot-floor coefficient used for the sliding margin F_rsf; the 3D scene
+    is logged at most ``max_rate_hz`` [Hz], the plots at most ``scalar_rate_hz`` [Hz]; foot
+    forces are drawn as arrows ``force_scale_m_per_n`` [m/N] long.
+    """
+    _check_trajectory(trajectory)
+    app_id = sanitize_application_id(application_id)
+    if not (math.isfinite(force_scale_m_per_n) and force_scale_m_per_n > 0):
+        raise InputError("force_scale_m_per_n", force_scale_m_per_n, "a finite scale > 0 m/N")
+    derived = derived_series(trajectory, friction)
+    time = np.asarray(trajectory["time"], dtype=float)
+    idx3d = decimation_indices(time, max_rate_hz)
+    idx_s = decimation_indices(time, scalar_rate_hz)
+    body_pos = np.asarray(trajectory["body_pos_m"], dtype=float)
+    body_quat = np.asarray(trajectory["body_quat_wxyz"], dtype=float)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+
+    rec = rr.RecordingStream(app_id)
+    rec.save(path, default_blueprint=bp.make_blueprint())
+    try:
+        rec.log(bp.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True, strict=True)
+        _log_geometry(rec, model)
+        _log_scene(rec, model, time, idx3d, body_pos, body_quat, trajectory, force_scale_m_per_n)
+        _log_plots(rec, time, idx_s, trajectory, derived)
+    finally:
+        rec.flush()
+        rec.disconnect()
+    return path
+
+
+def _log_scene(
+    rec: rr.RecordingStream,
+    model: mujoco.MjModel,
+    time: np.ndarray,
+    idx: np.ndarray,
+    body_pos: np.ndarray,
+    body_quat: np.ndarray,
+    trajectory: Trajectory,
+    force_scale: float,
+) -> None:
+    """Body transforms, suspension lines, foot-force arrows and the floor trace, decimated to idx."""
+    k = len(idx)
+    times = [rr.TimeColumn(bp.TIMELINE, duration=time[idx])]
+    pos, quat = body_pos[idx], body_quat[idx]
+    for b, body in enumerate(names.POSE_BODIES):
+        rec.send_columns(
+            bp.body_path(body),
+            indexes=times,
+            columns=rr.Transform3D.columns(translation=pos[:, b], quaternion=wxyz_to_xyzw(quat[:, b])),
+            strict=True,
+        )
+
+    for path, (elements, pairs, color, radius) in _SUSPENSION_STYLE.items():
+        sites = [s for pair in pairs for s in pair]
+        ends = site_world_positions(model, pos, quat, sites).reshape(k * len(pairs), 2, 3)
+        rec.log(
+            path,
+            rr.LineStrips3D.from_fields(
+                colors=[color], radii=[radius], labels=list(elements), show_labels=False
+            ),
+            static=True,
+            strict=True,
+        )
+        rec.send_columns(
+            path,
+            indexes=times,
+            columns=rr.LineStrips3D.columns(strips=ends.astype(np.float32)).partition([len(pairs)] * k),
+            strict=True,
+        )
+
+    feet = [model.geom(f) for f in names.FEET]
+    contacts = np.empty((k, len(feet), 3))
+    for j, foot in enumerate(feet):
+        index, p, _ = pose_frame(model, int(model.geom_bodyid[foot.id]), model.geom_pos[foot.id])
+        centre = p if index is None else pos[:, index] + quat_rotate(quat[:, index], p)
+        contacts[:, j] = centre - np.array([0.0, 0.0, model.geom_size[foot.id][0]])
+    vectors = np.asarray(trajectory["foot_force_n"], dtype=float)[idx] * force_scale
+    rec.log(
+        bp.FOOT_FORCES,
+        rr.Arrows3D.from_fields(
+            colors=[(200, 30, 30)], radii=[0.006], labels=list(names.FEET), show_labels=False
+        ),
+        static=True,
+        strict=True,
+    )
+    rec.send_columns(
+        bp.FOOT_FORCES,
+        indexes=times,
+        columns=rr.Arrows3D.columns(
+            origins=contacts.reshape(-1, 3).astype(np.float32),
+            vectors=vectors.reshape(-1, 3).astype(np.float32),
+        ).partition([len(feet)] * k),
+        strict=True,
+    )
+
+    # Floor traces: one segment per row (previous to current point); the blueprint shows every
+    # row up to the time cursor, so the path grows with time at a cost linear in its length.
+    cabinet = pos[:, names.POSE_BODIES.index(names.CABINET)]
+    cabinet_quat = quat[:, names.POSE_BODIES.index(names.CABINET)]
+    for path, point, color in (
+        (bp.FLOOR_TRACE_ORIGIN, np.zeros(3), (250, 200, 30)),
+        (bp.FLOOR_TRACE_DOOR, np.array([DOOR_MARK_X_M, 0.0, 0.0]), (30, 200, 250)),
+    ):
+        trace = cabinet + quat_rotate(cabinet_quat, point)
+        trace[:, 2] = TRACE_LIFT_M
+        segments = np.stack([np.concatenate([trace[:1], trace[:-1]]), trace], axis=1).astype(np.float32)
+        rec.log(path, rr.LineStrips3D.from_fields(colors=[color], radii=[0.004]), static=True, strict=True)
+        rec.send_columns(path, indexes=times, columns=rr.LineStrips3D.columns(strips=segments), strict=True)
+
+
+def _log_plots(
+    rec: rr.RecordingStream,
+    time: np.ndarray,
+    idx: np.ndarray,
+    trajectory: Trajectory,
+    derived: dict[str, np.ndarray],
+) -> None:
+    """One Scalars column per plot group (several series per row), decimated to idx."""
+    values = {
+        bp.TUB_DISPLACEMENT.path: np.asarray(trajectory["tub_displacement_m"]) * 1e3,
+        bp.DRUM_SPEED.path: np.column_stack([trajectory["drum_speed_rpm"], trajectory["reference_rpm"]]),
+        bp.DAMPER_FORCE.path: np.asarray(trajectory["damper_force_n"]),
+        bp.MR_VOLTS.path: np.asarray(trajectory["mr_filtered_volts"]),
+        bp.TRANSMITTED_FORCE.path: np.column_stack([derived["f_ver"], derived["f_hor"]]),
+        bp.SLIDING_MARGIN.path: derived["f_rsf"][:, None],
+        bp.WALK_DISTANCE.path: derived["walk"][:, None] * 1e3,
+        bp.WALK_YAW.path: np.degrees(derived["yaw"])[:, None],
+    }
+    times = [rr.TimeColumn(bp.TIMELINE, duration=time[idx])]
+    for group in bp.PLOT_GROUPS:
+        data = np.asarray(values[group.path], dtype=float)[idx]
+        width = len(group.series)
+        if data.shape != (len(idx), width):
+            raise InputError(group.path, data.shape, f"({len(idx)}, {width}) values")
+        rec.log(
+            group.path,
+            rr.SeriesLines(names=list(group.series), colors=list(group.colors), widths=[1.5] * width),
+            static=True,
+            strict=True,
+        )
+        rec.send_columns(
+            group.path,
+            indexes=times,
+            columns=rr.Scalars.columns(scalars=data.reshape(-1)).partition([width] * len(idx)),
+            strict=True,
+        )
