@@ -374,6 +374,49 @@ def cmd_sweep(args: argparse.Namespace) -> None:
     _emit(args, rows, [f"{len(sweep.runs)} runs: {results}" + (f"; walk map: {figure}" if figure else "")])
 
 
+def cmd_compare_controllers(args: argparse.Namespace) -> None:
+    from washsim3d.compare import SPIN_PROGRAM, compare_controllers
+    from washsim3d.controllers import CONTROLLERS
+
+    names = tuple(args.controllers.split(",")) if args.controllers else CONTROLLERS
+    for name in names:
+        if name not in CONTROLLERS:
+            raise InputError("--controllers", name, "comma-separated names from " + ", ".join(CONTROLLERS))
+    models = tuple(args.models.split(","))
+    for model in models:
+        if model not in ("3d", "sdof"):
+            raise InputError("--models", model, "3d, sdof or both")
+    if not 0.0 <= args.volts <= 2.25:
+        raise InputError("--volts", args.volts, "a voltage from 0 to 2.25 V (for mr_constant)")
+    if args.scenario:
+        from washsim3d.scenario import load_scenario
+
+        scenario = load_scenario(args.scenario)
+        params, program = scenario.params, scenario.program
+    else:
+        params, program = _machine(args), SPIN_PROGRAM
+
+    def progress(row: dict) -> None:
+        if not args.json:
+            print(f"  {row['controller']:<22} {row['model']:<4} done", file=sys.stderr)
+
+    rows = compare_controllers(
+        params, names, program=program, models=models, volts=args.volts, progress=progress
+    )
+    table = [
+        f"{'controller':<22} {'model':<5} {'peak X [mm]':>11} {'spin X [mm]':>11} {'F_ver [N]':>9} "
+        f"{'F_hor [N]':>9} {'min F_rsf':>9} {'walk [mm]':>9} {'E [J]':>8}"
+    ]
+    for r in rows:
+        walk = "-" if r["walk_m"] is None else f"{r['walk_m'] * 1e3:9.2f}"
+        table.append(
+            f"{r['controller']:<22} {r['model']:<5} {r['peak_amplitude_m'] * 1e3:11.2f} "
+            f"{r['steady_amplitude_m'] * 1e3:11.2f} {r['peak_f_ver_n']:9.1f} {r['peak_f_hor_n']:9.1f} "
+            f"{r['min_f_rsf_n']:9.1f} {walk:>9} {r['energy_j']:8.0f}"
+        )
+    _emit(args, rows, table)
+
+
 def cmd_figures(args: argparse.Namespace) -> None:
     from pathlib import Path
 
@@ -467,6 +510,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", help="Dask scheduler address (needs the 'dask' extra)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_sweep)
+
+    p = sub.add_parser("compare-controllers", help="every controller through one spin program, 3D and SDOF")
+    _add_machine_options(p)
+    p.add_argument("--scenario", help="scenario file: its machine and program (default: thesis_2002 spin)")
+    p.add_argument("--controllers", help="comma-separated subset (default: all)")
+    p.add_argument("--models", default="3d,sdof", help="3d, sdof or both (default)")
+    p.add_argument("--volts", type=float, default=0.3, help="voltage of mr_constant (thesis 5.1: 0.3 V)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_compare_controllers)
 
     p = sub.add_parser("figures", help="the thesis's SDOF figures and their 3D counterparts (matplotlib)")
     p.add_argument("--out", default="figures", help="directory (default figures/)")

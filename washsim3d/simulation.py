@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from washsim3d import names
+from washsim3d.controllers import Controller, Measurements
 from washsim3d.drive import Drive, MotorParams, PIParams
 from washsim3d.elements import (
     BinghamParams,
@@ -53,6 +54,8 @@ SIGNAL_UNITS = {
     "damper_velocity_m_s": "m/s",
     "damper_force_n": "N",
     "mr_filtered_volts": "V",
+    "command_volts": "V",
+    "active_force_n": "N",
     "foot_force_n": "N",
     "suspension_force_n": "N",
     "body_pos_m": "m",
@@ -106,7 +109,9 @@ class Simulation:
     """The washer in time: a drive (program + PI motor, or an ideal speed hold) and dampers.
 
     ``program`` runs the motor model under PI control; without it the drum is held at
-    ``hold_rpm`` by the ideal speed servo. ``volts`` is the constant MR command (0-2.25 V).
+    ``hold_rpm`` by the ideal speed servo. ``volts`` is the constant MR command (0-2.25 V);
+    a ``controller`` (washsim3d.controllers) instead sets the voltage and an active vertical
+    force on the tub (applied along the damper tendons) every physics step.
     """
 
     def __init__(
@@ -120,12 +125,13 @@ class Simulation:
         motor: MotorParams | None = None,
         pi: PIParams | None = None,
         bingham: BinghamParams | None = None,
+        controller: Controller | None = None,
         sample_dt: float = 0.01,
     ) -> None:
         if (program is None) == (hold_rpm is None):
             raise InputError("program", program, "either a program or a hold speed, not both or neither")
         kind = params.suspension.damper_kind
-        if kind in ("mr", "bingham") or program is not None:
+        if kind in ("mr", "bingham") or program is not None or controller is not None:
             if params.physics.integrator == "RK4":
                 raise InputError(
                     "physics.integrator",
@@ -143,6 +149,14 @@ class Simulation:
         self.washer.reset_home()
         self.drive = Drive(motor or MotorParams(), pi or PIParams()) if program is not None else None
         self.bingham = bingham or BinghamParams()
+        self.controller = controller
+        if controller is not None:
+            controller.reset()
+        self.active_force = 0.0
+        self._lean = math.cos(params.suspension.damper_angle)
+        self._accel_adr = self.model.sensor(names.TUB_ACCEL).adr[0]
+        self._last_damper_force = np.zeros(2)
+        self._active_per_damper = 0.0
         self.sample_every = max(1, int(round(sample_dt / self.model.opt.timestep)))
         self._damper_tendons = [self.model.tendon(t).id for t in names.DAMPERS]
         self._damper_actuators = [self.model.actuator(a).id for a in names.DAMPER_FORCES]
@@ -174,8 +188,30 @@ class Simulation:
             self.washer.hold_drum_speed(omega)
 
     # --- the control callback -------------------------------------------------------------
+    def measurements(self) -> Measurements:
+        """What a real machine's sensors give now (vertical components; see controllers)."""
+        w, d = self.washer, self.washer.data
+        gravity = -self.model.opt.gravity[2]
+        cabinet_v = d.qvel[w._cab_v + 2] if w._cab_v >= 0 else 0.0
+        return Measurements(
+            time=d.time,
+            drum_speed=w.drum_speed(),
+            tub_acceleration=float(d.sensordata[self._accel_adr + 2] - gravity),
+            tub_displacement=float(w.tub_displacement()[2]),
+            tub_velocity=float(w.tub_velocity()[2]),
+            cabinet_velocity=float(cabinet_v),
+            vertical_damper_force=float(self._last_damper_force.sum() * self._lean),
+        )
+
     def _control(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         dt = m.opt.timestep
+        active_per_damper = 0.0
+        if self.controller is not None:
+            command = self.controller(self.measurements())
+            self.volts = min(max(command.volts, 0.0), 2.25)
+            self.active_force = command.force
+            active_per_damper = command.force / (2.0 * self._lean)  # pushes the tub up along both dampers
+        self._active_per_damper = active_per_damper
         if self.drive is not None:
             torque = self.drive.step(self.washer.drum_speed(), self.program.reference(d.time), dt)
             d.ctrl[self.washer.motor] = torque
@@ -198,8 +234,13 @@ class Simulation:
                 u = self._bingham_u[i]
                 m.tendon_frictionloss[tendon] = b.coulomb(u)
                 m.tendon_damping[tendon] = b.viscous(u)
-                d.ctrl[self._damper_actuators[i]] = -b.f0
+                d.ctrl[self._damper_actuators[i]] = -b.f0 + active_per_damper
                 self._bingham_u[i] = self.volts + (u - self.volts) * decay
+        else:
+            for actuator in self._damper_actuators:
+                d.ctrl[actuator] = active_per_damper
+        if self.controller is not None:
+            self._last_damper_force = self._passive_damper_forces()
 
     @contextlib.contextmanager
     def _callbacks(self) -> Iterator[None]:
@@ -210,12 +251,22 @@ class Simulation:
             mujoco.set_mjcb_control(None)
 
     # --- measurements ---------------------------------------------------------------------
+    def _passive_damper_forces(self) -> np.ndarray:
+        """The dampers' own resistance (viscous + MR), without the active force: the load cells."""
+        d = self.washer.data
+        viscous = np.array([self.model.tendon_damping[t] * d.ten_velocity[t] for t in self._damper_tendons])
+        if self._mr:
+            viscous += np.array([dm.force for dm in self._mr])
+        return viscous
+
     def damper_forces(self) -> np.ndarray:
         """Force of each damper resisting its extension (viscous + dry friction + callback), N."""
         m, d = self.model, self.washer.data
         out = np.zeros(len(self._damper_tendons))
         for i, (tendon, act) in enumerate(zip(self._damper_tendons, self._damper_actuators, strict=True)):
-            out[i] = m.tendon_damping[tendon] * d.ten_velocity[tendon] - d.actuator_force[act]
+            out[i] = m.tendon_damping[tendon] * d.ten_velocity[tendon] - (
+                d.actuator_force[act] - self._active_per_damper
+            )
         friction_rows = np.nonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)[0]
         for row in friction_rows:
             tendon = d.efc_id[row]
@@ -253,6 +304,8 @@ class Simulation:
         out["damper_velocity_m_s"].append(w.damper_velocities())
         out["damper_force_n"].append(self.damper_forces())
         out["mr_filtered_volts"].append(self.filtered_volts())
+        out["command_volts"].append(self.volts)
+        out["active_force_n"].append(self.active_force)
         out["foot_force_n"].append(w.foot_forces())
         out["suspension_force_n"].append(w.suspension_force_on_cabinet())
         pos, quat = w.body_poses()

@@ -1,0 +1,350 @@
+"""Controllers: one interface for the 3D machine and its SDOF twin (thesis ch. 2, 5).
+
+A controller is called every control step with the :class:`Measurements` a real machine
+has and returns a :class:`Command`: the MR damper voltage (semi-active laws) and/or an
+active vertical force on the tub (acceleration feedback, repetitive control). Sign
+conventions: x is the tub's vertical displacement relative to the cabinet (up), the
+damper force f resists the dampers' extension, and ``vertical_damper_force`` is their
+summed vertical resistance (positive: pushes the tub down when it moves up).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
+
+from washsim3d.elements import VOLTAGE_RANGE
+from washsim3d.errors import InputError
+from washsim3d.params import SdofParams
+
+V_MAX = VOLTAGE_RANGE[1]
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """What the sensors give at one control step (SI, vertical components)."""
+
+    time: float
+    drum_speed: float  # rad/s (encoder)
+    tub_acceleration: float  # m/s^2, absolute vertical, gravity removed (accelerometer)
+    tub_displacement: float  # m, relative to the cabinet (damper strokes)
+    tub_velocity: float  # m/s, relative to the cabinet (damper velocities)
+    cabinet_velocity: float  # m/s, absolute vertical (cabinet accelerometer, integrated)
+    vertical_damper_force: float  # N, summed vertical resistance of the dampers (load cells)
+
+
+@dataclass(frozen=True)
+class Command:
+    volts: float = 0.0  # MR command voltage, both dampers
+    force: float = 0.0  # N, active vertical force on the tub (positive up)
+
+
+class Controller:
+    """Base: a name, whether it is semi-active (never injects energy), and a control law."""
+
+    name = "controller"
+    semi_active = True
+
+    def reset(self) -> None:
+        """Forget any internal state (filters, delay lines)."""
+
+    def __call__(self, m: Measurements) -> Command:
+        raise NotImplementedError
+
+
+class Passive(Controller):
+    name = "passive"
+
+    def __call__(self, m: Measurements) -> Command:
+        return Command()
+
+
+@dataclass
+class ConstantVoltage(Controller):
+    """Open-loop MR damper at a fixed voltage (thesis section 5.1: 0.3 V at 180 rpm)."""
+
+    volts: float = 0.0
+    name: str = "mr_constant"
+
+    def __post_init__(self) -> None:
+        if not VOLTAGE_RANGE[0] <= self.volts <= VOLTAGE_RANGE[1]:
+            raise InputError("volts", self.volts, f"a voltage from {VOLTAGE_RANGE[0]:g} to {V_MAX:g} V")
+
+    def __call__(self, m: Measurements) -> Command:
+        return Command(volts=self.volts)
+
+
+@dataclass
+class ScheduledMR(Controller):
+    """The thesis's recommendation (ch. 6): an off-line voltage table against drum speed."""
+
+    speeds_rpm: np.ndarray
+    volts: np.ndarray
+    name: str = "mr_scheduled"
+
+    def __call__(self, m: Measurements) -> Command:
+        rpm = abs(m.drum_speed) * 60.0 / (2 * math.pi)
+        return Command(volts=float(np.interp(rpm, self.speeds_rpm, self.volts)))
+
+
+@dataclass
+class SkyhookOnOff(Controller):
+    """Karnopp 1974 (thesis section 2.6): high damping when x1' (x1' - x2') >= 0."""
+
+    v_high: float = V_MAX
+    v_low: float = 0.0
+    name: str = "skyhook_on_off"
+
+    def __call__(self, m: Measurements) -> Command:
+        absolute = m.tub_velocity + m.cabinet_velocity
+        on = absolute * m.tub_velocity >= 0.0
+        return Command(volts=self.v_high if on else self.v_low)
+
+
+@dataclass
+class SkyhookContinuous(Controller):
+    """Continuous skyhook: the damper tracks c_sky x1' when that force is dissipative.
+
+    The voltage is proportional to the wanted force over ``newton_per_volt`` (the washer
+    MR damper's force gain at typical stroke speed), clipped to the voltage range.
+    """
+
+    c_sky: float = 2000.0
+    newton_per_volt: float = 70.0
+    name: str = "skyhook_continuous"
+
+    def __call__(self, m: Measurements) -> Command:
+        absolute = m.tub_velocity + m.cabinet_velocity
+        if absolute * m.tub_velocity <= 0.0:
+            return Command(volts=0.0)
+        volts = self.c_sky * abs(absolute) / self.newton_per_volt
+        return Command(volts=float(min(max(volts, 0.0), V_MAX)))
+
+
+@dataclass
+class Groundhook(Controller):
+    """Groundhook: high damping when it slows the cabinet, -x2' (x1' - x2') >= 0."""
+
+    v_high: float = V_MAX
+    name: str = "groundhook"
+
+    def __call__(self, m: Measurements) -> Command:
+        on = -m.cabinet_velocity * m.tub_velocity >= 0.0 and m.cabinet_velocity != 0.0
+        return Command(volts=self.v_high if on else 0.0)
+
+
+def sdof_state_space(p: SdofParams) -> tuple[np.ndarray, np.ndarray]:
+    """A, B of M x'' + c x' + k x = u with state z = (x, x') (thesis eq. 2.15 for one DOF)."""
+    a = np.array([[0.0, 1.0], [-p.stiffness / p.mass, -p.damping / p.mass]])
+    b = np.array([[0.0], [1.0 / p.mass]])
+    return a, b
+
+
+@dataclass
+class Lyapunov(Controller):
+    """Leitmann 1994 (thesis eqs. 2.17-2.20): v = V_max H(-z^T P B f_on_mass).
+
+    P solves A^T P + P A = -Q_p (eq. 2.18) with Q_p = diag(k, M), the energy weights.
+    The damper force on the mass is -f (f: vertical damper resistance).
+    """
+
+    sdof: SdofParams = field(default_factory=SdofParams)
+    name: str = "lyapunov"
+
+    def __post_init__(self) -> None:
+        a, self._b = sdof_state_space(self.sdof)
+        q = np.diag([self.sdof.stiffness, self.sdof.mass])
+        self.p_matrix = solve_continuous_lyapunov(a.T, -q)
+
+    def __call__(self, m: Measurements) -> Command:
+        z = np.array([m.tub_displacement, m.tub_velocity])
+        on = float(-(z @ self.p_matrix @ self._b[:, 0]) * (-m.vertical_damper_force)) > 0.0
+        return Command(volts=V_MAX if on else 0.0)
+
+
+@dataclass
+class DecentralizedBangBang(Controller):
+    """McClamroch & Gavin 1995 (thesis eqs. 2.21-2.23): v = V_max H(-(x + G x')^T U f).
+
+    U f is the damper force on the mass (-f); G = g_factor / omega_n weights the velocity,
+    so near resonance the law dissipates the vibratory energy.
+    """
+
+    sdof: SdofParams = field(default_factory=SdofParams)
+    g_factor: float = 10.0
+    name: str = "bang_bang"
+
+    def __call__(self, m: Measurements) -> Command:
+        g = self.g_factor / self.sdof.natural_frequency
+        on = -(m.tub_displacement + g * m.tub_velocity) * (-m.vertical_damper_force) > 0.0
+        return Command(volts=V_MAX if on else 0.0)
+
+
+@dataclass
+class ClippedOptimal(Controller):
+    """Dyke et al. 1996 (thesis eqs. 2.25-2.26): LQR desired force, voltage by clipping.
+
+    f_c = -K z is the LQR force on the mass (Riccati with Q = diag(q_x, q_v), R = r);
+    the damper must resist with f_d = -f_c, so v = V_max H((f_d - f) f) (eq. 2.26).
+    """
+
+    sdof: SdofParams = field(default_factory=SdofParams)
+    q_x: float = 1.0e7
+    q_v: float = 1.0e3
+    r: float = 1.0e-3
+    name: str = "clipped_optimal"
+
+    def __post_init__(self) -> None:
+        self._a, self._b = sdof_state_space(self.sdof)
+        q = np.diag([self.q_x, self.q_v])
+        x = solve_continuous_are(self._a, self._b, q, np.array([[self.r]]))
+        self.gain = (self._b.T @ x / self.r)[0]
+
+    def closed_loop_poles(self) -> np.ndarray:
+        return np.linalg.eigvals(self._a - self._b @ self.gain[None, :])
+
+    def desired_force(self, m: Measurements) -> float:
+        """The LQR force on the mass, N."""
+        return float(-self.gain @ np.array([m.tub_displacement, m.tub_velocity]))
+
+    def __call__(self, m: Measurements) -> Command:
+        wanted = -self.desired_force(m)  # the damper resistance that would produce it
+        f = m.vertical_damper_force
+        return Command(volts=V_MAX if (wanted - f) * f > 0.0 else 0.0)
+
+
+@dataclass
+class AccelerationFeedback(Controller):
+    """Active force F = -K a_f, a_f the accelerometer through H(s) = 1/(tau s + 1) (eqs. 5.1-5.3).
+
+    It adds K to the suspended mass: (M + K) x'' + c x' + k x = d (eq. 5.3). The filter is
+    integrated exactly over each control step; the loop needs a step dt < 2 tau / (1 + K/M).
+    """
+
+    gain: float = 170.0
+    tau: float = 0.0002
+    dt: float = 5e-5
+    name: str = "acceleration_feedback"
+    semi_active = False
+
+    def __post_init__(self) -> None:
+        self._filtered = 0.0
+
+    def reset(self) -> None:
+        self._filtered = 0.0
+
+    def __call__(self, m: Measurements) -> Command:
+        decay = math.exp(-self.dt / self.tau)
+        self._filtered = m.tub_acceleration + (self._filtered - m.tub_acceleration) * decay
+        return Command(force=-self.gain * self._filtered)
+
+
+@dataclass
+class Repetitive(Controller):
+    """Repetitive control (Srinivasan 1991; thesis eqs. 5.4-5.21) on the acceleration loop.
+
+    e = -K a is the P-loop force; the repetitive signal v(t) = q * [v(t - T_D) + b e (t - T_D)]
+    with q(s) = 1/(0.001 s + 1) and b(s) = (1 + G_p)/G_p; the force is e + v. With
+    G_p = K s^2 / (M s^2 + c s + k) (eq. 5.13), b e = -[(M + K) x'' + c x' + k x], measurable
+    from the tub's acceleration, velocity and displacement, so b needs no improper filter.
+    T_D is one drum revolution at the present speed (the delay line follows the speed).
+    """
+
+    sdof: SdofParams = field(default_factory=SdofParams)
+    gain: float = 170.0
+    tau: float = 0.0002
+    q_tau: float = 0.001
+    dt: float = 5e-5
+    name: str = "repetitive"
+    semi_active = False
+
+    def __post_init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self._history: deque[tuple[float, float]] = deque()  # (time, v + b e)
+        self._v = 0.0
+        self._filtered = 0.0  # accelerometer through H(s) = 1/(tau s + 1), as in eq. 5.1
+
+    def _delayed(self, t: float) -> float:
+        """v + b e at time t, linearly interpolated in the delay line (0 before it starts)."""
+        h = self._history
+        while len(h) > 2 and h[1][0] <= t:
+            h.popleft()
+        if not h or t < h[0][0]:
+            return 0.0
+        if len(h) == 1 or t <= h[0][0]:
+            return h[0][1]
+        (t0, y0), (t1, y1) = h[0], h[1]
+        return y0 + (y1 - y0) * (t - t0) / (t1 - t0) if t1 > t0 else y1
+
+    def __call__(self, m: Measurements) -> Command:
+        p = self.sdof
+        self._filtered = m.tub_acceleration + (self._filtered - m.tub_acceleration) * math.exp(
+            -self.dt / self.tau
+        )
+        e = -self.gain * self._filtered
+        b_e = -(
+            (p.mass + self.gain) * self._filtered
+            + p.damping * m.tub_velocity
+            + p.stiffness * m.tub_displacement
+        )
+        period = 2 * math.pi / abs(m.drum_speed) if abs(m.drum_speed) > 1e-3 else math.inf
+        target = self._delayed(m.time - period) if math.isfinite(period) else 0.0
+        decay = math.exp(-self.dt / self.q_tau)
+        self._v = target + (self._v - target) * decay  # q(s): first-order low pass
+        self._history.append((m.time, self._v + b_e))
+        return Command(force=e + self._v)
+
+
+def regeneration_spectrum(
+    omega: np.ndarray, p: SdofParams, *, gain: float = 170.0, q_tau: float = 0.001
+) -> np.ndarray:
+    """R(w) = |q (1 - b G_p / (1 + G_p))| (eq. 5.11) for the thesis's q and b (eqs. 5.20-5.21)."""
+    s = 1j * np.asarray(omega)
+    g_p = gain * s**2 / (p.mass * s**2 + p.damping * s + p.stiffness)
+    q = 1.0 / (q_tau * s + 1.0)
+    b = (1.0 + g_p) / g_p
+    return np.abs(q * (1.0 - b * g_p / (1.0 + g_p)))
+
+
+def sensitivity(
+    omega: np.ndarray,
+    p: SdofParams,
+    *,
+    gain: float = 170.0,
+    q_tau: float = 0.001,
+    period: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """|S| without and with repetitive control (eqs. 5.14-5.18; thesis Fig. 5.13).
+
+    S = 1/(1 + G_p) = (M s^2 + c s + k)/((M + K) s^2 + c s + k) (acceleration loop), and
+    S_R = S M_s with M_s = 1/(1 + q e^{-s T} b G_p / (1 + G_p)) ... = 1 - q e^{-sT} for the
+    thesis's b; T is the delay (one revolution)."""
+    s = 1j * np.asarray(omega)
+    g_p = gain * s**2 / (p.mass * s**2 + p.damping * s + p.stiffness)
+    q = 1.0 / (q_tau * s + 1.0)
+    b = (1.0 + g_p) / g_p
+    delay = np.exp(-s * period) if period is not None else 1.0
+    plain = 1.0 / (1.0 + g_p)
+    with_rc = plain / (1.0 + q * delay * b * g_p / ((1.0 + g_p) * (1.0 - q * delay)))
+    return np.abs(plain), np.abs(with_rc)
+
+
+CONTROLLERS = (
+    "passive",
+    "mr_constant",
+    "mr_scheduled",
+    "skyhook_on_off",
+    "skyhook_continuous",
+    "groundhook",
+    "lyapunov",
+    "bang_bang",
+    "clipped_optimal",
+    "acceleration_feedback",
+    "repetitive",
+)
