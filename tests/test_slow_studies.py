@@ -24,3 +24,22 @@ def test_full_unbalance_table_and_held_out_estimates():
         for unbalance in (0.25, 0.85, 1.45):
             std = ripple_std(thesis_2002(), balanced_kg=balanced, unbalance_kg=unbalance)
             assert table.estimate(std, balanced) == pytest.approx(unbalance, abs=0.1)
+
+
+def test_scheduled_mr_beats_every_fixed_voltage_on_the_3d_machine():
+    # Issue 4: the speed-scheduled MR table (thesis ch. 6) against fixed voltages 0, 0.75,
+    # 1.5, 2.25 V on the 3D machine through the same spin program; objective = peak
+    # amplitude through resonance / passive + spin-speed transmitted force / passive.
+    # Measured: scheduled 1.74; fixed 1.95, 1.88, 1.96, 2.09; passive 2.
+    from washsim3d.compare import SPIN_PROGRAM, combined_objective, design_schedule, make_controller, run_3d
+
+    p = thesis_2002()
+    passive = run_3d("passive", p, make_controller("passive", p), SPIN_PROGRAM)
+    scheduled = run_3d("mr_scheduled", p, make_controller("mr_scheduled", p, schedule=design_schedule(p)),
+                       SPIN_PROGRAM)
+    best_fixed = min(
+        combined_objective(run_3d("mr_constant", p, make_controller("mr_constant", p, volts=v), SPIN_PROGRAM),
+                           passive)
+        for v in (0.0, 0.75, 1.5, 2.25)
+    )
+    assert combined_objective(scheduled, passive) < best_fixed
