@@ -192,9 +192,13 @@ def test_bad_scenario_files_exit_2_naming_key_and_file(tmp_path, text, key):
 
 
 def test_every_experiment_file_validates():
+    from washsim3d.sweep import load_sweep
+
     for path in sorted(EXPERIMENTS.glob("*.toml")):
-        scenario = load_scenario(path)
-        assert scenario.duration_s > 0
+        if path.name.endswith("_sweep.toml"):
+            assert load_sweep(path).runs
+        else:
+            assert load_scenario(path).duration_s > 0
 
 
 # --- sweeps ---------------------------------------------------------------------------------
