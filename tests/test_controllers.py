@@ -45,7 +45,7 @@ def test_acceleration_feedback_adds_mass_eq_5_3():
     # Eq. 5.3: (K + M) x'' + c x' + k x = d; K = 170 gives 0.003724 m at 180 rpm
     # (REFERENCES.md: 0.0037; the thesis text says 0.004). 1 %: the 0.2 ms sensor lag and
     # the 50 us sampled loop.
-    _, x = _twin(ctl.AccelerationFeedback(dt=5e-5), dt=5e-5)
+    _, x = _twin(ctl.AccelerationFeedback(ctrl_dt=5e-5), dt=5e-5)
     exact = P.unbalance * W180**2 / abs(P.stiffness - (P.mass + 170) * W180**2 + 1j * P.damping * W180)
     assert x == pytest.approx(exact, rel=0.01)
     assert x == pytest.approx(0.0037, abs=5e-5)
@@ -54,8 +54,8 @@ def test_acceleration_feedback_adds_mass_eq_5_3():
 def test_repetitive_control_cuts_the_amplitude_50_times():
     # Thesis section 5.2.4: adding repetitive control to the acceleration loop reduces the
     # 180 rpm amplitude about 100 x (0.004 -> 0.00007); the issue asks >= 50 x.
-    _, with_af = _twin(ctl.AccelerationFeedback(dt=5e-5), dt=5e-5)
-    _, with_rc = _twin(ctl.Repetitive(dt=5e-5), dt=5e-5)
+    _, with_af = _twin(ctl.AccelerationFeedback(ctrl_dt=5e-5), dt=5e-5)
+    _, with_rc = _twin(ctl.Repetitive(ctrl_dt=5e-5), dt=5e-5)
     assert with_af / with_rc >= 50.0
 
 
@@ -141,7 +141,10 @@ def test_active_laws_on_the_3d_machine_match_the_twin():
     # feedback within 1 % of eq. 5.3, repetitive control >= 50 x below it.
     params = override(thesis_2002(), {"physics.timestep": 5e-5})
     rows = {}
-    for controller in (ctl.AccelerationFeedback(dt=5e-5), ctl.Repetitive(sdof=params.to_sdof(), dt=5e-5)):
+    for controller in (
+        ctl.AccelerationFeedback(ctrl_dt=5e-5),
+        ctl.Repetitive(sdof=params.to_sdof(), ctrl_dt=5e-5),
+    ):
         t = Simulation(
             params, constraints=VERTICAL, hold_rpm=180.0, controller=controller, sample_dt=5e-4
         ).run(6.0)
@@ -178,3 +181,33 @@ def test_bad_controller_input():
         make_controller("fuzzy", thesis_2002())
     with pytest.raises(InputError, match="volts"):
         ctl.ConstantVoltage(volts=5.0)
+
+
+def test_gains_and_control_period_are_checked():
+    with pytest.raises(InputError, match="acceleration_feedback.gain"):
+        ctl.AccelerationFeedback(gain=-1.0)
+    with pytest.raises(InputError, match="clipped_optimal.r"):
+        ctl.ClippedOptimal(r=0.0)
+    with pytest.raises(InputError, match="ctrl_dt"):
+        Simulation(
+            thesis_2002(),
+            constraints=VERTICAL,
+            hold_rpm=180.0,
+            controller=ctl.AccelerationFeedback(ctrl_dt=7e-4),
+        )
+
+
+def test_command_is_held_between_control_steps():
+    # DESIGN.md: a controller runs every ctrl_dt (a multiple of the physics step) and its
+    # command is held in between, as on a sampled controller.
+    class Counting(ctl.SkyhookOnOff):
+        ctrl_dt = 5e-3
+        calls = 0
+
+        def __call__(self, m):
+            Counting.calls += 1
+            return super().__call__(m)
+
+    params = override(thesis_2002(), {"suspension.damper_kind": "mr"})
+    Simulation(params, constraints=VERTICAL, hold_rpm=180.0, controller=Counting(), sample_dt=5e-4).run(0.5)
+    assert Counting.calls == 100  # 0.5 s / 5 ms

@@ -264,3 +264,35 @@ def test_contact_settings_hold_a_sustained_push_below_mu_n(model):
         mujoco.mj_step(model, washer.data)
     creep = (washer.cabinet_position()[0] - start) / 5.0
     assert abs(creep) < 1e-5
+
+
+def test_bellows_is_radially_stiffer_and_progressive(params):
+    # The bellows law (mjcf/washer/README.md): four elements 30 deg from radial give radial
+    # 2 k_b cos^2 30 = 1500 N/m, axial 4 k_b sin^2 30 = 1000 N/m at equilibrium, and the
+    # cubic term k_b / d_p^2 stiffens it: the tangent stiffness at 20 mm is larger (+8 %
+    # per element). Linearised by central differences of the bellows' own force.
+    model = build_model(params, constraints=Constraints(cabinet_fixed=True, tub_dofs=("x", "z")))
+    data = mujoco.MjData(model)
+    bellows = [model.tendon(b).id for b in names.BELLOWS]
+
+    def force(dof: str, offset: float) -> float:
+        """Generalised force of the four bellows elements on one tub slide (f times dL/dq)."""
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        data.qpos[model.joint(f"tub_{dof}").qposadr[0]] += offset
+        mujoco.mj_forward(model, data)
+        dof_index = model.joint(f"tub_{dof}").dofadr[0]
+        total = 0.0
+        for t in bellows:
+            stretch = data.ten_length[t] - model.tendon_lengthspring[t, 0]
+            f = -(model.tendon_stiffness[t] * stretch + model.tendon_stiffnesspoly[t, 1] * stretch**3)
+            adr, num = model.ten_J_rowadr[t], model.ten_J_rownnz[t]
+            arm = dict(zip(model.ten_J_colind[adr : adr + num], data.ten_J[adr : adr + num], strict=True))
+            total += f * arm.get(dof_index, 0.0)
+        return total
+
+    def stiffness(dof: str, at: float = 0.0, h: float = 1e-5) -> float:
+        return -(force(dof, at + h) - force(dof, at - h)) / (2 * h)
+
+    assert stiffness("z") == pytest.approx(1500.0, rel=1e-3)
+    assert stiffness("x") == pytest.approx(1000.0, rel=1e-3)
+    assert stiffness("z", at=0.02) > 1.04 * stiffness("z")

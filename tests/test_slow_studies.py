@@ -35,11 +35,13 @@ def test_scheduled_mr_beats_every_fixed_voltage_on_the_3d_machine():
 
     p = thesis_2002()
     passive = run_3d("passive", p, make_controller("passive", p), SPIN_PROGRAM)
-    scheduled = run_3d("mr_scheduled", p, make_controller("mr_scheduled", p, schedule=design_schedule(p)),
-                       SPIN_PROGRAM)
+    scheduled = run_3d(
+        "mr_scheduled", p, make_controller("mr_scheduled", p, schedule=design_schedule(p)), SPIN_PROGRAM
+    )
     best_fixed = min(
-        combined_objective(run_3d("mr_constant", p, make_controller("mr_constant", p, volts=v), SPIN_PROGRAM),
-                           passive)
+        combined_objective(
+            run_3d("mr_constant", p, make_controller("mr_constant", p, volts=v), SPIN_PROGRAM), passive
+        )
         for v in (0.0, 0.75, 1.5, 2.25)
     )
     assert combined_objective(scheduled, passive) < best_fixed

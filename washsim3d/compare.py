@@ -119,9 +119,9 @@ def make_controller(
     if name in designed:
         return designed[name](sdof=p)
     if name == "acceleration_feedback":
-        return ctl.AccelerationFeedback(dt=ACTIVE_DT)
+        return ctl.AccelerationFeedback(ctrl_dt=ACTIVE_DT)
     if name == "repetitive":
-        return ctl.Repetitive(sdof=p, dt=ACTIVE_DT)
+        return ctl.Repetitive(sdof=p, ctrl_dt=ACTIVE_DT)
     raise InputError("controller", name, "one of " + ", ".join(ctl.CONTROLLERS))
 
 

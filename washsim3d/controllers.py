@@ -43,11 +43,23 @@ class Command:
     force: float = 0.0  # N, active vertical force on the tub (positive up)
 
 
+def _check(name: str, field: str, value: float, *, minimum: float = 0.0, strict: bool = False) -> None:
+    """A gain must be finite and >= (or > with ``strict``) ``minimum``; else InputError."""
+    ok = math.isfinite(value) and (value > minimum if strict else value >= minimum)
+    if not ok:
+        raise InputError(f"{name}.{field}", value, f"a finite number {'>' if strict else '>='} {minimum:g}")
+
+
 class Controller:
-    """Base: a name, whether it is semi-active (never injects energy), and a control law."""
+    """Base: a name, whether it is semi-active (never injects energy), and a control law.
+
+    ``ctrl_dt`` (s) is the control period, an integer multiple of the physics step; None
+    calls the controller every physics step. The command is held between calls.
+    """
 
     name = "controller"
     semi_active = True
+    ctrl_dt: float | None = None
 
     def reset(self) -> None:
         """Forget any internal state (filters, delay lines)."""
@@ -86,6 +98,13 @@ class ScheduledMR(Controller):
     volts: np.ndarray
     name: str = "mr_scheduled"
 
+    def __post_init__(self) -> None:
+        speeds, volts = np.asarray(self.speeds_rpm, float), np.asarray(self.volts, float)
+        if speeds.shape != volts.shape or speeds.size < 1 or np.any(np.diff(speeds) <= 0):
+            raise InputError("mr_scheduled.speeds_rpm", list(speeds), "increasing speeds, one voltage each")
+        if np.any((volts < VOLTAGE_RANGE[0]) | (volts > V_MAX)):
+            raise InputError("mr_scheduled.volts", list(volts), f"voltages from 0 to {V_MAX:g} V")
+
     def __call__(self, m: Measurements) -> Command:
         rpm = abs(m.drum_speed) * 60.0 / (2 * math.pi)
         return Command(volts=float(np.interp(rpm, self.speeds_rpm, self.volts)))
@@ -116,6 +135,10 @@ class SkyhookContinuous(Controller):
     c_sky: float = 2000.0
     newton_per_volt: float = 70.0
     name: str = "skyhook_continuous"
+
+    def __post_init__(self) -> None:
+        _check(self.name, "c_sky", self.c_sky)
+        _check(self.name, "newton_per_volt", self.newton_per_volt, strict=True)
 
     def __call__(self, m: Measurements) -> Command:
         absolute = m.tub_velocity + m.cabinet_velocity
@@ -178,6 +201,9 @@ class DecentralizedBangBang(Controller):
     g_factor: float = 10.0
     name: str = "bang_bang"
 
+    def __post_init__(self) -> None:
+        _check(self.name, "g_factor", self.g_factor)
+
     def __call__(self, m: Measurements) -> Command:
         g = self.g_factor / self.sdof.natural_frequency
         on = -(m.tub_displacement + g * m.tub_velocity) * (-m.vertical_damper_force) > 0.0
@@ -199,6 +225,9 @@ class ClippedOptimal(Controller):
     name: str = "clipped_optimal"
 
     def __post_init__(self) -> None:
+        _check(self.name, "q_x", self.q_x)
+        _check(self.name, "q_v", self.q_v)
+        _check(self.name, "r", self.r, strict=True)
         self._a, self._b = sdof_state_space(self.sdof)
         q = np.diag([self.q_x, self.q_v])
         x = solve_continuous_are(self._a, self._b, q, np.array([[self.r]]))
@@ -227,18 +256,21 @@ class AccelerationFeedback(Controller):
 
     gain: float = 170.0
     tau: float = 0.0002
-    dt: float = 5e-5
+    ctrl_dt: float = 5e-5
     name: str = "acceleration_feedback"
     semi_active = False
 
     def __post_init__(self) -> None:
+        _check(self.name, "gain", self.gain)
+        _check(self.name, "tau", self.tau, strict=True)
+        _check(self.name, "ctrl_dt", self.ctrl_dt, strict=True)
         self._filtered = 0.0
 
     def reset(self) -> None:
         self._filtered = 0.0
 
     def __call__(self, m: Measurements) -> Command:
-        decay = math.exp(-self.dt / self.tau)
+        decay = math.exp(-self.ctrl_dt / self.tau)
         self._filtered = m.tub_acceleration + (self._filtered - m.tub_acceleration) * decay
         return Command(force=-self.gain * self._filtered)
 
@@ -258,11 +290,15 @@ class Repetitive(Controller):
     gain: float = 170.0
     tau: float = 0.0002
     q_tau: float = 0.001
-    dt: float = 5e-5
+    ctrl_dt: float = 5e-5
     name: str = "repetitive"
     semi_active = False
 
     def __post_init__(self) -> None:
+        _check(self.name, "gain", self.gain)
+        _check(self.name, "tau", self.tau, strict=True)
+        _check(self.name, "q_tau", self.q_tau, strict=True)
+        _check(self.name, "ctrl_dt", self.ctrl_dt, strict=True)
         self.reset()
 
     def reset(self) -> None:
@@ -295,7 +331,7 @@ class Repetitive(Controller):
         )
         period = 2 * math.pi / abs(m.drum_speed) if abs(m.drum_speed) > 1e-3 else math.inf
         target = self._delayed(m.time - period) if math.isfinite(period) else 0.0
-        decay = math.exp(-self.dt / self.q_tau)
+        decay = math.exp(-self.ctrl_dt / self.q_tau)
         self._v = target + (self._v - target) * decay  # q(s): first-order low pass
         self._history.append((m.time, self._v + b_e))
         return Command(force=e + self._v)

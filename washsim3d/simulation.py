@@ -150,8 +150,19 @@ class Simulation:
         self.drive = Drive(motor or MotorParams(), pi or PIParams()) if program is not None else None
         self.bingham = bingham or BinghamParams()
         self.controller = controller
+        self._ctrl_every = 1
         if controller is not None:
             controller.reset()
+            if controller.ctrl_dt is not None:
+                ratio = controller.ctrl_dt / self.model.opt.timestep
+                if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+                    raise InputError(
+                        f"{controller.name}.ctrl_dt",
+                        controller.ctrl_dt,
+                        f"an integer multiple of physics.timestep = {self.model.opt.timestep:g} s",
+                    )
+                self._ctrl_every = int(round(ratio))
+        self._steps = 0
         self.active_force = 0.0
         self._lean = math.cos(params.suspension.damper_angle)
         self._accel_adr = self.model.sensor(names.TUB_ACCEL).adr[0]
@@ -205,13 +216,15 @@ class Simulation:
 
     def _control(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         dt = m.opt.timestep
-        active_per_damper = 0.0
-        if self.controller is not None:
-            command = self.controller(self.measurements())
+        if self.controller is not None and self._steps % self._ctrl_every == 0:
+            command = self.controller(self.measurements())  # held until the next control step
             self.volts = min(max(command.volts, 0.0), 2.25)
             self.active_force = command.force
-            active_per_damper = command.force / (2.0 * self._lean)  # pushes the tub up along both dampers
-        self._active_per_damper = active_per_damper
+            self._active_per_damper = command.force / (
+                2.0 * self._lean
+            )  # pushes the tub up along both dampers
+        self._steps += 1
+        active_per_damper = self._active_per_damper
         if self.drive is not None:
             torque = self.drive.step(self.washer.drum_speed(), self.program.reference(d.time), dt)
             d.ctrl[self.washer.motor] = torque
