@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from washsim3d.controllers import Command, Controller, Measurements
-from washsim3d.errors import InputError
 from washsim3d.elements import SpencerParams, _force_fast, _rk4_fast, spencer_substeps
 from washsim3d.params import MachineParams, SdofParams
 from washsim3d.sdof import RPM, harmonic_amplitude
