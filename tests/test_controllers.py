@@ -211,3 +211,37 @@ def test_command_is_held_between_control_steps():
     params = override(thesis_2002(), {"suspension.damper_kind": "mr"})
     Simulation(params, constraints=VERTICAL, hold_rpm=180.0, controller=Counting(), sample_dt=5e-4).run(0.5)
     assert Counting.calls == 100  # 0.5 s / 5 ms
+
+
+def test_active_force_on_the_free_machine_diverges_and_is_reported(tmp_path, monkeypatch):
+    # Found while comparing controllers: at 800 rpm, acceleration feedback (K = 170) needs
+    # about 4 kN between tub and cabinet, five times the machine's weight; the free
+    # cabinet is thrown off its feet and the simulation blows up. It must stop with the time
+    # and the cause, never pass as a result.
+    from washsim3d.errors import SimulationDiverged
+
+    params = override(thesis_2002(), {"physics.timestep": 5e-5})
+    sim = Simulation(params, hold_rpm=800.0, controller=ctl.AccelerationFeedback(), sample_dt=1e-3)
+    with pytest.raises(SimulationDiverged) as err:
+        sim.run(2.0)
+    assert 0.0 < err.value.time_s < 2.0
+    assert "BADQACC" in err.value.cause
+    # and in a run directory it is written down as diverged, without metrics
+    import json
+
+    from washsim3d import experiment
+    from washsim3d.scenario import scenario_from_dict
+
+    def explode(self, duration_s=None, *, progress=None):
+        raise SimulationDiverged(12.5, "MuJoCo warning mjWARN_BADQACC after this time")
+
+    monkeypatch.setattr(experiment.Simulation, "run", explode)
+    scenario = scenario_from_dict(
+        {"name": "boom", "program": {"segment": [{"kind": "hold", "speed_rpm": 100.0, "duration_s": 1.0}]}},
+        where="test",
+        base_dir=None,
+    )
+    with pytest.raises(SimulationDiverged):
+        experiment.run_scenario(scenario, tmp_path / "boom")
+    summary = json.loads((tmp_path / "boom" / "summary.json").read_text())
+    assert summary["status"] == "diverged" and summary["time_s"] == 12.5 and "walk_m" not in summary

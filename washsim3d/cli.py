@@ -408,6 +408,11 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
         f"{'F_hor [N]':>9} {'min F_rsf':>9} {'walk [mm]':>9} {'E [J]':>8}"
     ]
     for r in rows:
+        if r["status"] != "ok":
+            table.append(
+                f"{r['controller']:<22} {r['model']:<5} diverged at {r['time_s']:.2f} s: {r['cause']}"
+            )
+            continue
         walk = "-" if r["walk_m"] is None else f"{r['walk_m'] * 1e3:9.2f}"
         table.append(
             f"{r['controller']:<22} {r['model']:<5} {r['peak_amplitude_m'] * 1e3:11.2f} "

@@ -11,7 +11,7 @@ import numpy as np
 from washsim3d import controllers as ctl
 from washsim3d import sdof, twin
 from washsim3d.elements import mr_loop, mr_parameter_set
-from washsim3d.errors import InputError
+from washsim3d.errors import InputError, SimulationDiverged
 from washsim3d.params import MachineParams, override
 from washsim3d.programs import Program, Segment
 from washsim3d.simulation import Simulation
@@ -224,11 +224,41 @@ def compare_controllers(
         for model in models:
             controller = make_controller(name, params, volts=volts, schedule=schedule)
             run = run_3d if model == "3d" else run_sdof
-            row = {"controller": name, "model": model, **run(name, params, controller, program)}
+            try:
+                row = {
+                    "controller": name,
+                    "model": model,
+                    "status": "ok",
+                    **run(name, params, controller, program),
+                }
+            except SimulationDiverged as err:  # reported as such, never as a result
+                row = {
+                    "controller": name,
+                    "model": model,
+                    "status": "diverged",
+                    "time_s": err.time_s,
+                    "cause": err.cause,
+                    **dict.fromkeys(RESULT_KEYS),
+                }
             rows.append(row)
             if progress is not None:
                 progress(row)
     return rows
+
+
+RESULT_KEYS = (
+    "peak_amplitude_m",
+    "steady_amplitude_m",
+    "peak_f_ver_n",
+    "spin_f_ver_n",
+    "peak_f_hor_n",
+    "min_f_rsf_n",
+    "walk_m",
+    "energy_j",
+    "actuator_power_w",
+    "min_damper_power_w",
+    "volts_range",
+)
 
 
 def combined_objective(row: dict[str, Any], passive: dict[str, Any]) -> float:

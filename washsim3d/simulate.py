@@ -83,6 +83,7 @@ def run_constant_speed(
     rot = np.empty((n, 3))
     cab = np.empty((n, 3))
     yaw = np.empty(n)
+    last_good = data.time
     for i in range(n):
         mujoco.mj_step(model, data)
         time[i] = data.time
@@ -91,8 +92,9 @@ def run_constant_speed(
         cab[i] = washer.cabinet_position()
         yaw[i] = washer.cabinet_yaw()
         if i % 256 == 0:
-            check_health(model, data)
-    check_health(model, data)
+            check_health(model, data, last_good=last_good)
+            last_good = data.time
+    check_health(model, data, last_good=last_good)
     window = slice(n_settle, n)
     amp = np.array([harmonic_amplitude(time[window], tub[window, k], omega)[0] for k in range(3)])
     rot_amp = np.array([harmonic_amplitude(time[window], rot[window, k], omega)[0] for k in range(3)])
@@ -107,10 +109,15 @@ def run_constant_speed(
     )
 
 
-def check_health(model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    """Stop a run whose state is not finite or that MuJoCo warned about."""
+def check_health(model: mujoco.MjModel, data: mujoco.MjData, *, last_good: float | None = None) -> None:
+    """Stop a run whose state is not finite or that MuJoCo warned about.
+
+    MuJoCo resets the state (and its clock) after a bad acceleration, so the caller passes
+    ``last_good``, the time of its last healthy check: the fault lies after it.
+    """
+    when = last_good if last_good is not None else data.time
     if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
-        raise SimulationDiverged(data.time, "non-finite state (qpos or qvel)")
+        raise SimulationDiverged(when, "non-finite state (qpos or qvel)")
     for index, warning in enumerate(data.warning):
         if warning.number > 0:
-            raise SimulationDiverged(data.time, f"MuJoCo warning {mujoco.mjtWarning(index).name}")
+            raise SimulationDiverged(when, f"MuJoCo warning {mujoco.mjtWarning(index).name} after this time")

@@ -347,15 +347,17 @@ class Simulation:
         out: dict[str, list] = {k: [] for k in SIGNAL_UNITS}
         mujoco.mj_forward(m, d)  # before installing: a callback call advances element states
         self._sample(out, self._reference(d.time))
+        last_good = d.time
         with self._callbacks():
             for step in range(1, steps + 1):
                 mujoco.mj_step(m, d)
                 if step % self.sample_every == 0:
+                    check_health(m, d, last_good=last_good)
                     self._sample(out, self._reference(d.time))
-                    check_health(m, d)
+                    last_good = d.time
                 if progress is not None and step % report_every == 0:
                     progress(d.time)
-        check_health(m, d)
+        check_health(m, d, last_good=last_good)
         return Trajectory(signals={k: np.asarray(v) for k, v in out.items()})
 
     def _reference(self, time: float) -> float | None:
