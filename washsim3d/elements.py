@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 import numba
+import numba.extending
 import numpy as np
 
 from washsim3d.errors import InputError
@@ -154,6 +155,7 @@ def spencer_step(
     return np.array(_rk4(state[0], state[1], state[2], x, v, volts, dt, substeps, *p.kernel_args()))
 
 
+@numba.extending.register_jitable
 def _derivatives(y, z, u, x, v, volts, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta):  # noqa: ANN001, ANN202
     alpha = alpha_a + alpha_b * u
     c0 = c0a + c0b * u
@@ -165,6 +167,7 @@ def _derivatives(y, z, u, x, v, volts, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b,
     return ydot, zdot, -eta * (u - volts)
 
 
+@numba.extending.register_jitable
 def _force(y, z, u, x, v, k1, x0, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta):  # noqa: ANN001, ANN202
     alpha = alpha_a + alpha_b * u
     c0 = c0a + c0b * u
@@ -194,85 +197,11 @@ def _rk4(
     return y, z, u
 
 
-# The compiled twins: the same source, compiled by numba (tests compare them to round-off).
-_derivatives_fast = numba.njit(cache=True)(_derivatives)
+# The compiled twins: the very same source, compiled by numba (register_jitable lets the
+# plain-Python functions run as they are and be inlined into compiled code); tests compare
+# them to round-off.
 _force_fast = numba.njit(cache=True)(_force)
-
-
-@numba.njit(cache=True)
-def _rk4_fast(
-    y, z, u, x, v, volts, dt, substeps, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta
-):  # noqa: ANN001, ANN202
-    h = dt / substeps
-    for k in range(substeps):
-        xk = x + v * k * h
-        y1, z1, u1 = _derivatives_fast(
-            y, z, u, xk, v, volts, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta
-        )
-        y2, z2, u2 = _derivatives_fast(
-            y + 0.5 * h * y1,
-            z + 0.5 * h * z1,
-            u + 0.5 * h * u1,
-            xk + 0.5 * h * v,
-            v,
-            volts,
-            c0a,
-            c0b,
-            k0,
-            c1a,
-            c1b,
-            alpha_a,
-            alpha_b,
-            gamma,
-            beta,
-            a,
-            n,
-            eta,
-        )
-        y3, z3, u3 = _derivatives_fast(
-            y + 0.5 * h * y2,
-            z + 0.5 * h * z2,
-            u + 0.5 * h * u2,
-            xk + 0.5 * h * v,
-            v,
-            volts,
-            c0a,
-            c0b,
-            k0,
-            c1a,
-            c1b,
-            alpha_a,
-            alpha_b,
-            gamma,
-            beta,
-            a,
-            n,
-            eta,
-        )
-        y4, z4, u4 = _derivatives_fast(
-            y + h * y3,
-            z + h * z3,
-            u + h * u3,
-            xk + h * v,
-            v,
-            volts,
-            c0a,
-            c0b,
-            k0,
-            c1a,
-            c1b,
-            alpha_a,
-            alpha_b,
-            gamma,
-            beta,
-            a,
-            n,
-            eta,
-        )
-        y = y + h / 6.0 * (y1 + 2.0 * y2 + 2.0 * y3 + y4)
-        z = z + h / 6.0 * (z1 + 2.0 * z2 + 2.0 * z3 + z4)
-        u = u + h / 6.0 * (u1 + 2.0 * u2 + 2.0 * u3 + u4)
-    return y, z, u
+_rk4_fast = numba.njit(cache=True)(_rk4)
 
 
 def spencer_step_fast(

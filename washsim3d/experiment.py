@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -21,21 +20,12 @@ import tomli_w
 
 from washsim3d import __version__, metrics
 from washsim3d.errors import InputError, SimulationDiverged
+from washsim3d.files import atomic_write, write_text
 from washsim3d.params import to_dict
 from washsim3d.scenario import Scenario
 from washsim3d.simulation import Simulation, Trajectory
 
 SUMMARY = "summary.json"
-
-
-def _atomic_write(path: Path, write: Callable[[Path], None]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
-    write(tmp)
-    os.replace(tmp, path)
-
-
-def write_text(path: Path, text: str) -> None:
-    _atomic_write(path, lambda tmp: tmp.write_text(text))
 
 
 def prepare_run_dir(out: Path, *, force: bool) -> None:
@@ -117,9 +107,9 @@ def run_scenario(
         raise
     outputs = scenario.data.outputs
     if outputs.trajectory:
-        _atomic_write(out / "trajectory.npz", trajectory.save)
+        atomic_write(out / "trajectory.npz", trajectory.save)
         if baseline is not None:
-            _atomic_write(out / "baseline_trajectory.npz", baseline.save)
+            atomic_write(out / "baseline_trajectory.npz", baseline.save)
     summary = summarise(scenario, sim, trajectory, baseline)
     if outputs.recording:
         summary["recording"] = _write_recording(out, scenario, sim, trajectory)
@@ -133,7 +123,7 @@ def _write_recording(out: Path, scenario: Scenario, sim: Simulation, trajectory:
     except ImportError:  # the viz package is part of this repository; absent only in odd installs
         return None
     path = out / "recording.rrd"
-    _atomic_write(
+    atomic_write(
         path,
         lambda tmp: write_recording(
             tmp,

@@ -14,12 +14,12 @@ Every segment has ``duration_s``. Errors name the file, the key path and what is
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from washsim3d.errors import InputError
+from washsim3d.files import read_toml
 
 KINDS = ("tumble", "hold", "ramp", "coast")
 MAX_SPEED_RPM = 1600.0
@@ -156,14 +156,7 @@ def program_from_dict(data: dict[str, Any], *, where: str = "program") -> Progra
 
 def load_program(path: str | Path) -> Program:
     """Read and validate a program file."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError("program", str(path), "an existing TOML file") from None
-    except tomllib.TOMLDecodeError as err:
-        raise InputError("program", str(path), f"valid TOML ({err})") from None
-    return program_from_dict(data, where=str(path))
+    return program_from_dict(read_toml(path, what="program"), where=str(path))
 
 
 PROGRAM_DIR = Path(__file__).resolve().parent.parent / "experiments" / "programs"

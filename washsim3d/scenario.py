@@ -20,7 +20,6 @@ Errors name the file, the key path, the value and what is allowed (exit code 2).
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import replace
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -28,6 +27,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from washsim3d.errors import InputError
+from washsim3d.files import read_toml
 from washsim3d.params import MachineParams, override, parameter_set
 from washsim3d.programs import Program, Segment, load_program, program_from_dict
 
@@ -286,12 +286,7 @@ def with_spin_speed(program: Program, spin_rpm: float) -> Program:
 def load_scenario(path: str | Path) -> Scenario:
     """Read, validate and resolve a scenario file."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError("scenario", str(path), "an existing TOML file") from None
-    except tomllib.TOMLDecodeError as err:
-        raise InputError("scenario", str(path), f"valid TOML ({err})") from None
+    raw = read_toml(path, what="scenario")
     scenario = scenario_from_dict(raw, where=str(path), base_dir=path.parent)
     scenario.path = path
     return scenario

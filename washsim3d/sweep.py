@@ -24,7 +24,6 @@ import io
 import itertools
 import json
 import os
-import tomllib
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -32,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from washsim3d.errors import InputError, SimulationDiverged
+from washsim3d.files import read_toml, write_text
 from washsim3d.scenario import Scenario, load_scenario
 
 RESULT_KEYS = (
@@ -67,12 +67,7 @@ class Sweep:
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file; every grid point is validated as a scenario up front."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError("sweep", str(path), "an existing TOML file") from None
-    except tomllib.TOMLDecodeError as err:
-        raise InputError("sweep", str(path), f"valid TOML ({err})") from None
+    raw = read_toml(path, what="sweep")
     unknown = set(raw) - {"name", "description", "scenario", "grid", "set"}
     if unknown:
         key = sorted(unknown)[0]
@@ -145,9 +140,7 @@ def write_results(out: Path, sweep: Sweep, summaries: dict[str, dict[str, Any]])
             ]
         )
     path = out / "results.csv"
-    tmp = out / ".results.csv.tmp"
-    tmp.write_text(buffer.getvalue())
-    os.replace(tmp, path)
+    write_text(path, buffer.getvalue())
     return path
 
 

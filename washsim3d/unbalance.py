@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from washsim3d.errors import InputError
+from washsim3d.files import write_text
 from washsim3d.params import MachineParams, override
 from washsim3d.programs import Program, Segment
 
@@ -126,9 +127,7 @@ def cached_table(params: MachineParams, path: Path, **kwargs) -> LookupTable:  #
             return LookupTable.from_json(data["table"])
     table = build_table(params, **kwargs)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"key": key, "table": table.to_json()}))
-    tmp.replace(path)  # atomic: a kill never leaves half a table
+    write_text(path, json.dumps({"key": key, "table": table.to_json()}))  # atomic: never half a table
     return table
 
 

@@ -1,0 +1,33 @@
+"""File helpers shared by programs, scenarios, sweeps and run directories."""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from washsim3d.errors import InputError
+
+
+def read_toml(path: str | Path, *, what: str) -> dict[str, Any]:
+    """Parse a TOML file; a missing or malformed file is an :class:`InputError` on ``what``."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(what, str(path), "an existing TOML file") from None
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(what, str(path), f"valid TOML ({err})") from None
+
+
+def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
+    """``write`` to a temporary name beside ``path``, then rename: readers never see half a file."""
+    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def write_text(path: Path, text: str) -> None:
+    atomic_write(path, lambda tmp: tmp.write_text(text))
