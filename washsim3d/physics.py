@@ -97,6 +97,15 @@ class Washer:
         """Command the speed servo (rad/s)."""
         self.data.ctrl[self.servo] = speed
 
+    def set_drum_speed(self, speed: float) -> None:
+        """Set the drum's present speed (rad/s), e.g. to start a run already at speed."""
+        if self._drum_v >= 0:
+            self.data.qvel[self._drum_v] = speed
+
+    def cabinet_vertical_velocity(self) -> float:
+        """Vertical velocity of the cabinet on the floor, m/s (0 when it is fixed)."""
+        return float(self.data.qvel[self._cab_v + 2]) if self._cab_v >= 0 else 0.0
+
     # --- cabinet on the floor -----------------------------------------------------------
     def cabinet_position(self) -> np.ndarray:
         """Cabinet origin in the world (floor) frame, m."""

@@ -70,7 +70,7 @@ def run_constant_speed(
     washer.reset_home()
     omega = speed_rpm * RPM
     data = washer.data
-    data.qvel[washer._drum_v] = omega  # start at speed: only the suspension transient remains
+    washer.set_drum_speed(omega)  # start at speed: only the suspension transient remains
     washer.hold_drum_speed(omega)
     dt = model.opt.timestep
     period = 2.0 * math.pi / omega

@@ -111,7 +111,7 @@ class Simulation:
     ``program`` runs the motor model under PI control; without it the drum is held at
     ``hold_rpm`` by the ideal speed servo. ``volts`` is the constant MR command (0-2.25 V);
     a ``controller`` (washsim3d.controllers) instead sets the voltage and an active vertical
-    force on the tub (applied along the damper tendons) every physics step.
+    force on the tub (applied along the damper tendons) every ``controller.ctrl_dt``.
     """
 
     def __init__(
@@ -195,7 +195,7 @@ class Simulation:
             self._mr_params = p
         if hold_rpm is not None:
             omega = hold_rpm * RPM
-            self.washer.data.qvel[self.washer._drum_v] = omega
+            self.washer.set_drum_speed(omega)
             self.washer.hold_drum_speed(omega)
 
     # --- the control callback -------------------------------------------------------------
@@ -203,14 +203,13 @@ class Simulation:
         """What a real machine's sensors give now (vertical components; see controllers)."""
         w, d = self.washer, self.washer.data
         gravity = -self.model.opt.gravity[2]
-        cabinet_v = d.qvel[w._cab_v + 2] if w._cab_v >= 0 else 0.0
         return Measurements(
             time=d.time,
             drum_speed=w.drum_speed(),
             tub_acceleration=float(d.sensordata[self._accel_adr + 2] - gravity),
             tub_displacement=float(w.tub_displacement()[2]),
             tub_velocity=float(w.tub_velocity()[2]),
-            cabinet_velocity=float(cabinet_v),
+            cabinet_velocity=w.cabinet_vertical_velocity(),
             vertical_damper_force=float(self._last_damper_force.sum() * self._lean),
         )
 
