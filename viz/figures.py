@@ -79,11 +79,26 @@ def walk_map_figure(results_csv: Path, out_png: Path, *, base) -> Path:  # noqa:
     critical = (
         unit.friction * unit.machine_mass * unit.gravity / (unit.horizontal_ratio * f_ver_per_mu) / radius
     )
-    ax.plot(line_speeds, critical, "w--", label="SDOF F_rsf = 0 (eq. 2.14)")
+    ax.plot(line_speeds, critical, "w--", label="SDOF F_rsf = 0 (eq. 2.14): slides above")
     ax.set_xlabel("spin speed [rpm]")
     ax.set_ylabel(f"unbalance mass at r = {radius:g} m [kg]")
-    ax.set_ylim(min(unbalance) * 0.9, max(unbalance) * 1.1)
-    ax.legend(loc="upper right")
+    top = max(unbalance) * 1.1
+    ax.set_ylim(min(unbalance) * 0.9, top)
+    step = (speeds[1] - speeds[0]) / 2 if len(speeds) > 1 else 50.0
+    ax.set_xlim(speeds[0] - step, speeds[-1] + step)
+    inside = (line_speeds >= speeds[0] - step) & (line_speeds <= speeds[-1] + step)
+    lowest = float(critical[inside].min()) if inside.any() else float("inf")
+    if lowest > top:  # say so rather than draw an empty legend entry
+        ax.text(
+            0.02,
+            0.97,
+            f"SDOF predicts no sliding here: F_rsf = 0 needs >= {lowest:.1f} kg",
+            transform=ax.transAxes,
+            va="top",
+            color="w",
+        )
+    else:
+        ax.legend(loc="upper right")
     ax.set_title(f"walk map: {base.name}, mu = {params.floor.friction:g}")
     fig.savefig(out_png, dpi=110)
     plt.close(fig)
