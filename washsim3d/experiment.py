@@ -113,7 +113,8 @@ def run_scenario(
     summary = summarise(scenario, sim, trajectory, baseline)
     if outputs.recording:
         summary["recording"] = _write_recording(out, scenario, sim, trajectory)
-    write_text(out / SUMMARY, json.dumps(_finite(summary), indent=2))
+    summary = _finite(summary)
+    write_text(out / SUMMARY, json.dumps(summary, indent=2))
     return summary
 
 
