@@ -222,3 +222,16 @@ def test_bingham_damper_updates_the_native_elements():
     tendon = sim.model.tendon("damper_left").id
     assert sim.model.tendon_frictionloss[tendon] == pytest.approx(b.coulomb(1.5), rel=1e-6)
     assert sim.model.tendon_damping[tendon] == pytest.approx(b.viscous(1.5), rel=1e-6)
+
+
+def test_mr_force_on_the_machine_is_independent_of_the_physics_step():
+    # The same MR damper at 1 V on the one-DOF machine at 180 rpm, physics step 0.5 ms and
+    # 0.125 ms: the steady peak damper force agrees within 1 % (the bound), because
+    # the damper states are sub-stepped inside each physics step.
+    peaks = []
+    for dt in (5e-4, 1.25e-4):
+        params = override(thesis_2002(), {"suspension.damper_kind": "mr", "physics.timestep": dt})
+        t = Simulation(params, constraints=VERTICAL, hold_rpm=180.0, volts=1.0, sample_dt=5e-4).run(3.0)
+        last = t["time"] > 2.0
+        peaks.append(np.abs(t["damper_force_n"][last, 0]).max())
+    assert peaks[0] == pytest.approx(peaks[1], rel=0.01)
