@@ -321,7 +321,7 @@ class Repetitive(Controller):
     def __call__(self, m: Measurements) -> Command:
         p = self.sdof
         self._filtered = m.tub_acceleration + (self._filtered - m.tub_acceleration) * math.exp(
-            -self.dt / self.tau
+            -self.ctrl_dt / self.tau
         )
         e = -self.gain * self._filtered
         b_e = -(
