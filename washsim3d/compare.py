@@ -176,8 +176,12 @@ def run_sdof(
     damper = twin.TwinDamper.of_machine(params, mr)
     dt = ACTIVE_DT if name in ("acceleration_feedback", "repetitive") else 2e-4
 
+    end = program.duration_s * (1 - 1e-12)
+
     def speed(time: float) -> float:
-        ref = program.reference(time)
+        # an ideal drive follows the program; past its end it holds the last speed (the
+        # reference there is None, and a jump to 0 would be a huge angular acceleration)
+        ref = program.reference(min(time, end))
         return abs(ref) if ref is not None else 0.0
 
     t = twin.simulate(
