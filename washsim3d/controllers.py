@@ -264,15 +264,15 @@ class AccelerationFeedback(Controller):
         _check(self.name, "gain", self.gain)
         _check(self.name, "tau", self.tau, strict=True)
         _check(self.name, "ctrl_dt", self.ctrl_dt, strict=True)
-        self._filtered = 0.0
+        self.filtered = 0.0  # the accelerometer through H(s), m/s^2
 
     def reset(self) -> None:
-        self._filtered = 0.0
+        self.filtered = 0.0
 
     def __call__(self, m: Measurements) -> Command:
         decay = math.exp(-self.ctrl_dt / self.tau)
-        self._filtered = m.tub_acceleration + (self._filtered - m.tub_acceleration) * decay
-        return Command(force=-self.gain * self._filtered)
+        self.filtered = m.tub_acceleration + (self.filtered - m.tub_acceleration) * decay
+        return Command(force=-self.gain * self.filtered)
 
 
 @dataclass
@@ -295,16 +295,17 @@ class Repetitive(Controller):
     semi_active = False
 
     def __post_init__(self) -> None:
-        _check(self.name, "gain", self.gain)
-        _check(self.name, "tau", self.tau, strict=True)
         _check(self.name, "q_tau", self.q_tau, strict=True)
-        _check(self.name, "ctrl_dt", self.ctrl_dt, strict=True)
+        # the P loop it sits on: the acceleration feedback of eqs. 5.1-5.3 (checks the gains)
+        self._p_loop = AccelerationFeedback(
+            gain=self.gain, tau=self.tau, ctrl_dt=self.ctrl_dt, name=self.name
+        )
         self.reset()
 
     def reset(self) -> None:
         self._history: deque[tuple[float, float]] = deque()  # (time, v + b e)
         self._v = 0.0
-        self._filtered = 0.0  # accelerometer through H(s) = 1/(tau s + 1), as in eq. 5.1
+        self._p_loop.reset()
 
     def _delayed(self, t: float) -> float:
         """v + b e at time t, linearly interpolated in the delay line (0 before it starts)."""
@@ -320,14 +321,10 @@ class Repetitive(Controller):
 
     def __call__(self, m: Measurements) -> Command:
         p = self.sdof
-        self._filtered = m.tub_acceleration + (self._filtered - m.tub_acceleration) * math.exp(
-            -self.ctrl_dt / self.tau
-        )
-        e = -self.gain * self._filtered
+        e = self._p_loop(m).force
+        filtered = self._p_loop.filtered
         b_e = -(
-            (p.mass + self.gain) * self._filtered
-            + p.damping * m.tub_velocity
-            + p.stiffness * m.tub_displacement
+            (p.mass + self.gain) * filtered + p.damping * m.tub_velocity + p.stiffness * m.tub_displacement
         )
         period = 2 * math.pi / abs(m.drum_speed) if abs(m.drum_speed) > 1e-3 else math.inf
         target = self._delayed(m.time - period) if math.isfinite(period) else 0.0
