@@ -43,3 +43,16 @@ def test_optimum_damping_keeps_the_margin():
         assert f >= 50.0 - 1e-6
         if ci < 3000.0:
             assert f == pytest.approx(50.0, abs=1e-6)
+
+
+def test_validation_figure_from_saved_comparison(tmp_path):
+    import json
+
+    from washsim3d.params import thesis_2002
+    from washsim3d.validate import compare
+
+    rows = compare(thesis_2002(), speeds_rpm=(180.0, 600.0), configurations=("vertical",), settle_s=2.0)
+    saved = tmp_path / "validate_sdof.json"
+    saved.write_text(json.dumps([r.as_dict() for r in rows]))
+    path = figures.validation_figure(saved, tmp_path)
+    assert path.exists() and path.stat().st_size > 10_000

@@ -320,3 +320,25 @@ def run_figures(run_dir: Path, out: Path) -> list[Path]:
             )
         )
     return made
+
+
+def validation_figure(validation_json: Path, out: Path) -> Path:
+    """3D counterpart of Figs. 2.10/2.12: the vertical tub amplitude against speed, eq. 2.5
+    beside each constraint configuration of the same MJCF machine (``validate-sdof --json``)."""
+    import json
+
+    rows = json.loads(validation_json.read_text())
+    configurations = list(dict.fromkeys(r["configuration"] for r in rows))
+    first = [r for r in rows if r["configuration"] == configurations[0]]
+    curves = [([r["speed_rpm"] for r in first], [r["sdof_amplitude_m"] for r in first], "SDOF, eq. 2.5")]
+    for name in configurations:
+        mine = [r for r in rows if r["configuration"] == name]
+        curves.append(([r["speed_rpm"] for r in mine], [r["mjcf_amplitude_m"] for r in mine], f"3D: {name}"))
+    return _plot(
+        out,
+        "fig_3d_amplitude_vs_speed",
+        "Tub amplitude: SDOF vs the 3D machine released step by step",
+        "drum speed [rpm]",
+        "X [m]",
+        curves,
+    )

@@ -440,6 +440,11 @@ def cmd_figures(args: argparse.Namespace) -> None:
     notes = []
     if not loops.exists():
         notes.append(f"Fig. 4.7: no {loops} (run washsim3d mr-loop first)")
+    validation = Path(args.validation)
+    if validation.exists():
+        made.append(figures.validation_figure(validation, out))
+    else:
+        notes.append(f"3D amplitude figure: no {validation} (washsim3d validate-sdof --json > {validation})")
     run_dir = Path(args.run_dir)
     if (run_dir / "summary.json").exists():
         made += figures.run_figures(run_dir, out)
@@ -531,6 +536,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--run", dest="run_dir", default="runs/walk_nominal", help="run directory for the 3D figures"
     )
     p.add_argument("--mr-loops", default="runs/mr-loop/mr_loops.npz", help="saved loops for Fig. 4.7")
+    p.add_argument(
+        "--validation", default="runs/validate_sdof.json", help="saved validate-sdof --json output"
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_figures)
 
