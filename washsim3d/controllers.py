@@ -15,6 +15,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba.extending import register_jitable
 from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
 
 from washsim3d.elements import VOLTAGE_RANGE
@@ -67,12 +68,20 @@ class Controller:
     def __call__(self, m: Measurements) -> Command:
         raise NotImplementedError
 
+    def kernel(self) -> tuple[int, np.ndarray] | None:
+        """(law code, constants) for the compiled callback (:func:`compiled_law`), or None
+        where the law only exists in Python (the simulation then runs the Python callback)."""
+        return None
+
 
 class Passive(Controller):
     name = "passive"
 
     def __call__(self, m: Measurements) -> Command:
         return Command()
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_PASSIVE, np.zeros(0)
 
 
 @dataclass
@@ -88,6 +97,9 @@ class ConstantVoltage(Controller):
 
     def __call__(self, m: Measurements) -> Command:
         return Command(volts=self.volts)
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_CONSTANT, np.array([self.volts])
 
 
 @dataclass
@@ -106,8 +118,13 @@ class ScheduledMR(Controller):
             raise InputError("mr_scheduled.volts", list(volts), f"voltages from 0 to {V_MAX:g} V")
 
     def __call__(self, m: Measurements) -> Command:
-        rpm = abs(m.drum_speed) * 60.0 / (2 * math.pi)
-        return Command(volts=float(np.interp(rpm, self.speeds_rpm, self.volts)))
+        return Command(volts=scheduled_volts(m.drum_speed, self._table()))
+
+    def _table(self) -> np.ndarray:
+        return np.concatenate([np.asarray(self.speeds_rpm, float), np.asarray(self.volts, float)])
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_SCHEDULED, self._table()
 
 
 @dataclass
@@ -119,9 +136,10 @@ class SkyhookOnOff(Controller):
     name: str = "skyhook_on_off"
 
     def __call__(self, m: Measurements) -> Command:
-        absolute = m.tub_velocity + m.cabinet_velocity
-        on = absolute * m.tub_velocity >= 0.0
-        return Command(volts=self.v_high if on else self.v_low)
+        return Command(volts=skyhook_on_off(m.tub_velocity, m.cabinet_velocity, self.v_high, self.v_low))
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_SKYHOOK_ON_OFF, np.array([self.v_high, self.v_low])
 
 
 @dataclass
@@ -141,11 +159,12 @@ class SkyhookContinuous(Controller):
         _check(self.name, "newton_per_volt", self.newton_per_volt, strict=True)
 
     def __call__(self, m: Measurements) -> Command:
-        absolute = m.tub_velocity + m.cabinet_velocity
-        if absolute * m.tub_velocity <= 0.0:
-            return Command(volts=0.0)
-        volts = self.c_sky * abs(absolute) / self.newton_per_volt
-        return Command(volts=float(min(max(volts, 0.0), V_MAX)))
+        return Command(
+            volts=skyhook_continuous(m.tub_velocity, m.cabinet_velocity, self.c_sky, self.newton_per_volt)
+        )
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_SKYHOOK_CONTINUOUS, np.array([self.c_sky, self.newton_per_volt])
 
 
 @dataclass
@@ -156,8 +175,10 @@ class Groundhook(Controller):
     name: str = "groundhook"
 
     def __call__(self, m: Measurements) -> Command:
-        on = -m.cabinet_velocity * m.tub_velocity >= 0.0 and m.cabinet_velocity != 0.0
-        return Command(volts=self.v_high if on else 0.0)
+        return Command(volts=groundhook(m.tub_velocity, m.cabinet_velocity, self.v_high))
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_GROUNDHOOK, np.array([self.v_high])
 
 
 def sdof_state_space(p: SdofParams) -> tuple[np.ndarray, np.ndarray]:
@@ -182,11 +203,15 @@ class Lyapunov(Controller):
         a, self._b = sdof_state_space(self.sdof)
         q = np.diag([self.sdof.stiffness, self.sdof.mass])
         self.p_matrix = solve_continuous_lyapunov(a.T, -q)
+        self._weights = self.p_matrix @ self._b[:, 0]  # z^T P B = w . z
 
     def __call__(self, m: Measurements) -> Command:
-        z = np.array([m.tub_displacement, m.tub_velocity])
-        on = float(-(z @ self.p_matrix @ self._b[:, 0]) * (-m.vertical_damper_force)) > 0.0
-        return Command(volts=V_MAX if on else 0.0)
+        w = self._weights
+        f = m.vertical_damper_force
+        return Command(volts=lyapunov(m.tub_displacement, m.tub_velocity, f, w[0], w[1]))
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_LYAPUNOV, self._weights.copy()
 
 
 @dataclass
@@ -205,9 +230,14 @@ class DecentralizedBangBang(Controller):
         _check(self.name, "g_factor", self.g_factor)
 
     def __call__(self, m: Measurements) -> Command:
-        g = self.g_factor / self.sdof.natural_frequency
-        on = -(m.tub_displacement + g * m.tub_velocity) * (-m.vertical_damper_force) > 0.0
-        return Command(volts=V_MAX if on else 0.0)
+        return Command(volts=bang_bang(m.tub_displacement, m.tub_velocity, m.vertical_damper_force, self._g))
+
+    @property
+    def _g(self) -> float:
+        return self.g_factor / self.sdof.natural_frequency
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_BANG_BANG, np.array([self._g])
 
 
 @dataclass
@@ -238,12 +268,16 @@ class ClippedOptimal(Controller):
 
     def desired_force(self, m: Measurements) -> float:
         """The LQR force on the mass, N."""
-        return float(-self.gain @ np.array([m.tub_displacement, m.tub_velocity]))
+        return lqr_force(m.tub_displacement, m.tub_velocity, self.gain[0], self.gain[1])
 
     def __call__(self, m: Measurements) -> Command:
-        wanted = -self.desired_force(m)  # the damper resistance that would produce it
-        f = m.vertical_damper_force
-        return Command(volts=V_MAX if (wanted - f) * f > 0.0 else 0.0)
+        k = self.gain
+        return Command(
+            volts=clipped_optimal(m.tub_displacement, m.tub_velocity, m.vertical_damper_force, k[0], k[1])
+        )
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_CLIPPED_OPTIMAL, np.array(self.gain, float)
 
 
 @dataclass
@@ -270,9 +304,13 @@ class AccelerationFeedback(Controller):
         self.filtered = 0.0
 
     def __call__(self, m: Measurements) -> Command:
-        decay = math.exp(-self.ctrl_dt / self.tau)
-        self.filtered = m.tub_acceleration + (self.filtered - m.tub_acceleration) * decay
-        return Command(force=-self.gain * self.filtered)
+        self.filtered, force = acceleration_feedback(
+            m.tub_acceleration, self.filtered, self.gain, self.tau, self.ctrl_dt
+        )
+        return Command(force=force)
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_ACCELERATION_FEEDBACK, np.array([self.gain, self.tau, self.ctrl_dt])
 
 
 @dataclass
@@ -334,6 +372,73 @@ class Repetitive(Controller):
         return Command(force=e + self._v)
 
 
+# --- the laws as scalar functions -------------------------------------------------------
+# One source for both paths: the classes above call them as plain Python (the reference),
+# and washsim3d.callbacks compiles them (numba) into the native control callback.
+LAW_PASSIVE, LAW_CONSTANT, LAW_SCHEDULED, LAW_SKYHOOK_ON_OFF, LAW_SKYHOOK_CONTINUOUS = 0, 1, 2, 3, 4
+LAW_GROUNDHOOK, LAW_LYAPUNOV, LAW_BANG_BANG, LAW_CLIPPED_OPTIMAL, LAW_ACCELERATION_FEEDBACK = 5, 6, 7, 8, 9
+
+
+@register_jitable
+def scheduled_volts(drum_speed, table):  # noqa: ANN001, ANN201
+    """Voltage table (speeds rpm, then volts) interpolated at the drum speed (rad/s)."""
+    n = table.shape[0] // 2
+    rpm = abs(drum_speed) * 60.0 / (2 * math.pi)
+    return float(np.interp(rpm, table[:n], table[n:]))
+
+
+@register_jitable
+def skyhook_on_off(tub_velocity, cabinet_velocity, v_high, v_low):  # noqa: ANN001, ANN201
+    absolute = tub_velocity + cabinet_velocity
+    return v_high if absolute * tub_velocity >= 0.0 else v_low
+
+
+@register_jitable
+def skyhook_continuous(tub_velocity, cabinet_velocity, c_sky, newton_per_volt):  # noqa: ANN001, ANN201
+    absolute = tub_velocity + cabinet_velocity
+    if absolute * tub_velocity <= 0.0:
+        return 0.0
+    return min(max(c_sky * abs(absolute) / newton_per_volt, 0.0), V_MAX)
+
+
+@register_jitable
+def groundhook(tub_velocity, cabinet_velocity, v_high):  # noqa: ANN001, ANN201
+    on = -cabinet_velocity * tub_velocity >= 0.0 and cabinet_velocity != 0.0
+    return v_high if on else 0.0
+
+
+@register_jitable
+def lyapunov(x, v, damper_force, w0, w1):  # noqa: ANN001, ANN201
+    """V_max H(-z^T P B (-f)) with z^T P B = w0 x + w1 v (eq. 2.20)."""
+    return V_MAX if -(w0 * x + w1 * v) * (-damper_force) > 0.0 else 0.0
+
+
+@register_jitable
+def bang_bang(x, v, damper_force, g):  # noqa: ANN001, ANN201
+    """V_max H(-(x + G x') (-f)) (eq. 2.23)."""
+    return V_MAX if -(x + g * v) * (-damper_force) > 0.0 else 0.0
+
+
+@register_jitable
+def lqr_force(x, v, k0, k1):  # noqa: ANN001, ANN201
+    return -(k0 * x + k1 * v)
+
+
+@register_jitable
+def clipped_optimal(x, v, damper_force, k0, k1):  # noqa: ANN001, ANN201
+    """V_max H((f_d - f) f) with f_d = -f_c the resistance the LQR force asks for (eq. 2.26)."""
+    wanted = -lqr_force(x, v, k0, k1)
+    return V_MAX if (wanted - damper_force) * damper_force > 0.0 else 0.0
+
+
+@register_jitable
+def acceleration_feedback(acceleration, filtered, gain, tau, ctrl_dt):  # noqa: ANN001, ANN201
+    """(filtered, force): H(s) = 1/(tau s + 1) integrated exactly over ctrl_dt; F = -K a_f."""
+    decay = math.exp(-ctrl_dt / tau)
+    filtered = acceleration + (filtered - acceleration) * decay
+    return filtered, -gain * filtered
+
+
 def regeneration_spectrum(
     omega: np.ndarray, p: SdofParams, *, gain: float = 170.0, q_tau: float = 0.001
 ) -> np.ndarray:
@@ -366,6 +471,18 @@ def sensitivity(
     plain = 1.0 / (1.0 + g_p)
     with_rc = plain / (1.0 + q * delay * b * g_p / ((1.0 + g_p) * (1.0 - q * delay)))
     return np.abs(plain), np.abs(with_rc)
+
+
+def compiled_law(controller: Controller) -> tuple[int, np.ndarray] | None:
+    """The controller's compiled law, or None: none exists, or a subclass changed
+    ``__call__`` without giving a new ``kernel`` (the compiled law would not be its law)."""
+
+    def owner(name: str) -> type:
+        return next(k for k in type(controller).__mro__ if name in vars(k))
+
+    if owner("kernel") is not owner("__call__"):
+        return None
+    return controller.kernel()
 
 
 CONTROLLERS = (

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba.extending
 import numpy as np
 
 from washsim3d.params import Checked, quantity
@@ -70,23 +71,51 @@ class Drive:
 
     def step(self, speed: float, reference_rpm: float | None, dt: float) -> float:
         m = self.motor
-        if reference_rpm is None:  # coast: the driver opens the circuit
-            self.current = 0.0
-            self.integral = 0.0
-            self.voltage = 0.0
-            return 0.0
-        error = reference_rpm * RPM - speed
-        limit = voltage_limit(m, speed)
-        command = self.pi.kp * error + self.pi.ki * self.integral
-        self.voltage = min(max(command, -limit), limit)
-        if self.voltage == command or (command > limit) != (error > 0):
-            self.integral += error * dt  # conditional integration: no wind-up in saturation
-        # exact solution of L di/dt = V - R i - K_m w over the step (V, w held)
-        steady = (self.voltage - m.back_emf * speed) / m.resistance
-        decay = math.exp(-m.resistance * dt / m.inductance)
-        self.current = steady + (self.current - steady) * decay
-        self.current = min(max(self.current, -m.current_limit), m.current_limit)
-        return m.torque_constant * self.current
+        self.current, self.integral, self.voltage, torque = drive_step(
+            self.current,
+            self.integral,
+            speed,
+            math.nan if reference_rpm is None else reference_rpm,
+            dt,
+            *kernel_args(m, self.pi),
+        )
+        return torque
+
+
+def kernel_args(motor: MotorParams, pi: PIParams) -> tuple[float, ...]:
+    """The drive's constants in the order :func:`drive_step` takes them."""
+    return (
+        motor.resistance,
+        motor.inductance,
+        motor.back_emf,
+        motor.torque_constant,
+        motor.current_limit,
+        pi.kp,
+        pi.ki,
+    )
+
+
+@numba.extending.register_jitable
+def drive_step(current, integral, speed, reference_rpm, dt, r, ell, k_m, k_t, i_max, kp, ki):  # noqa: ANN001, ANN201
+    """One physics step of the PI-controlled motor: (current, integral, voltage, torque).
+
+    ``reference_rpm`` NaN: coast (the driver opens the circuit). Plain Python for
+    :class:`Drive`, and compiled into the control callback.
+    """
+    if math.isnan(reference_rpm):
+        return 0.0, 0.0, 0.0, 0.0
+    error = reference_rpm * RPM - speed
+    limit = i_max * r + k_m * abs(speed)  # eq. 3.31, as voltage_limit()
+    command = kp * error + ki * integral
+    voltage = min(max(command, -limit), limit)
+    if voltage == command or (command > limit) != (error > 0):
+        integral += error * dt  # conditional integration: no wind-up in saturation
+    # exact solution of L di/dt = V - R i - K_m w over the step (V, w held)
+    steady = (voltage - k_m * speed) / r
+    decay = math.exp(-r * dt / ell)
+    current = steady + (current - steady) * decay
+    current = min(max(current, -i_max), i_max)
+    return current, integral, voltage, k_t * current
 
 
 THESIS_COAST_DOWN = {0.0: 3.2, 3.0: 5.3, 6.0: 7.6, 9.0: 10.5}

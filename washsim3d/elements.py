@@ -219,8 +219,18 @@ def spencer_substeps(p: SpencerParams, dt: float, *, speed: float) -> int:
 
     |z| saturates at (A / (gamma + beta))^(1/n) (0.644 cm for Spencer's values).
     """
+    return _substeps(*substep_coefficients(p), dt, speed)
+
+
+def substep_coefficients(p: SpencerParams) -> tuple[float, float, float]:
+    """(n (gamma + beta), z_sat^(n-1), eta): the constants :func:`_substeps` takes."""
     z_sat = (p.a / max(p.gamma + p.beta, 1e-12)) ** (1.0 / p.n)
-    rate = max(p.n * (p.gamma + p.beta) * abs(speed) * z_sat ** (p.n - 1.0), p.eta, 1e-9)
+    return p.n * (p.gamma + p.beta), z_sat ** (p.n - 1.0), p.eta
+
+
+@numba.extending.register_jitable
+def _substeps(rate_per_speed, z_factor, eta, dt, speed):  # noqa: ANN001, ANN202
+    rate = max(rate_per_speed * abs(speed) * z_factor, eta, 1e-9)
     return max(1, math.ceil(rate * dt))
 
 

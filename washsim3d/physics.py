@@ -2,9 +2,15 @@
 
 Metrics and controllers call these accessors and never index raw ``qpos``. Joints that
 a :class:`~washsim3d.model.Constraints` removed read as zero.
+
+The accessors read the live MjData, or, given recorded :class:`Frames` arrays (first
+axis: samples), the same quantity for every sample at once: a simulation copies a few
+raw MjData arrays per sample (cheap) and derives the named signals after the run.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -14,6 +20,33 @@ from washsim3d import names
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
     return mujoco.mj_name2id(model, kind, name)
+
+
+RAW_FIELDS = ("qpos", "qvel", "sensordata", "ten_length", "ten_velocity", "actuator_force", "site_xpos")
+"""MjData arrays a :class:`Frames` records as they are."""
+
+
+@dataclass
+class Frames:
+    """Raw MjData arrays at ``n`` samples (first axis), plus what MjData does not hold
+    directly: the dry-friction force of each tendon and the tendon damping in effect
+    (callbacks may change it, the Bingham damper does)."""
+
+    time: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    sensordata: np.ndarray
+    ten_length: np.ndarray
+    ten_velocity: np.ndarray
+    actuator_force: np.ndarray
+    site_xpos: np.ndarray
+    xpos: np.ndarray  # (n, pose bodies, 3)
+    xquat: np.ndarray  # (n, pose bodies, 4)
+    tendon_friction: np.ndarray
+    tendon_damping: np.ndarray
+
+    def trimmed(self, n: int) -> Frames:
+        return Frames(**{k: v[:n] for k, v in vars(self).items()})
 
 
 class Washer:
@@ -66,31 +99,36 @@ class Washer:
         mujoco.mj_forward(self.model, self.data)
 
     # --- tub, relative to the cabinet -------------------------------------------------
-    def tub_displacement(self) -> np.ndarray:
+    def tub_displacement(self, qpos: np.ndarray | None = None) -> np.ndarray:
         """Tub translation from equilibrium, cabinet frame (x axial, y lateral, z up), m."""
-        q = self.data.qpos
-        return np.array([q[a] if a >= 0 else 0.0 for a in self._slide_q])
+        return _pick(self.data.qpos if qpos is None else qpos, self._slide_q)
 
-    def tub_velocity(self) -> np.ndarray:
+    def tub_velocity(self, qvel: np.ndarray | None = None) -> np.ndarray:
         """Tub translational velocity relative to the cabinet, m/s."""
-        v = self.data.qvel
-        return np.array([v[a] if a >= 0 else 0.0 for a in self._slide_v])
+        return _pick(self.data.qvel if qvel is None else qvel, self._slide_v)
 
-    def tub_rotation(self) -> np.ndarray:
+    def tub_rotation(self, qpos: np.ndarray | None = None) -> np.ndarray:
         """Tub rotation vector relative to the cabinet (roll about x, pitch, yaw), rad."""
+        q = self.data.qpos if qpos is None else qpos
+        out = np.zeros((*q.shape[:-1], 3))
         if self._rot_q < 0:
-            return np.zeros(3)
-        out = np.zeros(3)
-        mujoco.mju_quat2Vel(out, self.data.qpos[self._rot_q : self._rot_q + 4], 1.0)
+            return out
+        quats = q[..., self._rot_q : self._rot_q + 4]
+        for index in np.ndindex(q.shape[:-1]):
+            mujoco.mju_quat2Vel(out[index], quats[index], 1.0)
         return out
 
     # --- drum -------------------------------------------------------------------------
-    def drum_angle(self) -> float:
+    def drum_angle(self, qpos: np.ndarray | None = None) -> float | np.ndarray:
         """Drum angle about the tub axis (encoder), rad."""
+        if qpos is not None:
+            return _pick(qpos, [self._drum_q])[..., 0]
         return float(self.data.qpos[self._drum_q]) if self._drum_q >= 0 else 0.0
 
-    def drum_speed(self) -> float:
+    def drum_speed(self, qvel: np.ndarray | None = None) -> float | np.ndarray:
         """Drum speed relative to the tub, rad/s."""
+        if qvel is not None:
+            return _pick(qvel, [self._drum_v])[..., 0]
         return float(self.data.qvel[self._drum_v]) if self._drum_v >= 0 else 0.0
 
     def hold_drum_speed(self, speed: float) -> None:
@@ -107,82 +145,136 @@ class Washer:
         return float(self.data.qvel[self._cab_v + 2]) if self._cab_v >= 0 else 0.0
 
     # --- cabinet on the floor -----------------------------------------------------------
-    def cabinet_position(self) -> np.ndarray:
+    def cabinet_position(self, qpos: np.ndarray | None = None) -> np.ndarray:
         """Cabinet origin in the world (floor) frame, m."""
+        q = self.data.qpos if qpos is None else qpos
         if self._cab_q < 0:
-            return np.zeros(3)
-        return self.data.qpos[self._cab_q : self._cab_q + 3].copy()
+            return np.zeros((*q.shape[:-1], 3))
+        return q[..., self._cab_q : self._cab_q + 3].copy()
 
-    def cabinet_yaw(self) -> float:
+    def cabinet_yaw(self, qpos: np.ndarray | None = None) -> float | np.ndarray:
         """Cabinet rotation about the vertical, rad."""
+        q = self.data.qpos if qpos is None else qpos
         if self._cab_q < 0:
-            return 0.0
-        w, x, y, z = self.data.qpos[self._cab_q + 3 : self._cab_q + 7]
-        return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+            return 0.0 if qpos is None else np.zeros(q.shape[:-1])
+        w, x, y, z = np.moveaxis(q[..., self._cab_q + 3 : self._cab_q + 7], -1, 0)
+        yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        return float(yaw) if qpos is None else yaw
 
-    def foot_forces(self) -> np.ndarray:
-        """Force of the floor on each foot, world frame, shape (4, 3), N (order: names.FEET).
+    def foot_forces(self, sensordata: np.ndarray | None = None) -> np.ndarray:
+        """Force of the floor on each foot, world frame, shape (..., 4, 3), N (order: names.FEET).
 
         The contact sensor reports the net force with the normal from the foot to the
         floor; the floor's force on the foot is its negative.
         """
-        sd = self.data.sensordata
-        return np.array([-sd[s.adr[0] + 1 : s.adr[0] + 4] for s in self._foot_sensors])
+        sd = self.data.sensordata if sensordata is None else sensordata
+        return np.stack([-sd[..., s.adr[0] + 1 : s.adr[0] + 4] for s in self._foot_sensors], axis=-2)
 
     # --- force elements -----------------------------------------------------------------
-    def tendon_lengths(self, tendons: tuple[str, ...]) -> np.ndarray:
-        return np.array([self.data.ten_length[self._tendon[t]] for t in tendons])
+    def tendon_lengths(self, tendons: tuple[str, ...], ten_length: np.ndarray | None = None) -> np.ndarray:
+        length = self.data.ten_length if ten_length is None else ten_length
+        return length[..., [self._tendon[t] for t in tendons]]
 
-    def damper_strokes(self) -> np.ndarray:
+    def damper_strokes(self, ten_length: np.ndarray | None = None) -> np.ndarray:
         """Damper lengths, m (order: names.DAMPERS)."""
-        return self.tendon_lengths(names.DAMPERS)
+        return self.tendon_lengths(names.DAMPERS, ten_length)
 
-    def tendon_forces(self) -> np.ndarray:
-        """Scalar force of every suspension tendon (names.SPRINGS, DAMPERS, BELLOWS order), N.
+    def damper_velocities(self, ten_velocity: np.ndarray | None = None) -> np.ndarray:
+        """Damper extension rates, m/s."""
+        return self.tendon_lengths(
+            names.DAMPERS, self.data.ten_velocity if ten_velocity is None else ten_velocity
+        )
+
+    # --- recorded frames -----------------------------------------------------------------
+    def new_frames(self, n: int) -> Frames:
+        """Empty frames for ``n`` samples."""
+        d, nt = self.data, self.model.ntendon
+        raw = {k: np.empty((n, *getattr(d, k).shape)) for k in RAW_FIELDS}
+        poses = len(self.pose_bodies)
+        return Frames(
+            time=np.empty(n),
+            **raw,
+            xpos=np.empty((n, poses, 3)),
+            xquat=np.empty((n, poses, 4)),
+            tendon_friction=np.zeros((n, nt)),
+            tendon_damping=np.empty((n, nt)),
+        )
+
+    def capture(self, frames: Frames, k: int) -> None:
+        """Copy the live data into sample ``k`` of ``frames``."""
+        m, d = self.model, self.data
+        frames.time[k] = d.time
+        frames.qpos[k] = d.qpos
+        frames.qvel[k] = d.qvel
+        frames.sensordata[k] = d.sensordata
+        frames.ten_length[k] = d.ten_length
+        frames.ten_velocity[k] = d.ten_velocity
+        frames.actuator_force[k] = d.actuator_force
+        frames.site_xpos[k] = d.site_xpos
+        frames.xpos[k] = d.xpos[self.pose_bodies]
+        frames.xquat[k] = d.xquat[self.pose_bodies]
+        frames.tendon_damping[k] = m.tendon_damping
+        if m.tendon_frictionloss.any():  # (a Bingham damper sets it as it goes)
+            friction = frames.tendon_friction[k]
+            friction[:] = 0.0
+            rows = np.nonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)[0]
+            friction[d.efc_id[rows]] = d.efc_force[rows]
+
+    def frame(self) -> Frames:
+        """The live data as one frame."""
+        frames = self.new_frames(1)
+        self.capture(frames, 0)
+        return frames
+
+    # --- force elements (from frames) ------------------------------------------------------
+    def tendon_forces(self, frames: Frames | None = None) -> np.ndarray:
+        """Scalar force of every suspension tendon (names.SPRINGS, DAMPERS, BELLOWS order), N;
+        shape (samples, tendons) for frames, (tendons,) for the live data.
 
         Positive pushes the ends apart (MuJoCo's sign): spring and bellows polynomial
         stiffness, viscous damping, dry friction (constraint force) and callback actuators.
         """
-        m, d = self.model, self.data
-        out = np.empty(len(self._element_sites))
-        friction = {}
-        rows = np.nonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)[0]
-        for row in rows:
-            friction[int(d.efc_id[row])] = float(d.efc_force[row])
-        for i, (t, _, _, actuator) in enumerate(self._element_sites):
-            low, high = m.tendon_lengthspring[t]
-            length = d.ten_length[t]
-            stretch = length - high if length > high else (length - low if length < low else 0.0)
-            b, c = m.tendon_stiffnesspoly[t]
-            spring = -(m.tendon_stiffness[t] * stretch + b * stretch * abs(stretch) + c * stretch**3)
-            v = d.ten_velocity[t]
-            db, dc = m.tendon_dampingpoly[t]
-            damping = -(m.tendon_damping[t] * v + db * v * abs(v) + dc * v**3)
-            out[i] = (
-                spring
-                + damping
-                + friction.get(t, 0.0)
-                + (d.actuator_force[actuator] if actuator >= 0 else 0.0)
-            )
-        return out
+        f = self.frame() if frames is None else frames
+        m = self.model
+        t = np.array([e[0] for e in self._element_sites])
+        actuators = np.array([e[3] for e in self._element_sites])
+        low, high = m.tendon_lengthspring[t, 0], m.tendon_lengthspring[t, 1]
+        length = f.ten_length[:, t]
+        stretch = np.where(length > high, length - high, np.where(length < low, length - low, 0.0))
+        b, c = m.tendon_stiffnesspoly[t, 0], m.tendon_stiffnesspoly[t, 1]
+        spring = -(m.tendon_stiffness[t] * stretch + b * stretch * np.abs(stretch) + c * stretch**3)
+        v = f.ten_velocity[:, t]
+        db, dc = m.tendon_dampingpoly[t, 0], m.tendon_dampingpoly[t, 1]
+        damping = -(f.tendon_damping[:, t] * v + db * v * np.abs(v) + dc * v**3)
+        actuated = np.where(actuators >= 0, f.actuator_force[:, np.maximum(actuators, 0)], 0.0)
+        out = spring + damping + f.tendon_friction[:, t] + actuated
+        return out if frames is not None else out[0]
 
-    def suspension_force_on_cabinet(self) -> np.ndarray:
+    def suspension_force_on_cabinet(self, frames: Frames | None = None) -> np.ndarray:
         """Total force the springs, dampers and bellows exert on the cabinet, world frame, N.
 
         A tendon's scalar force f (positive pushes apart) acts on its cabinet anchor as
         -f times the unit vector from that anchor to the tub anchor.
         """
-        xpos = self.data.site_xpos
-        total = np.zeros(3)
-        for force, (_, cab, tub, _) in zip(self.tendon_forces(), self._element_sites, strict=True):
-            direction = xpos[tub] - xpos[cab]
-            total -= force * direction / np.linalg.norm(direction)
-        return total
+        f = self.frame() if frames is None else frames
+        cab = [e[1] for e in self._element_sites]
+        tub = [e[2] for e in self._element_sites]
+        direction = f.site_xpos[:, tub] - f.site_xpos[:, cab]
+        unit = direction / np.linalg.norm(direction, axis=-1, keepdims=True)
+        total = -(self.tendon_forces(f)[..., None] * unit).sum(axis=1)
+        return total if frames is not None else total[0]
 
-    def body_poses(self) -> tuple[np.ndarray, np.ndarray]:
-        """World positions (4, 3) and quaternions wxyz (4, 4) of cabinet, tub, drum, unbalance."""
+    def body_poses(self, frames: Frames | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """World positions (..., 4, 3) and quaternions wxyz (..., 4, 4) of cabinet, tub, drum, unbalance."""
+        if frames is not None:
+            return frames.xpos, frames.xquat
         return self.data.xpos[self.pose_bodies].copy(), self.data.xquat[self.pose_bodies].copy()
 
-    def damper_velocities(self) -> np.ndarray:
-        """Damper extension rates, m/s."""
-        return np.array([self.data.ten_velocity[self._tendon[t]] for t in names.DAMPERS])
+
+def _pick(values: np.ndarray, addresses: list[int]) -> np.ndarray:
+    """values[..., a] for each address, 0 where the address is -1 (a removed joint)."""
+    out = np.zeros((*values.shape[:-1], len(addresses)))
+    for i, a in enumerate(addresses):
+        if a >= 0:
+            out[..., i] = values[..., a]
+    return out

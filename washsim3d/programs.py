@@ -13,10 +13,14 @@ Every segment has ``duration_s``. Errors name the file, the key path and what is
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numba.extending
+import numpy as np
 
 from washsim3d.errors import InputError
 from washsim3d.files import read_toml
@@ -63,12 +67,22 @@ class Program:
             speed = _end_speed(seg, speed)
         return out
 
+    @functools.cached_property
+    def table(self) -> np.ndarray:
+        """The segments as rows (start s, kind code, duration s, speed rpm, to rpm, turn s,
+        pause s, speed at start rpm): what :func:`reference_from_table` reads."""
+        return np.array(
+            [
+                (start, KINDS.index(s.kind), s.duration_s, s.speed_rpm, s.to_rpm, s.turn_s, s.pause_s, v0)
+                for start, v0, s in self._starts()
+            ],
+            dtype=float,
+        ).reshape(-1, 8)
+
     def reference(self, time_s: float) -> float | None:
         """Drum speed command (rpm, signed) at ``time_s``; None while coasting or after the end."""
-        for start, speed0, seg in self._starts():
-            if time_s < start + seg.duration_s:
-                return _segment_reference(seg, time_s - start, speed0)
-        return None
+        value = reference_from_table(self.table, time_s)
+        return None if math.isnan(value) else value
 
     def segment_at(self, time_s: float) -> tuple[int, Segment] | None:
         for index, (start, _, seg) in enumerate(self._starts()):
@@ -81,20 +95,33 @@ def _end_speed(seg: Segment, speed0: float) -> float:
     return {"tumble": 0.0, "hold": seg.speed_rpm, "ramp": seg.to_rpm, "coast": 0.0}[seg.kind]
 
 
-def _segment_reference(seg: Segment, t: float, speed0: float) -> float | None:
-    if seg.kind == "hold":
-        return seg.speed_rpm
-    if seg.kind == "ramp":
-        return speed0 + (seg.to_rpm - speed0) * t / seg.duration_s
-    if seg.kind == "tumble":
-        cycle = 2.0 * (seg.turn_s + seg.pause_s)
-        phase = math.fmod(t, cycle)
-        if phase < seg.turn_s:
-            return seg.speed_rpm
-        if seg.turn_s + seg.pause_s <= phase < 2 * seg.turn_s + seg.pause_s:
-            return -seg.speed_rpm
-        return 0.0
-    return None  # coast
+@numba.extending.register_jitable
+def reference_from_table(table, time_s):  # noqa: ANN001, ANN201
+    """The speed command (rpm; NaN while coasting or after the end) of a program table.
+
+    Plain Python for :meth:`Program.reference`, and compiled into the control callback.
+    """
+    for i in range(table.shape[0]):
+        start, kind, duration = table[i, 0], table[i, 1], table[i, 2]
+        if time_s < start + duration:
+            speed, to, turn, pause, speed0 = table[i, 3], table[i, 4], table[i, 5], table[i, 6], table[i, 7]
+            t = time_s - start
+            if kind == _HOLD:
+                return speed
+            if kind == _RAMP:
+                return speed0 + (to - speed0) * t / duration
+            if kind == _TUMBLE:
+                phase = t % (2.0 * (turn + pause))  # t >= 0: equals fmod
+                if phase < turn:
+                    return speed
+                if turn + pause <= phase < 2 * turn + pause:
+                    return -speed
+                return 0.0
+            return math.nan  # coast
+    return math.nan
+
+
+_TUMBLE, _HOLD, _RAMP = KINDS.index("tumble"), KINDS.index("hold"), KINDS.index("ramp")
 
 
 def constant_speed(speed_rpm: float, duration_s: float) -> Program:

@@ -1,10 +1,17 @@
 """Time-domain simulation of the 3D washer with its callback elements.
 
 Elements with state or laws MuJoCo lacks (the MR dampers, the motor electrics and its PI
-speed control) run in MuJoCo's control callback (``mujoco.set_mjcb_control``), installed
-after compiling and removed after the run (callbacks are process-global: one simulation
-per process at a time). Their forces enter through actuators (damper tendons, drum hinge).
-Linear springs, viscous damping and dry friction stay native in the model.
+speed control) and the controller run in MuJoCo's control callback
+(``mujoco.set_mjcb_control``), installed after compiling and removed after the run
+(callbacks are process-global: one simulation per process at a time). Their forces
+enter through actuators (damper tendons, drum hinge). Linear springs, viscous damping
+and dry friction stay native in the model.
+
+Two callbacks run the same laws: the Python one here (the reference, and the only one
+for a controller without a compiled law, e.g. repetitive control) and the native one of
+:mod:`washsim3d.callbacks` (default), which lets MuJoCo step from sample to sample
+without Python. Samples copy raw MjData arrays (:class:`~washsim3d.physics.Frames`);
+the named signals are derived after the run.
 """
 
 from __future__ import annotations
@@ -18,9 +25,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from washsim3d import names
-from washsim3d.controllers import Controller, Measurements
-from washsim3d.drive import Drive, MotorParams, PIParams
+from washsim3d import callbacks, names
+from washsim3d.controllers import Controller, Measurements, compiled_law
+from washsim3d.drive import Drive, MotorParams, PIParams, kernel_args
 from washsim3d.elements import (
     BinghamParams,
     _force_fast,
@@ -28,11 +35,12 @@ from washsim3d.elements import (
     check_voltage,
     mr_parameter_set,
     spencer_substeps,
+    substep_coefficients,
 )
 from washsim3d.errors import InputError
 from washsim3d.model import FULL, Constraints, build_model
 from washsim3d.params import MachineParams
-from washsim3d.physics import Washer
+from washsim3d.physics import Frames, Washer
 from washsim3d.programs import Program
 from washsim3d.sdof import RPM
 from washsim3d.simulate import check_health
@@ -112,6 +120,8 @@ class Simulation:
     ``hold_rpm`` by the ideal speed servo. ``volts`` is the constant MR command (0-2.25 V);
     a ``controller`` (washsim3d.controllers) instead sets the voltage and an active vertical
     force on the tub (applied along the damper tendons) every ``controller.ctrl_dt``.
+    ``compiled``: run the native callback (None: whenever the controller has a compiled
+    law) or the Python reference callback (False).
     """
 
     def __init__(
@@ -127,6 +137,7 @@ class Simulation:
         bingham: BinghamParams | None = None,
         controller: Controller | None = None,
         sample_dt: float = 0.01,
+        compiled: bool | None = None,
     ) -> None:
         if (program is None) == (hold_rpm is None):
             raise InputError("program", program, "either a program or a hold speed, not both or neither")
@@ -197,6 +208,83 @@ class Simulation:
             omega = hold_rpm * RPM
             self.washer.set_drum_speed(omega)
             self.washer.hold_drum_speed(omega)
+        law = compiled_law(controller) if controller is not None else None
+        if compiled and controller is not None and law is None:
+            raise InputError(
+                "compiled", True, f"False for the {controller.name} controller (its law runs only in Python)"
+            )
+        self.compiled = (controller is None or law is not None) if compiled is None else compiled
+        self._native = self._native_callback(law) if self.compiled else None
+
+    def _native_callback(self, law: tuple[int, np.ndarray] | None) -> callbacks.CompiledCallback:
+        """The compiled callback's constants and indices (its states are loaded per run)."""
+        m, w = self.model, self.washer
+        cb = callbacks.CompiledCallback(m, w.data)
+        kind = self.params.suspension.damper_kind
+        cb.set_slots(
+            motor=w.motor,
+            drum_v=w._drum_v,
+            slide_zq=w._slide_q[2],
+            slide_zv=w._slide_v[2],
+            cabinet_vz=w._cab_v + 2 if w._cab_v >= 0 else -1,
+            accel_z=self._accel_adr + 2,
+            tendon0=self._damper_tendons[0],
+            tendon1=self._damper_tendons[1],
+            actuator0=self._damper_actuators[0],
+            actuator1=self._damper_actuators[1],
+            damper_kind={"mr": callbacks.KIND_MR, "bingham": callbacks.KIND_BINGHAM}.get(
+                kind, callbacks.KIND_NATIVE
+            ),
+        )
+        cb.set(lean=self._lean, gravity=-m.opt.gravity[2])
+        if self.drive is not None:
+            names_ = ("r", "ell", "k_m", "k_t", "i_max", "kp", "ki")
+            cb.set(**dict(zip(names_, kernel_args(self.drive.motor, self.drive.pi), strict=True)))
+            cb.set_program(self.program.table)
+        if self._mr:
+            p = self._mr_params
+            coefficients = ("c0a", "c0b", "k0", "c1a", "c1b", "alpha_a", "alpha_b", "gamma", "beta")
+            cb.set(**dict(zip((*coefficients, "a", "n", "eta"), p.kernel_args(), strict=True)))
+            cb.set(static=self._mr[0].static_force, k1=p.k1, x0=p.x0)
+            cb.set(**dict(zip(("sub_rate", "sub_z", "sub_eta"), substep_coefficients(p), strict=True)))
+            cb.set(home0=self._mr[0].home_length, home1=self._mr[1].home_length)
+        b = self.bingham
+        cb.set(fc_a=b.fc_a, fc_b=b.fc_b, c0_a=b.c0_a, c0_b=b.c0_b, f0=b.f0, b_eta=b.eta)
+        if law is not None:
+            cb.set_law(*law, every=self._ctrl_every)
+        return cb
+
+    def _load_native(self) -> None:
+        """The element states as the Python objects hold them, into the native callback."""
+        cb = self._native
+        cb.set(volts=self.volts, active_force=self.active_force, active_per_damper=self._active_per_damper)
+        cb.set(last_force0=self._last_damper_force[0], last_force1=self._last_damper_force[1])
+        cb.set(law_filter=getattr(self.controller, "filtered", 0.0))
+        if self.drive is not None:
+            cb.set(current=self.drive.current, integral=self.drive.integral, voltage=self.drive.voltage)
+        for i, damper in enumerate(self._mr):
+            cb.set(**{f"y{i}": damper.state[0], f"z{i}": damper.state[1], f"u{i}": damper.state[2]})
+            cb.set(**{f"force{i}": damper.force})
+        cb.set(bingham_u0=self._bingham_u[0], bingham_u1=self._bingham_u[1])
+        cb.set_slots(steps=self._steps)
+
+    def _store_native(self) -> None:
+        """The native callback's element states back into the Python objects."""
+        cb = self._native
+        self.volts, self.active_force = cb.get("volts"), cb.get("active_force")
+        self._active_per_damper = cb.get("active_per_damper")
+        self._last_damper_force = np.array([cb.get("last_force0"), cb.get("last_force1")])
+        if self.controller is not None and hasattr(self.controller, "filtered"):
+            self.controller.filtered = cb.get("law_filter")
+        if self.drive is not None:
+            self.drive.current = cb.get("current")
+            self.drive.integral = cb.get("integral")
+            self.drive.voltage = cb.get("voltage")
+        for i, damper in enumerate(self._mr):
+            damper.state = (cb.get(f"y{i}"), cb.get(f"z{i}"), cb.get(f"u{i}"))
+            damper.force = cb.get(f"force{i}")
+        self._bingham_u = [cb.get("bingham_u0"), cb.get("bingham_u1")]
+        self._steps = int(cb.slots[callbacks.Slot.steps])
 
     # --- the control callback -------------------------------------------------------------
     def measurements(self) -> Measurements:
@@ -256,11 +344,20 @@ class Simulation:
 
     @contextlib.contextmanager
     def _callbacks(self) -> Iterator[None]:
-        mujoco.set_mjcb_control(self._control)
+        if self._native is None:
+            mujoco.set_mjcb_control(self._control)
+            try:
+                yield
+            finally:
+                mujoco.set_mjcb_control(None)
+            return
+        self._load_native()
+        self._native.install()
         try:
             yield
         finally:
-            mujoco.set_mjcb_control(None)
+            self._native.remove()
+            self._store_native()
 
     # --- measurements ---------------------------------------------------------------------
     def _passive_damper_forces(self) -> np.ndarray:
@@ -271,58 +368,89 @@ class Simulation:
             viscous += np.array([dm.force for dm in self._mr])
         return viscous
 
-    def damper_forces(self) -> np.ndarray:
-        """Force of each damper resisting its extension (viscous + dry friction + callback), N."""
-        m, d = self.model, self.washer.data
-        out = np.zeros(len(self._damper_tendons))
-        for i, (tendon, act) in enumerate(zip(self._damper_tendons, self._damper_actuators, strict=True)):
-            out[i] = m.tendon_damping[tendon] * d.ten_velocity[tendon] - (
-                d.actuator_force[act] - self._active_per_damper
-            )
-        friction_rows = np.nonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)[0]
-        for row in friction_rows:
-            tendon = d.efc_id[row]
-            if tendon in self._damper_tendons:
-                out[self._damper_tendons.index(tendon)] -= d.efc_force[row]
-        return out
+    # element outputs recorded with each sample (the drive, the dampers' callback part)
+    OUTPUTS = ("volts", "active_force", "active_per_damper", "current", "voltage")
+    OUTPUTS += ("mr_force0", "mr_force1", "filtered0", "filtered1")
 
-    def filtered_volts(self) -> np.ndarray:
-        if self._mr:
-            return np.array([dm.state[2] for dm in self._mr])
-        if self.params.suspension.damper_kind == "bingham":
-            return np.array(self._bingham_u)
-        return np.zeros(len(self._damper_tendons))
-
-    def _sample(self, out: dict[str, list], reference: float | None) -> None:
-        w, d = self.washer, self.washer.data
-        out["time"].append(d.time)
-        out["reference_rpm"].append(np.nan if reference is None else reference)
-        out["drum_speed_rpm"].append(w.drum_speed() / RPM)
-        out["drum_angle_rad"].append(w.drum_angle())
+    def _outputs(self) -> np.ndarray:
+        if self._native is not None:
+            return self._native.state[self._native_outputs]
         drive = self.drive
-        out["motor_current_a"].append(drive.current if drive else 0.0)
-        out["motor_voltage_v"].append(drive.voltage if drive else 0.0)
-        out["motor_torque_nm"].append(
-            d.actuator_force[w.motor] + (d.actuator_force[w.servo] if w.servo >= 0 else 0)
+        forces = [dm.force for dm in self._mr] or [0.0, 0.0]
+        if self._mr:
+            filtered = [dm.state[2] for dm in self._mr]
+        elif self.params.suspension.damper_kind == "bingham":
+            filtered = list(self._bingham_u)
+        else:
+            filtered = [0.0, 0.0]
+        return np.array(
+            [
+                self.volts,
+                self.active_force,
+                self._active_per_damper,
+                drive.current if drive else 0.0,
+                drive.voltage if drive else 0.0,
+                *forces,
+                *filtered,
+            ]
         )
-        out["tub_displacement_m"].append(w.tub_displacement())
-        out["tub_rotation_rad"].append(w.tub_rotation())
-        out["tub_acceleration_m_s2"].append(
-            d.sensordata[self.model.sensor(names.TUB_ACCEL).adr[0] :][:3].copy()
-        )
-        out["cabinet_position_m"].append(w.cabinet_position())
-        out["cabinet_yaw_rad"].append(w.cabinet_yaw())
-        out["damper_stroke_m"].append(w.damper_strokes() - self._home_lengths)
-        out["damper_velocity_m_s"].append(w.damper_velocities())
-        out["damper_force_n"].append(self.damper_forces())
-        out["mr_filtered_volts"].append(self.filtered_volts())
-        out["command_volts"].append(self.volts)
-        out["active_force_n"].append(self.active_force)
-        out["foot_force_n"].append(w.foot_forces())
-        out["suspension_force_n"].append(w.suspension_force_on_cabinet())
-        pos, quat = w.body_poses()
-        out["body_pos_m"].append(pos)
-        out["body_quat_wxyz"].append(quat)
+
+    @property
+    def _native_outputs(self) -> np.ndarray:
+        bingham = self.params.suspension.damper_kind == "bingham"
+        filtered = ("bingham_u0", "bingham_u1") if bingham else ("u0", "u1")
+        keys = ("volts", "active_force", "active_per_damper", "current", "voltage", "force0", "force1")
+        return np.array([callbacks.State[k] for k in (*keys, *filtered)])
+
+    def _signals(self, frames: Frames, outputs: np.ndarray) -> dict[str, np.ndarray]:
+        """The named signals (SIGNAL_UNITS) of recorded frames and element outputs."""
+        w, m = self.washer, self.model
+        out = dict(zip(self.OUTPUTS, outputs.T, strict=True))
+        if not self._mr:
+            out["mr_force0"] = out["mr_force1"] = np.zeros(len(frames.time))
+        if self.params.suspension.damper_kind not in ("mr", "bingham"):
+            out["filtered0"] = out["filtered1"] = np.zeros(len(frames.time))
+        tendons, actuators = self._damper_tendons, self._damper_actuators
+        velocity = frames.ten_velocity[:, tendons]
+        damper_force = (
+            frames.tendon_damping[:, tendons] * velocity
+            - (frames.actuator_force[:, actuators] - out["active_per_damper"][:, None])
+            - frames.tendon_friction[:, tendons]
+        )  # viscous + dry friction + callback, resisting extension
+        torque = frames.actuator_force[:, w.motor]
+        if w.servo >= 0:
+            torque = torque + frames.actuator_force[:, w.servo]
+        if self.program is not None:
+            reference = np.array([self.program.reference(t) for t in frames.time], dtype=float)
+        else:
+            reference = np.full(len(frames.time), self.hold_rpm, dtype=float)
+        pos, quat = w.body_poses(frames)
+        accel = m.sensor(names.TUB_ACCEL).adr[0]
+        signals = {
+            "time": frames.time,
+            "reference_rpm": reference,
+            "drum_speed_rpm": w.drum_speed(frames.qvel) / RPM,
+            "drum_angle_rad": w.drum_angle(frames.qpos),
+            "motor_current_a": out["current"],
+            "motor_voltage_v": out["voltage"],
+            "motor_torque_nm": torque,
+            "tub_displacement_m": w.tub_displacement(frames.qpos),
+            "tub_rotation_rad": w.tub_rotation(frames.qpos),
+            "tub_acceleration_m_s2": frames.sensordata[:, accel : accel + 3],
+            "cabinet_position_m": w.cabinet_position(frames.qpos),
+            "cabinet_yaw_rad": w.cabinet_yaw(frames.qpos),
+            "damper_stroke_m": w.damper_strokes(frames.ten_length) - self._home_lengths,
+            "damper_velocity_m_s": velocity,
+            "damper_force_n": damper_force,
+            "mr_filtered_volts": np.stack([out["filtered0"], out["filtered1"]], axis=1),
+            "command_volts": out["volts"],
+            "active_force_n": out["active_force"],
+            "foot_force_n": w.foot_forces(frames.sensordata),
+            "suspension_force_n": w.suspension_force_on_cabinet(frames),
+            "body_pos_m": pos,
+            "body_quat_wxyz": quat,
+        }
+        return {k: np.ascontiguousarray(signals[k]) for k in SIGNAL_UNITS}
 
     def run(
         self, duration_s: float | None = None, *, progress: Callable[[float], None] | None = None
@@ -342,22 +470,33 @@ class Simulation:
             raise InputError("duration_s", duration_s, "a duration > 0 s")
         m, d = self.model, self.washer.data
         steps = int(round(duration_s / m.opt.timestep))
+        every = self.sample_every
         report_every = max(1, int(round(1.0 / m.opt.timestep)))
-        out: dict[str, list] = {k: [] for k in SIGNAL_UNITS}
+        health_every = max(1, int(round(0.1 / (every * m.opt.timestep))))  # samples: ~0.1 s
+        n_samples = steps // every + 1  # a sample every sample_dt, from t = 0
+        frames = self.washer.new_frames(n_samples)
+        outputs = np.empty((n_samples, len(self.OUTPUTS)))
         mujoco.mj_forward(m, d)  # before installing: a callback call advances element states
-        self._sample(out, self._reference(d.time))
-        last_good = d.time
+        self.washer.capture(frames, 0)
+        outputs[0] = self._outputs()
+        last_good, k, done = d.time, 1, 0
         with self._callbacks():
-            for step in range(1, steps + 1):
-                mujoco.mj_step(m, d)
-                if step % self.sample_every == 0:
+            while done < steps:
+                chunk = min(every, steps - done)
+                mujoco.mj_step(m, d, chunk)  # the callback runs at every step
+                done += chunk
+                if k % health_every == 0 or done == steps:
                     check_health(m, d, last_good=last_good)
-                    self._sample(out, self._reference(d.time))
+                    if self._native is not None:
+                        self._native.check_clock()
                     last_good = d.time
-                if progress is not None and step % report_every == 0:
+                if chunk == every:
+                    self.washer.capture(frames, k)
+                    outputs[k] = self._outputs()
+                    k += 1
+                if progress is not None and done % report_every < chunk:
                     progress(d.time)
-        check_health(m, d, last_good=last_good)
-        return Trajectory(signals={k: np.asarray(v) for k, v in out.items()})
+        return Trajectory(signals=self._signals(frames, outputs))
 
     def _reference(self, time: float) -> float | None:
         return self.program.reference(time) if self.program is not None else self.hold_rpm
