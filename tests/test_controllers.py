@@ -225,7 +225,9 @@ def test_active_force_on_the_free_machine_diverges_and_is_reported(tmp_path, mon
     with pytest.raises(SimulationDiverged) as err:
         sim.run(2.0)
     assert 0.0 < err.value.time_s < 2.0
-    assert "BADQACC" in err.value.cause
+    # the first fault seen: the tub thrown through the cabinet wall (washsim3d.health), or
+    # MuJoCo's bad acceleration when the state blows up
+    assert "passed through the cabinet" in err.value.cause or "BADQACC" in err.value.cause
     # and in a run directory it is written down as diverged, without metrics
     import json
 

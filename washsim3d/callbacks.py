@@ -162,7 +162,7 @@ def control_step(slots_address, data_address):  # noqa: ANN001, ANN201
             c[Slot.law], k, s[State.law_filter], s[State.time], drum, accel, x, v, cabinet_v, damper_force
         )
         s[State.law_filter] = filtered
-        s[State.volts] = min(max(volts, 0.0), 2.25)
+        s[State.volts] = min(max(volts, 0.0), ctl.V_MAX)
         s[State.active_force] = force
         s[State.active_per_damper] = force / (2.0 * s[State.lean])
     c[Slot.steps] += 1

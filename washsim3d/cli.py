@@ -469,6 +469,34 @@ def cmd_view(args: argparse.Namespace) -> None:
     subprocess.run([viewer, str(recording)], check=False)
 
 
+def cmd_bench(args: argparse.Namespace) -> None:
+    from washsim3d.bench import run_bench, table
+
+    if args.repeats < 1:
+        raise InputError("--repeats", args.repeats, "a whole number >= 1")
+
+    def say(text: str) -> None:
+        if not args.json:
+            print(text, file=sys.stderr)
+
+    result = run_bench(repeats=args.repeats, quick=args.quick, say=say)
+    _emit(args, result, table(result))
+
+
+def cmd_step_study(args: argparse.Namespace) -> None:
+    from washsim3d.scenario import load_scenario
+    from washsim3d.step_study import step_study, table
+
+    scenario = load_scenario(args.scenario)
+    steps = tuple(v * 1e-3 for v in _number_list("--steps-ms", args.steps_ms, minimum=1e-3))
+    result = step_study(
+        scenario,
+        timesteps=steps,
+        say=(lambda s: None) if args.json else (lambda s: print(s, file=sys.stderr)),
+    )
+    _emit(args, result, table(result))
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="washsim3d", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -541,6 +569,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_figures)
+
+    p = sub.add_parser("bench", help="cost of the full simulation vs the bare MuJoCo step, side by side")
+    p.add_argument("--repeats", type=int, default=5, help="interleaved (full, bare) pairs (default 5)")
+    p.add_argument("--quick", action="store_true", help="10 s of the scenario, no sweep or long run (smoke)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_bench)
+
+    p = sub.add_parser("step-study", help="convergence of the physics step: each step vs 4x finer")
+    p.add_argument("--scenario", default="experiments/walk_nominal.toml", help="scenario file")
+    p.add_argument("--steps-ms", default="1,0.5,0.25", help="comma-separated physics steps, ms")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_step_study)
 
     p = sub.add_parser("view", help="open a run's recording in the Rerun viewer")
     p.add_argument("run_dir")

@@ -19,9 +19,22 @@ class InputError(ValueError):
 
 
 class SimulationDiverged(RuntimeError):
-    """A simulation left the physically meaningful range; carries the time and the cause."""
+    """A simulation left the physically meaningful range; carries the time and the cause.
+
+    ``last_good_state``: time, qpos and qvel at the last check that passed (None if unknown).
+    """
 
     def __init__(self, time_s: float, cause: str) -> None:
         self.time_s = time_s
         self.cause = cause
+        self.last_good_state: dict | None = None
         super().__init__(f"simulation diverged at t = {time_s:.4f} s: {cause}")
+
+
+class SimulationInterrupted(RuntimeError):
+    """Ctrl-C (SIGINT) or SIGTERM stopped a run: the time reached and what was recorded."""
+
+    def __init__(self, time_s: float, partial: object) -> None:
+        self.time_s = time_s
+        self.partial = partial  # the Trajectory up to time_s
+        super().__init__(f"interrupted at t = {time_s:.4f} s")

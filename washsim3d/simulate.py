@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from washsim3d.errors import SimulationDiverged
+from washsim3d.health import check_health
 from washsim3d.physics import Washer
 from washsim3d.sdof import RPM, harmonic_amplitude
 
@@ -107,17 +107,3 @@ def run_constant_speed(
         cabinet_position=cab,
         cabinet_yaw=yaw,
     )
-
-
-def check_health(model: mujoco.MjModel, data: mujoco.MjData, *, last_good: float | None = None) -> None:
-    """Stop a run whose state is not finite or that MuJoCo warned about.
-
-    MuJoCo resets the state (and its clock) after a bad acceleration, so the caller passes
-    ``last_good``, the time of its last healthy check: the fault lies after it.
-    """
-    when = last_good if last_good is not None else data.time
-    if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
-        raise SimulationDiverged(when, "non-finite state (qpos or qvel)")
-    for index, warning in enumerate(data.warning):
-        if warning.number > 0:
-            raise SimulationDiverged(when, f"MuJoCo warning {mujoco.mjtWarning(index).name} after this time")

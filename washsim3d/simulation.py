@@ -37,13 +37,13 @@ from washsim3d.elements import (
     spencer_substeps,
     substep_coefficients,
 )
-from washsim3d.errors import InputError
+from washsim3d.errors import InputError, SimulationInterrupted
+from washsim3d.health import Watchdog
 from washsim3d.model import FULL, Constraints, build_model
 from washsim3d.params import MachineParams
 from washsim3d.physics import Frames, Washer
 from washsim3d.programs import Program
 from washsim3d.sdof import RPM
-from washsim3d.simulate import check_health
 
 SIGNAL_UNITS = {
     "time": "s",
@@ -453,14 +453,19 @@ class Simulation:
         return {k: np.ascontiguousarray(signals[k]) for k in SIGNAL_UNITS}
 
     def run(
-        self, duration_s: float | None = None, *, progress: Callable[[float], None] | None = None
+        self,
+        duration_s: float | None = None,
+        *,
+        progress: Callable[[float], None] | None = None,
+        progress_every_s: float = 1.0,
     ) -> Trajectory:
         """Step to ``duration_s`` (default: the program's length), sampling every sample_dt.
 
-        ``progress(t)`` is called about once a simulated second.
+        ``progress(t)`` is called about every ``progress_every_s`` simulated seconds.
 
-        Raises :class:`~washsim3d.errors.SimulationDiverged` on non-finite state or a
-        MuJoCo warning.
+        Raises :class:`~washsim3d.errors.SimulationDiverged` on a physics fault
+        (washsim3d.health) and :class:`~washsim3d.errors.SimulationInterrupted`, with the
+        trajectory so far, on Ctrl-C.
         """
         if duration_s is None:
             if self.program is None:
@@ -471,31 +476,37 @@ class Simulation:
         m, d = self.model, self.washer.data
         steps = int(round(duration_s / m.opt.timestep))
         every = self.sample_every
-        report_every = max(1, int(round(1.0 / m.opt.timestep)))
+        report_every = max(1, int(round(progress_every_s / m.opt.timestep)))
         health_every = max(1, int(round(0.1 / (every * m.opt.timestep))))  # samples: ~0.1 s
         n_samples = steps // every + 1  # a sample every sample_dt, from t = 0
         frames = self.washer.new_frames(n_samples)
         outputs = np.empty((n_samples, len(self.OUTPUTS)))
         mujoco.mj_forward(m, d)  # before installing: a callback call advances element states
-        self.washer.capture(frames, 0)
-        outputs[0] = self._outputs()
-        last_good, k, done = d.time, 1, 0
+        watchdog = Watchdog(self.washer, self.params)
+        k, done, checks = 1, 0, 0
         with self._callbacks():
-            while done < steps:
-                chunk = min(every, steps - done)
-                mujoco.mj_step(m, d, chunk)  # the callback runs at every step
-                done += chunk
-                if k % health_every == 0 or done == steps:
-                    check_health(m, d, last_good=last_good)
-                    if self._native is not None:
-                        self._native.check_clock()
-                    last_good = d.time
-                if chunk == every:
-                    self.washer.capture(frames, k)
-                    outputs[k] = self._outputs()
-                    k += 1
-                if progress is not None and done % report_every < chunk:
-                    progress(d.time)
+            self.washer.capture(frames, 0)
+            outputs[0] = self._outputs()
+            try:
+                while done < steps:
+                    chunk = min(every, steps - done)
+                    mujoco.mj_step(m, d, chunk)  # the callback runs at every step
+                    done += chunk
+                    watchdog.on_sample()
+                    if k % health_every == 0 or done == steps:
+                        checks += 1
+                        watchdog.check(geometry=checks % 10 == 0 or done == steps)
+                        if self._native is not None:
+                            self._native.check_clock()
+                    if chunk == every:
+                        self.washer.capture(frames, k)
+                        outputs[k] = self._outputs()
+                        k += 1
+                    if progress is not None and done % report_every < chunk:
+                        progress(d.time)
+            except KeyboardInterrupt:  # Ctrl-C, or SIGTERM turned into it by the CLI
+                partial = Trajectory(signals=self._signals(frames.trimmed(k), outputs[:k]))
+                raise SimulationInterrupted(float(frames.time[k - 1]), partial) from None
         return Trajectory(signals=self._signals(frames, outputs))
 
     def _reference(self, time: float) -> float | None:
