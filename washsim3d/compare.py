@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import replace
 from typing import Any
@@ -88,41 +89,87 @@ def design_schedule(
     return speeds, np.array(table)
 
 
+_GAIN_CLASSES: dict[str, type[ctl.Controller]] = {
+    "skyhook_on_off": ctl.SkyhookOnOff,
+    "skyhook_continuous": ctl.SkyhookContinuous,
+    "groundhook": ctl.Groundhook,
+    "lyapunov": ctl.Lyapunov,
+    "bang_bang": ctl.DecentralizedBangBang,
+    "clipped_optimal": ctl.ClippedOptimal,
+    "acceleration_feedback": ctl.AccelerationFeedback,
+    "repetitive": ctl.Repetitive,
+}
+ACTIVE = ("acceleration_feedback", "repetitive")
+"""The controllers that apply an active force (the rest command the MR damper voltage)."""
+
+
+def controller_gains(name: str) -> tuple[str, ...]:
+    """The gains a controller kind takes (its dataclass fields, less its name, SDOF design and
+    control period); ``mr_constant`` takes ``volts``, ``mr_scheduled`` its table."""
+    if name == "passive":
+        return ()
+    if name == "mr_constant":
+        return ("volts",)
+    if name == "mr_scheduled":
+        return ("speeds_rpm", "volts")
+    if name not in _GAIN_CLASSES:
+        raise InputError("controller", name, "one of " + ", ".join(ctl.CONTROLLERS))
+    return tuple(
+        f.name for f in dataclasses.fields(_GAIN_CLASSES[name]) if f.name not in ("name", "sdof", "ctrl_dt")
+    )
+
+
 def make_controller(
     name: str,
     params: MachineParams,
     *,
     volts: float = 0.0,
     schedule: tuple[np.ndarray, np.ndarray] | None = None,
+    gains: dict[str, Any] | None = None,
+    ctrl_dt: float | None = None,
 ) -> ctl.Controller:
-    """A controller by name, designed on the machine's SDOF reduction."""
-    p = params.to_sdof()
+    """A controller by name, designed on the machine's SDOF reduction (``params.to_sdof()``).
+
+    ``gains`` replace the defaults of the kind's gains (:func:`controller_gains`); ``ctrl_dt``
+    (s) is the control period: active laws default to :data:`ACTIVE_DT`, the others to
+    every physics step. ``mr_scheduled`` without ``schedule`` designs its table
+    (:func:`design_schedule`, some seconds).
+    """
+    if name not in ctl.CONTROLLERS:
+        raise InputError("controller", name, "one of " + ", ".join(ctl.CONTROLLERS))
+    gains = dict(gains or {})
+    allowed = controller_gains(name)
+    for key in sorted(gains):
+        if key not in allowed:
+            raise InputError(
+                f"{name}.{key}",
+                gains[key],
+                f"a gain of {name}: " + (", ".join(allowed) if allowed else "it has none"),
+            )
     if name == "passive":
+        if ctrl_dt is not None:
+            raise InputError("passive.ctrl_dt", ctrl_dt, "no control period: a passive suspension has none")
         return ctl.Passive()
+    controller: ctl.Controller
     if name == "mr_constant":
-        return ctl.ConstantVoltage(volts=volts)
-    if name == "mr_scheduled":
+        controller = ctl.ConstantVoltage(volts=gains.get("volts", volts))
+    elif name == "mr_scheduled":
+        if "speeds_rpm" in gains or "volts" in gains:
+            schedule = (np.asarray(gains.get("speeds_rpm", [])), np.asarray(gains.get("volts", [])))
         speeds, table = schedule if schedule is not None else design_schedule(params)
-        return ctl.ScheduledMR(speeds_rpm=speeds, volts=table)
-    simple = {
-        "skyhook_on_off": ctl.SkyhookOnOff,
-        "skyhook_continuous": ctl.SkyhookContinuous,
-        "groundhook": ctl.Groundhook,
-    }
-    if name in simple:
-        return simple[name]()
-    designed = {
-        "lyapunov": ctl.Lyapunov,
-        "bang_bang": ctl.DecentralizedBangBang,
-        "clipped_optimal": ctl.ClippedOptimal,
-    }
-    if name in designed:
-        return designed[name](sdof=p)
-    if name == "acceleration_feedback":
-        return ctl.AccelerationFeedback(ctrl_dt=ACTIVE_DT)
-    if name == "repetitive":
-        return ctl.Repetitive(sdof=p, ctrl_dt=ACTIVE_DT)
-    raise InputError("controller", name, "one of " + ", ".join(ctl.CONTROLLERS))
+        controller = ctl.ScheduledMR(speeds_rpm=speeds, volts=table)
+    else:
+        cls = _GAIN_CLASSES[name]
+        fields = {f.name for f in dataclasses.fields(cls)}
+        kwargs: dict[str, Any] = dict(gains)
+        if "sdof" in fields:
+            kwargs["sdof"] = params.to_sdof()
+        if name in ACTIVE:
+            kwargs["ctrl_dt"] = ACTIVE_DT if ctrl_dt is None else ctrl_dt
+        controller = cls(**kwargs)
+    if ctrl_dt is not None and name not in ACTIVE:
+        controller.ctrl_dt = ctrl_dt  # semi-active laws: a class attribute (None: every step)
+    return controller
 
 
 def _machine_for(name: str, params: MachineParams) -> MachineParams:

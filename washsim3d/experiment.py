@@ -19,6 +19,7 @@ import numpy as np
 import tomli_w
 
 from washsim3d import __version__, metrics
+from washsim3d.controllers import ConstantVoltage, Passive
 from washsim3d.errors import InputError, SimulationDiverged
 from washsim3d.files import atomic_write, write_text
 from washsim3d.params import to_dict
@@ -37,15 +38,31 @@ def prepare_run_dir(out: Path, *, force: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
 
 
-def simulate(
-    scenario: Scenario, *, unbalance: bool = True, progress: Callable[[float], None] | None = None
-) -> tuple[Simulation, Trajectory]:
+def make_simulation(scenario: Scenario, *, unbalance: bool = True) -> Simulation:
+    """The scenario's machine (or its baseline, ``unbalance=False``) ready to run its program.
+
+    The controller is the scenario's ``[controller]`` (:meth:`Scenario.controller`: designed
+    on the machine's SDOF reduction, the same design for the baseline); a passive one is
+    no controller at all (the same physics, without a call every step).
+    """
     params = scenario.params
     if not unbalance:
         params = replace(params, load=replace(params.load, unbalance_mass=0.0))
-    controller = scenario.data.controller
-    volts = controller.volts if controller.kind == "mr_constant" else 0.0
-    sim = Simulation(params, program=scenario.program, volts=volts, sample_dt=scenario.data.run.sample_dt_s)
+    controller = scenario.controller()
+    return Simulation(
+        params,
+        program=scenario.program,
+        controller=None if isinstance(controller, Passive) else controller,
+        volts=controller.volts if isinstance(controller, ConstantVoltage) else 0.0,
+        sample_dt=scenario.data.run.sample_dt_s,
+    )
+
+
+def simulate(
+    scenario: Scenario, *, unbalance: bool = True, progress: Callable[[float], None] | None = None
+) -> tuple[Simulation, Trajectory]:
+    """Run the scenario's machine (or its baseline) through its program (:func:`make_simulation`)."""
+    sim = make_simulation(scenario, unbalance=unbalance)
     return sim, sim.run(scenario.duration_s, progress=progress)
 
 
