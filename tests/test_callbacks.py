@@ -141,3 +141,19 @@ def test_runs_continue_and_the_callback_is_removed():
     assert mujoco.get_mjcb_control() is None
     z = whole["tub_displacement_m"][-1]
     assert np.abs(second["tub_displacement_m"][-1] - z).max() <= RTOL * np.ptp(whole["tub_displacement_m"])
+
+
+def test_signals_do_not_depend_on_the_recorder_block(monkeypatch):
+    # the recorder turns raw frames into signals block by block (memory); block edges
+    # must not show: a 7-sample block gives the very same trajectory as one block
+    from washsim3d import simulation
+
+    def run() -> dict:
+        sim = Simulation(MR, program=SPIN_UP, controller=ctl.SkyhookOnOff(), sample_dt=0.005)
+        return sim.run(1.0).signals
+
+    whole = run()
+    monkeypatch.setattr(simulation._Recorder, "BLOCK", 7)
+    blocks = run()
+    for name in SIGNAL_UNITS:
+        np.testing.assert_array_equal(blocks[name], whole[name], err_msg=name)

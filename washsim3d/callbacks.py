@@ -61,7 +61,7 @@ State = IntEnum(
         *("current", "integral", "voltage", "r", "ell", "k_m", "k_t", "i_max", "kp", "ki"),  # drive
         *("home0", "y0", "z0", "u0", "force0", "home1", "y1", "z1", "u1", "force1"),  # MR dampers
         *("static", "k1", "x0", "c0a", "c0b", "k0", "c1a", "c1b", "alpha_a", "alpha_b"),
-        *("gamma", "beta", "a", "n", "eta", "sub_rate", "sub_z", "sub_eta"),
+        *("gamma", "beta", "a", "n", "eta", "sub_rate", "sub_z", "sub_rest"),
         *("fc_a", "fc_b", "c0_a", "c0_b", "f0", "b_eta", "bingham_u0", "bingham_u1"),  # Bingham
     ],
     start=0,
@@ -197,7 +197,7 @@ def control_step(slots_address, data_address):  # noqa: ANN001, ANN201
             force = _force_fast(y, z, u, x, v, s[State.k1], s[State.x0], *args) - s[State.static]
             s[base + 4] = force
             ctrl[actuator] = -force  # resists extension
-            substeps = _substeps(s[State.sub_rate], s[State.sub_z], s[State.sub_eta], dt, v)
+            substeps = _substeps(s[State.sub_rate], s[State.sub_z], s[State.sub_rest], dt, v)
             y, z, u = _rk4_fast(y, z, u, x, v, volts, dt, substeps, *args)
             s[base + 1], s[base + 2], s[base + 3] = y, z, u
         elif kind == KIND_BINGHAM:

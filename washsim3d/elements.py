@@ -213,9 +213,11 @@ def spencer_step_fast(
 
 def spencer_substeps(p: SpencerParams, dt: float, *, speed: float) -> int:
     """RK4 sub-steps for a stroke speed ``speed`` (m/s): the stiffest rate of the state,
-    2 (gamma + beta) |v| z_sat (Bouc-Wen near saturation) or eta (voltage filter), times
-    the sub-step is kept at or below 1, where RK4 is stable and accurate (convergence:
-    tests/test_elements.py).
+    2 (gamma + beta) |v| z_sat (Bouc-Wen near saturation), eta (voltage filter) or
+    A alpha(V_max) / (c0 + c1) (z feeding back through y' at rest), times the sub-step is
+    kept at or below 1, where RK4 is stable and accurate (convergence:
+    tests/test_elements.py; the last rate, ~1610 1/s, found by tests/test_properties.py:
+    without it one sub-step of 2 ms or more blows up at rest).
 
     |z| saturates at (A / (gamma + beta))^(1/n) (0.644 cm for Spencer's values).
     """
@@ -223,14 +225,15 @@ def spencer_substeps(p: SpencerParams, dt: float, *, speed: float) -> int:
 
 
 def substep_coefficients(p: SpencerParams) -> tuple[float, float, float]:
-    """(n (gamma + beta), z_sat^(n-1), eta): the constants :func:`_substeps` takes."""
+    """(n (gamma + beta), z_sat^(n-1), the speed-independent rate): what :func:`_substeps` takes."""
     z_sat = (p.a / max(p.gamma + p.beta, 1e-12)) ** (1.0 / p.n)
-    return p.n * (p.gamma + p.beta), z_sat ** (p.n - 1.0), p.eta
+    coupling = p.a * (p.alpha_a + p.alpha_b * VOLTAGE_RANGE[1]) / (p.c0a + p.c1a)
+    return p.n * (p.gamma + p.beta), z_sat ** (p.n - 1.0), max(p.eta, coupling)
 
 
 @numba.extending.register_jitable
-def _substeps(rate_per_speed, z_factor, eta, dt, speed):  # noqa: ANN001, ANN202
-    rate = max(rate_per_speed * abs(speed) * z_factor, eta, 1e-9)
+def _substeps(rate_per_speed, z_factor, rest_rate, dt, speed):  # noqa: ANN001, ANN202
+    rate = max(rate_per_speed * abs(speed) * z_factor, rest_rate, 1e-9)
     return max(1, math.ceil(rate * dt))
 
 

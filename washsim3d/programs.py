@@ -167,14 +167,19 @@ def program_from_dict(data: dict[str, Any], *, where: str = "program") -> Progra
             value = raw[key]
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise InputError(f"{path}.{key}", value, "a finite number", where=where)
-            low = 0.0 if key != "duration_s" else 1e-9
+            low = 1e-9 if key in ("duration_s", "turn_s") else 0.0  # a tumble must turn
             if key in ("speed_rpm", "to_rpm"):
                 if not 0.0 <= value <= MAX_SPEED_RPM:
                     raise InputError(
-                        f"{path}.{key}", value, f"0 to {MAX_SPEED_RPM:g} rpm (the drive's reach)", where=where
+                        f"{path}.{key}",
+                        value,
+                        f"0 to {MAX_SPEED_RPM:g} rpm (the machine's rated maximum)",
+                        where=where,
                     )
             elif value < low:
-                allowed = "a duration > 0 s" if key == "duration_s" else "a time >= 0 s"
+                allowed = {"duration_s": "a duration > 0 s", "turn_s": "a time > 0 s"}.get(
+                    key, "a time >= 0 s"
+                )
                 raise InputError(f"{path}.{key}", value, allowed, where=where)
         segments.append(Segment(**{k: float(v) if k != "kind" else v for k, v in raw.items()}))
     name = data.get("name", where)

@@ -53,6 +53,7 @@ from pydantic import (
 )
 
 from washsim3d.drive import RPM, MotorParams
+from washsim3d.elements import VOLTAGE_RANGE
 from washsim3d.errors import InputError
 from washsim3d.files import read_toml
 from washsim3d.params import MachineParams, override, parameter_set
@@ -61,8 +62,8 @@ from washsim3d.programs import MAX_SPEED_RPM, Program, Segment, load_program, pr
 if TYPE_CHECKING:
     from washsim3d.controllers import Controller
 
-V_MAX = 2.25
-"""V: the MR damper's command range is 0 to V_MAX (washsim3d.elements.VOLTAGE_RANGE)."""
+V_MAX = VOLTAGE_RANGE[1]
+"""V: the MR damper's command range is 0 to V_MAX."""
 ACTIVE_KINDS = ("acceleration_feedback", "repetitive")
 SEMI_ACTIVE_DAMPERS = ("mr", "bingham")
 
@@ -281,8 +282,15 @@ ControllerSection = Annotated[
 ]
 
 
+WALK_TIMESTEP_S = 0.000125
+"""s: the default step of a walk experiment, chosen by ``washsim3d step-study`` (README,
+"Physics step"): the coarsest whose tub amplitude and walk path are within 1 % of a 4x
+finer step. The machine's own default (0.5 ms, washsim3d.params) converges the tub
+amplitude (0.03 %) but not the walk (soft-contact sliding converges at first order)."""
+
+
 class PhysicsSection(_Section):
-    timestep_s: number(gt=0.0, le=0.005, unit="s") = 0.0005
+    timestep_s: number(gt=0.0, le=0.005, unit="s") = WALK_TIMESTEP_S
     integrator: Literal["implicitfast", "implicit", "Euler"] = "implicitfast"
 
 
@@ -641,11 +649,6 @@ def _program(data: ScenarioFile, *, where: str, base_dir: Path | None) -> tuple[
             )
         except InputError as err:
             raise InputError(f"program.{err.field}", err.value, err.allowed, where=where) from None
-    for i, seg in enumerate(program.segments):
-        if seg.kind == "tumble" and not seg.turn_s > 0:
-            raise InputError(
-                _segment_key(data, i, "turn_s"), seg.turn_s, "a turn > 0 s (a tumble must turn)", where=where
-            )
     replaced: set[int] = set()
     if section.spin_rpm is not None:
         program, replaced = with_spin_speed(program, section.spin_rpm, where=where)

@@ -26,12 +26,12 @@ import mujoco
 import numpy as np
 
 from washsim3d import callbacks, names
-from washsim3d.controllers import Controller, Measurements, compiled_law
+from washsim3d.controllers import V_MAX, Controller, Measurements, compiled_law
 from washsim3d.drive import Drive, MotorParams, PIParams, kernel_args
 from washsim3d.elements import (
     BinghamParams,
-    _force_fast,
-    _rk4_fast,
+    _force,
+    _rk4,
     check_voltage,
     mr_parameter_set,
     spencer_substeps,
@@ -246,7 +246,7 @@ class Simulation:
             coefficients = ("c0a", "c0b", "k0", "c1a", "c1b", "alpha_a", "alpha_b", "gamma", "beta")
             cb.set(**dict(zip((*coefficients, "a", "n", "eta"), p.kernel_args(), strict=True)))
             cb.set(static=self._mr[0].static_force, k1=p.k1, x0=p.x0)
-            cb.set(**dict(zip(("sub_rate", "sub_z", "sub_eta"), substep_coefficients(p), strict=True)))
+            cb.set(**dict(zip(("sub_rate", "sub_z", "sub_rest"), substep_coefficients(p), strict=True)))
             cb.set(home0=self._mr[0].home_length, home1=self._mr[1].home_length)
         b = self.bingham
         cb.set(fc_a=b.fc_a, fc_b=b.fc_b, c0_a=b.c0_a, c0_b=b.c0_b, f0=b.f0, b_eta=b.eta)
@@ -305,7 +305,7 @@ class Simulation:
         dt = m.opt.timestep
         if self.controller is not None and self._steps % self._ctrl_every == 0:
             command = self.controller(self.measurements())  # held until the next control step
-            self.volts = min(max(command.volts, 0.0), 2.25)
+            self.volts = min(max(command.volts, 0.0), V_MAX)
             self.active_force = command.force
             self._active_per_damper = command.force / (
                 2.0 * self._lean
@@ -321,12 +321,10 @@ class Simulation:
                 x = d.ten_length[damper.tendon] - damper.home_length
                 v = d.ten_velocity[damper.tendon]
                 y, z, u = damper.state
-                damper.force = (
-                    _force_fast(y, z, u, x, v, damper.k1, damper.x0, *damper.args) - damper.static_force
-                )
+                damper.force = _force(y, z, u, x, v, damper.k1, damper.x0, *damper.args) - damper.static_force
                 d.ctrl[damper.actuator] = -damper.force  # resists extension
                 substeps = spencer_substeps(self._mr_params, dt, speed=v)
-                damper.state = _rk4_fast(y, z, u, x, v, self.volts, dt, substeps, *damper.args)
+                damper.state = _rk4(y, z, u, x, v, self.volts, dt, substeps, *damper.args)
         elif kind == "bingham":
             b = self.bingham
             decay = math.exp(-b.eta * dt)
@@ -479,35 +477,73 @@ class Simulation:
         report_every = max(1, int(round(progress_every_s / m.opt.timestep)))
         health_every = max(1, int(round(0.1 / (every * m.opt.timestep))))  # samples: ~0.1 s
         n_samples = steps // every + 1  # a sample every sample_dt, from t = 0
-        frames = self.washer.new_frames(n_samples)
-        outputs = np.empty((n_samples, len(self.OUTPUTS)))
+        recorder = _Recorder(self, n_samples)
         mujoco.mj_forward(m, d)  # before installing: a callback call advances element states
         watchdog = Watchdog(self.washer, self.params)
-        k, done, checks = 1, 0, 0
+        done, checks = 0, 0
         with self._callbacks():
-            self.washer.capture(frames, 0)
-            outputs[0] = self._outputs()
+            recorder.capture()
             try:
                 while done < steps:
                     chunk = min(every, steps - done)
                     mujoco.mj_step(m, d, chunk)  # the callback runs at every step
                     done += chunk
                     watchdog.on_sample()
-                    if k % health_every == 0 or done == steps:
+                    if recorder.count % health_every == 0 or done == steps:
                         checks += 1
                         watchdog.check(geometry=checks % 10 == 0 or done == steps)
                         if self._native is not None:
                             self._native.check_clock()
                     if chunk == every:
-                        self.washer.capture(frames, k)
-                        outputs[k] = self._outputs()
-                        k += 1
+                        recorder.capture()
                     if progress is not None and done % report_every < chunk:
                         progress(d.time)
             except KeyboardInterrupt:  # Ctrl-C, or SIGTERM turned into it by the CLI
-                partial = Trajectory(signals=self._signals(frames.trimmed(k), outputs[:k]))
-                raise SimulationInterrupted(float(frames.time[k - 1]), partial) from None
-        return Trajectory(signals=self._signals(frames, outputs))
+                partial = recorder.trajectory()
+                raise SimulationInterrupted(float(partial["time"][-1]), partial) from None
+        return recorder.trajectory()
 
     def _reference(self, time: float) -> float | None:
         return self.program.reference(time) if self.program is not None else self.hold_rpm
+
+
+class _Recorder:
+    """Samples of a run: raw frames (cheap to copy) in blocks of ``BLOCK`` samples, each
+    block turned into the named signals when full, so raw data never piles up (a 30-minute
+    run keeps 105 MB of signals, not 400 MB of frames)."""
+
+    BLOCK = 2048
+
+    def __init__(self, sim: Simulation, n_samples: int) -> None:
+        self.sim, self.n = sim, n_samples
+        block = min(n_samples, self.BLOCK)
+        self.frames = sim.washer.new_frames(block)
+        self.outputs = np.empty((block, len(sim.OUTPUTS)))
+        self.signals: dict[str, np.ndarray] | None = None
+        self.count = 0  # samples taken
+        self._pending = 0  # of them, still raw in the block
+
+    def capture(self) -> None:
+        self.sim.washer.capture(self.frames, self._pending)
+        self.outputs[self._pending] = self.sim._outputs()
+        self._pending += 1
+        self.count += 1
+        if self._pending == len(self.frames.time):
+            self._flush()
+
+    def _flush(self) -> None:
+        k = self._pending
+        if k == 0:
+            return
+        part = self.sim._signals(self.frames.trimmed(k), self.outputs[:k])
+        if self.signals is None:
+            self.signals = {name: np.empty((self.n, *v.shape[1:]), v.dtype) for name, v in part.items()}
+        start = self.count - k
+        for name, values in part.items():
+            self.signals[name][start : start + k] = values
+        self._pending = 0
+
+    def trajectory(self) -> Trajectory:
+        """The signals of every sample taken so far."""
+        self._flush()
+        return Trajectory(signals={k: v[: self.count] for k, v in self.signals.items()})

@@ -3,8 +3,15 @@ step ``refinement`` times finer (``washsim3d step-study``).
 
 Measured per run: the tub's steady amplitude at the fastest hold (vertical harmonic at
 the drum speed over its last seconds), the peak tub amplitude over the program (the
-resonance passage) and the cabinet's walk. The default step is the coarsest whose three
-errors are all below ``TOLERANCE``; speed bought with a sloppy step does not count.
+resonance passage), the distance the cabinet slid (walk path) and its net displacement
+(walk). The default step is the coarsest whose ``CRITERION`` errors are all below
+``TOLERANCE``; speed bought with a sloppy step does not count.
+
+The net walk is reported, not part of the criterion: it is the small remainder of
+back-and-forth sliding (55 of 266 mm of path on experiments/step_study.toml), so it
+carries the path's error amplified about five-fold, and MuJoCo's soft-contact sliding
+converges at first order in the step (measured: 79.0, 58.2, 56.0, 54.9, 54.3 mm at 0.5,
+0.25, 0.125, 0.0625, 0.031 ms). 1 % on it would take a 0.03 ms step, 16x the cost.
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ from washsim3d.sdof import RPM, harmonic_amplitude
 
 TOLERANCE = 0.01
 QUANTITIES = ("spin_amplitude_m", "max_tub_amplitude_m", "walk_path_m", "walk_m")
+CRITERION = ("spin_amplitude_m", "max_tub_amplitude_m", "walk_path_m")
 
 
 def _measure(scenario: Scenario, timestep: float) -> dict[str, float]:
@@ -47,7 +55,7 @@ def _measure(scenario: Scenario, timestep: float) -> dict[str, float]:
 def step_study(
     scenario: Scenario,
     *,
-    timesteps: tuple[float, ...] = (1e-3, 5e-4, 2.5e-4),
+    timesteps: tuple[float, ...] = (1e-3, 5e-4, 2.5e-4, 1.25e-4),
     refinement: int = 4,
     say: Callable[[str], None] = lambda s: None,
 ) -> dict[str, Any]:
@@ -71,13 +79,14 @@ def step_study(
                 **{q: coarse[q] for q in QUANTITIES},
                 **{f"reference_{q}": fine[q] for q in QUANTITIES},
                 **{f"error_{q}": errors[q] for q in QUANTITIES},
-                "converged": bool(max(errors.values()) < TOLERANCE),
+                "converged": bool(max(errors[q] for q in CRITERION) < TOLERANCE),
             }
         )
     converged = [r["timestep_s"] for r in rows if r["converged"]]
     return {
         "scenario": scenario.name,
         "tolerance": TOLERANCE,
+        "criterion": list(CRITERION),
         "refinement": refinement,
         "rows": rows,
         "coarsest_converged_timestep_s": max(converged) if converged else None,
@@ -89,7 +98,8 @@ def table(result: dict[str, Any]) -> list[str]:
     lines = [
         f"step study: {result['scenario']}, each step against {result['refinement']}x finer "
         f"(error tolerance {result['tolerance']:.0%})",
-        "step [ms]  spin amp [mm] err    peak amp [mm] err    walk [mm] err      converged",
+        "step [ms]  spin amp [mm]  err    peak amp [mm]  err    walk path [mm] err    "
+        "net walk [mm]  err (reported)  converged",
     ]
     for r in result["rows"]:
         lines.append(
