@@ -280,10 +280,21 @@ def _optimum_figure(d: np.lib.npyio.NpzFile, path: Path) -> Path:
 
 def run_figures(run_dir: Path, out: Path) -> list[Path]:
     """3D counterparts from a saved run: F_rsf against speed, SDOF (eq. 2.14) beside the
-    margin measured at the feet; tub displacement and cabinet walk over the program."""
+    margin measured at the feet; tub displacement and cabinet walk over the program.
+    A run whose summary status is not "ok" (diverged, interrupted) is refused (InputError)."""
     import json
 
+    from washsim3d.errors import InputError
+
     summary = json.loads((run_dir / "summary.json").read_text())
+    status = summary.get("status", "ok")
+    if status != "ok":  # a diverged or interrupted run has no result to draw
+        raise InputError(
+            "status",
+            status,
+            f'a finished run (summary status "ok"), not this {status} one: redo it with washsim3d run',
+            where=str(run_dir),
+        )
     rows = summary["f_rsf_by_speed"]
     speeds = [r["speed_rpm"] for r in rows]
     made = [

@@ -4,8 +4,11 @@ Everything is measured in one run, side by side, so a shared or noisy machine sh
 both sides alike (speed targets live here, never in timed unit tests):
 
 - ``bare_us_per_step``: the compiled washer stepped by ``mj_step(m, d, n)`` with no
-  callback, from the states the full run passes through (checkpoints every 0.1 s, the
-  controls frozen at their values there), so both sides step the same contacts;
+  callback, from the states the full run passes through: from a checkpoint every 20 ms,
+  ``BARE_STEPS`` steps with the controls frozen at their values there (short, so the
+  frozen drive cannot take the machine elsewhere: over 0.1 s a frozen reversing torque
+  spins the drum up and the bare engine then works harder than the full run), so both
+  sides step the same contacts;
 - ``full_us_per_step``: the bench scenario as ``washsim3d run`` simulates it (two Spencer
   MR dampers, on-off skyhook, the PI drive, samples, walk metrics), construction excluded;
 - ``ratio_full_over_bare``: median of ``repeats`` interleaved (full, bare) pairs, with
@@ -59,7 +62,11 @@ def _full_run(scenario: Scenario) -> tuple[float, float, Any]:
     return time.perf_counter() - start, simulated, (sim, trajectory)
 
 
-def _checkpoints(scenario: Scenario, every_s: float = 0.1) -> tuple[mujoco.MjModel, list[np.ndarray], int]:
+BARE_STEPS = 16
+"""Steps replayed from each checkpoint (2 ms at 0.125 ms: 10 % of the run is replayed)."""
+
+
+def _checkpoints(scenario: Scenario, every_s: float = 0.02) -> tuple[mujoco.MjModel, list[np.ndarray]]:
     """States (mjSTATE_INTEGRATION: qpos, qvel, controls, warm start...) every ``every_s``."""
     sim = experiment.make_simulation(scenario)
     m, d = sim.model, sim.washer.data
@@ -72,11 +79,11 @@ def _checkpoints(scenario: Scenario, every_s: float = 0.1) -> tuple[mujoco.MjMod
         states.append(state)
 
     sim.run(scenario.duration_s, progress=grab, progress_every_s=every_s)
-    return m, states, int(round(every_s / m.opt.timestep))
+    return m, states
 
 
-def _bare_run(model: mujoco.MjModel, states: list[np.ndarray], steps_each: int) -> float:
-    """Seconds to step from every checkpoint ``steps_each`` steps, with no callback."""
+def _bare_run(model: mujoco.MjModel, states: list[np.ndarray]) -> float:
+    """Seconds to step BARE_STEPS steps from every checkpoint, with no callback."""
     assert mujoco.get_mjcb_control() is None
     data = mujoco.MjData(model)
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -84,7 +91,7 @@ def _bare_run(model: mujoco.MjModel, states: list[np.ndarray], steps_each: int) 
     for state in states:
         mujoco.mj_setState(model, data, state, spec)
         start = time.perf_counter()
-        mujoco.mj_step(model, data, steps_each)
+        mujoco.mj_step(model, data, BARE_STEPS)
         total += time.perf_counter() - start
     return total
 
@@ -92,14 +99,14 @@ def _bare_run(model: mujoco.MjModel, states: list[np.ndarray], steps_each: int) 
 def step_costs(scenario: Scenario, *, repeats: int) -> dict[str, Any]:
     steps = int(round(scenario.duration_s / scenario.params.physics.timestep))
     _full_run(scenario)  # warm-up: numba's cache, MuJoCo's and the OS's
-    model, states, steps_each = _checkpoints(scenario)
-    bare_steps = steps_each * len(states)
+    model, states = _checkpoints(scenario)
+    bare_steps = BARE_STEPS * len(states)
     full, bare, simulated = [], [], []
     for _ in range(repeats):  # interleaved: drift in the machine's load hits both sides
         total, sim_only, last = _full_run(scenario)
         full.append(total / steps * 1e6)
         simulated.append(sim_only)
-        bare.append(_bare_run(model, states, steps_each) / bare_steps * 1e6)
+        bare.append(_bare_run(model, states) / bare_steps * 1e6)
     ratios = [f / b for f, b in zip(full, bare, strict=True)]
     sim, trajectory = last
     return {
@@ -121,7 +128,7 @@ def recording_overhead(scenario: Scenario, sim: Any, trajectory: Any, simulated_
 
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        experiment._write_recording(Path(tmp), scenario, sim, trajectory)
+        experiment.recording_writer(scenario, sim, trajectory)(Path(tmp) / "recording.rrd")
         return (time.perf_counter() - start) / simulated_s
 
 
@@ -188,7 +195,7 @@ def long_run_memory(scenario: Scenario) -> dict[str, float]:
 
 
 def run_bench(
-    *, repeats: int = 5, quick: bool = False, say: Callable[[str], None] = lambda s: None
+    *, repeats: int = 3, quick: bool = False, say: Callable[[str], None] = lambda s: None
 ) -> dict[str, Any]:
     scenario = load_scenario(BENCH_SCENARIO)
     if quick:  # a smoke run of the command: short, not for reporting

@@ -1,7 +1,9 @@
 """The ``washsim3d`` command line. Stable: users' scripts call it; ``--json`` for machines.
 
 Bad input exits with code 2 and one line that names the field, the value and what is
-allowed; a diverging simulation exits with code 3 and says when and why.
+allowed; a diverging simulation exits with code 3 and says when and why; Ctrl-C or SIGTERM
+exits with code 130 and one line saying what was kept (``run`` and ``sweep`` mark the run in
+progress interrupted; the same command again resumes).
 """
 
 from __future__ import annotations
@@ -9,15 +11,23 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
-from washsim3d.errors import InputError, SimulationDiverged
+from washsim3d.errors import InputError, SimulationDiverged, SimulationInterrupted
 from washsim3d.params import MachineParams, SdofParams, override, parameter_set
 
 EXIT_INPUT = 2
 EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report Ctrl-C
+
+
+class _Interrupted(Exception):
+    """A command stopped by Ctrl-C or SIGTERM, with the line to print."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -315,7 +325,7 @@ def cmd_run(args: argparse.Namespace) -> None:
 
     try:
         summary = run_scenario(scenario, out, force=args.force, progress=progress)
-    finally:
+    finally:  # an interruption (RunInterrupted: its directory marked, one line) passes through
         bar.close()
     mm = 1e3
     most = summary.get("walked_most_in") or {}
@@ -348,7 +358,7 @@ def cmd_run(args: argparse.Namespace) -> None:
 def cmd_sweep(args: argparse.Namespace) -> None:
     from pathlib import Path
 
-    from washsim3d.sweep import load_sweep, run_sweep
+    from washsim3d.sweep import SweepInterrupted, load_sweep, run_sweep
 
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", args.workers, "a whole number >= 1")
@@ -361,10 +371,18 @@ def cmd_sweep(args: argparse.Namespace) -> None:
         if not args.json:
             status = summary.get("status", "ok")
             walk = summary.get("walk_m")
-            detail = f"walk {walk * 1e3:.2f} mm" if walk is not None else summary.get("cause", "")
+            if walk is not None:
+                detail = f"walk {walk * 1e3:.2f} mm"
+            elif status == "interrupted" and summary.get("time_s") is not None:
+                detail = f"at t = {summary['time_s']:.2f} s ({summary.get('stage')} stage)"
+            else:
+                detail = summary.get("cause", "")
             print(f"[{done['n']}] {run_id}: {status} {detail}", file=sys.stderr)
 
-    results = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done)
+    try:
+        results = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done)
+    except SweepInterrupted as err:
+        raise _Interrupted(str(err)) from None
     figure = None
     from viz.figures import have_matplotlib, walk_map_figure
 
@@ -571,14 +589,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_figures)
 
     p = sub.add_parser("bench", help="cost of the full simulation vs the bare MuJoCo step, side by side")
-    p.add_argument("--repeats", type=int, default=5, help="interleaved (full, bare) pairs (default 5)")
+    p.add_argument("--repeats", type=int, default=3, help="interleaved (full, bare) pairs (default 3)")
     p.add_argument("--quick", action="store_true", help="10 s of the scenario, no sweep or long run (smoke)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_bench)
 
     p = sub.add_parser("step-study", help="convergence of the physics step: each step vs 4x finer")
-    p.add_argument("--scenario", default="experiments/walk_nominal.toml", help="scenario file")
-    p.add_argument("--steps-ms", default="1,0.5,0.25", help="comma-separated physics steps, ms")
+    p.add_argument("--scenario", default="experiments/step_study.toml", help="scenario file")
+    p.add_argument("--steps-ms", default="1,0.5,0.25,0.125", help="comma-separated physics steps, ms")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_step_study)
 
@@ -607,8 +625,45 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt(signum: int, frame: Any) -> None:
+    """SIGINT and SIGTERM: a KeyboardInterrupt in the main thread, which the runs handle
+    (washsim3d.experiment.interrupt). A second signal while the first one's is still pending
+    (swallowed by a C callback, not yet raised again) ends the process as the default would."""
+    experiment = sys.modules.get("washsim3d.experiment")  # no import in a signal handler
+    if experiment is not None:
+        if experiment.interrupt.pending:
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+        experiment.interrupt(signum, frame)
+    raise KeyboardInterrupt
+
+
+def _unraisable(hook: Any) -> Any:
+    """``hook``, less the KeyboardInterrupt a C callback swallowed during a run (the run
+    raises it again: washsim3d.experiment.interrupt), so that an interruption prints one line."""
+
+    def quiet(unraisable: Any) -> None:
+        experiment = sys.modules.get("washsim3d.experiment")
+        if experiment is not None and experiment.interrupt.pending:
+            if isinstance(unraisable.exc_value, KeyboardInterrupt):
+                return
+        hook(unraisable)
+
+    return quiet
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    experiment = sys.modules.get("washsim3d.experiment")
+    if experiment is not None:  # main() called again in one process: a fresh start
+        experiment.interrupt.clear()
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):  # Python's own or the default: ours
+            if signal.getsignal(sig) in (signal.default_int_handler, signal.SIG_DFL):
+                previous[sig] = signal.signal(sig, _interrupt)
+    hook = sys.unraisablehook
+    sys.unraisablehook = _unraisable(hook)
     try:
         args.run(args)
     except InputError as err:
@@ -617,6 +672,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SimulationDiverged as err:
         print(f"washsim3d: {err}", file=sys.stderr)
         return EXIT_DIVERGED
+    except (SimulationInterrupted, _Interrupted) as err:
+        print(f"washsim3d: {err}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except KeyboardInterrupt:
+        print("washsim3d: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        sys.unraisablehook = hook
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return 0
 
 

@@ -16,10 +16,16 @@ key. The file (strict types, no unknown keys) and every grid point, as a whole s
 are validated before any run starts; an error names the sweep file, the key path
 (``grid."load.unbalance_kg"``), the run, the value and what is allowed.
 
-Each run is a run directory ``<out>/<run id>``; ``results.csv`` has one row per run and
-is rewritten atomically after every finished run. A sweep started again skips the runs
-whose ``summary.json`` is complete, so an interrupted sweep resumes without redoing or
-losing finished runs.
+Each run is a run directory ``<out>/<run id>`` (washsim3d.experiment); ``results.csv`` has
+one row per run directory with a summary (its status; metrics only for "ok") and is
+rewritten atomically after every finished run. A sweep started again keeps the runs whose
+status is "ok" or "diverged" and redoes the others (interrupted, or no summary), so an
+interrupted sweep resumes without redoing or losing finished runs.
+
+Ctrl-C or SIGTERM: no further run starts, the runs in progress are sent SIGTERM and mark
+themselves "interrupted" (with their partial trajectories), results.csv is rewritten and
+:class:`SweepInterrupted` raised (the CLI exits with 130). A worker whose sweep process was
+killed outright (SIGKILL) gets SIGTERM from the kernel (Linux), marks its run and exits.
 """
 
 from __future__ import annotations
@@ -32,8 +38,13 @@ import itertools
 import json
 import math
 import os
-from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import signal
+import sys
+import threading
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -182,15 +193,134 @@ def _point_error(err: InputError, point: dict[str, Any], fixed: dict[str, Any], 
     return InputError(err.field, err.value, err.allowed, where=where)
 
 
-def _run_one(base_path: str, changes: dict[str, Any], out: str) -> dict[str, Any]:
-    """Worker: one run in its own process (MuJoCo callbacks are process-global)."""
-    from washsim3d.experiment import run_scenario
+DONE = ("ok", "diverged")
+"""Statuses of finished runs: a resumed sweep keeps these and redoes every other run."""
 
-    scenario = load_scenario(base_path).with_changes(changes)
+_WORKER: dict[str, Any] = {"busy": False, "stopping": False, "parent": None}
+"""A worker process's state: running a run, told to stop (SIGTERM or SIGINT), its parent's pid."""
+
+
+class SweepInterrupted(RuntimeError):
+    """Ctrl-C or SIGTERM stopped a sweep: finished runs kept, the running ones marked interrupted."""
+
+    def __init__(
+        self, results: Path, *, finished: int, interrupted: int, total: int, cause: str = ""
+    ) -> None:
+        self.results = results
+        self.finished = finished
+        self.interrupted = interrupted
+        self.total = total
+        super().__init__(
+            f"sweep {cause or 'interrupted'}: {finished} of {total} runs finished, {interrupted} marked "
+            f"interrupted, {results} rewritten; run the same command again to resume"
+        )
+
+
+def _run_one(base_path: str, changes: dict[str, Any], out: str) -> dict[str, Any]:
+    """One run (in a worker process: MuJoCo callbacks are process-global); its summary, or
+    ``{"status": "not_run"}`` in a worker told to stop before it started."""
+    from washsim3d import experiment
+    from washsim3d.experiment import RunInterrupted, run_scenario
+
+    if _WORKER["stopping"]:
+        return {"status": "not_run"}
     try:
+        _WORKER["busy"] = True
+        scenario = load_scenario(base_path).with_changes(changes)
         return run_scenario(scenario, Path(out), force=True)
     except SimulationDiverged as err:
         return {"status": "diverged", "time_s": err.time_s, "cause": err.cause}
+    except RunInterrupted as err:
+        return {"status": "interrupted", "time_s": err.time_s, "stage": err.stage}
+    except KeyboardInterrupt:  # before the run started (or just after it finished)
+        experiment.interrupt.clear()
+        return {"status": "interrupted"}
+    finally:
+        _WORKER["busy"] = False
+        if _WORKER["stopping"] and _orphaned():  # the run is marked; there is nobody to tell
+            os._exit(1)
+
+
+def _orphaned() -> bool:
+    """A worker whose sweep process died (SIGKILL): it would wait for work forever."""
+    return _WORKER["parent"] is not None and os.getppid() != _WORKER["parent"]
+
+
+def _worker_init() -> None:
+    """Worker processes: SIGTERM and SIGINT interrupt the run in progress (which marks itself
+    interrupted), once; and on Linux the worker gets SIGTERM when the sweep's process dies,
+    even by SIGKILL, so that it marks its run and exits rather than running on beside a
+    resumed sweep, or waiting forever for work."""
+    from washsim3d import experiment
+
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, _worker_signal)
+    sys.unraisablehook = experiment.interrupt.quiet(sys.unraisablehook)
+    parent = os.getppid()
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(1, int(signal.SIGTERM), 0, 0, 0) != 0:  # PR_SET_PDEATHSIG
+            return
+    except (OSError, AttributeError):  # not Linux
+        return
+    _WORKER["parent"] = parent
+    if os.getppid() != parent:  # it died before prctl
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+def _worker_signal(signum: int, frame: Any) -> None:
+    first = not _WORKER["stopping"]
+    _WORKER["stopping"] = True
+    if _WORKER["busy"]:
+        if first:  # a second signal (the parent's, after Ctrl-C) is ignored
+            _interrupt_run(signum, frame)
+    elif _orphaned():  # idle, waiting for work that will never come
+        os._exit(1)
+
+
+def _interrupt_run(signum: int, frame: Any) -> None:
+    """KeyboardInterrupt for the run in progress (washsim3d.experiment.interrupt)."""
+    experiment = sys.modules.get("washsim3d.experiment")  # imported by _run_one; no import here
+    if experiment is not None:
+        experiment.interrupt(signum, frame)
+    raise KeyboardInterrupt
+
+
+class _Stop:
+    """SIGINT and SIGTERM in the sweep's process set ``requested`` (runs are no longer
+    started); while ``in_run`` (a run executing in this process) or ``waiting`` (a blocking
+    Dask wait) the first one also raises KeyboardInterrupt there."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.in_run = False
+        self.waiting = False
+        self.cause = ""  # why, if not a signal
+
+    def __call__(self, signum: int, frame: Any) -> None:
+        self.requested = True
+        if self.in_run:
+            self.in_run = False
+            _interrupt_run(signum, frame)
+        if self.waiting:
+            self.waiting = False
+            raise KeyboardInterrupt
+
+    @contextmanager
+    def installed(self) -> Iterator[None]:
+        previous = {}
+        if threading.current_thread() is threading.main_thread():  # else no signal reaches us
+            if all(signal.getsignal(s) is not None for s in self.SIGNALS):
+                previous = {s: signal.signal(s, self) for s in self.SIGNALS}
+        try:
+            yield
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
 
 
 def finished_summary(run_dir: Path) -> dict[str, Any] | None:
@@ -204,7 +334,8 @@ def finished_summary(run_dir: Path) -> dict[str, Any] | None:
 
 
 def write_results(out: Path, sweep: Sweep, summaries: dict[str, dict[str, Any]]) -> Path:
-    """results.csv: one row per run (grid values, status, metrics), atomically replaced."""
+    """results.csv: one row per run with a summary (grid values, status, and the metrics of
+    "ok" runs only: a diverged or interrupted row has none), atomically replaced."""
     buffer = io.StringIO()
     writer = csv.writer(buffer)
     writer.writerow(["run_id", *sweep.grid_keys, "status", *RESULT_KEYS])
@@ -235,7 +366,13 @@ def run_sweep(
     scheduler: str | None = None,
     on_done: Callable[[str, dict[str, Any]], None] | None = None,
 ) -> Path:
-    """Run every missing grid point; returns results.csv."""
+    """Run every grid point without a finished ("ok" or "diverged") run; returns results.csv.
+
+    SIGINT or SIGTERM (main thread): no further run starts, the running ones are sent
+    SIGTERM and mark themselves interrupted, results.csv is rewritten from the run
+    directories, and :class:`SweepInterrupted` is raised. With Dask, the runs on the cluster
+    are cancelled, not marked.
+    """
     sweep = load_sweep(sweep_path)
     base_path = str(sweep.base.path)
     out.mkdir(parents=True, exist_ok=True)
@@ -243,48 +380,157 @@ def run_sweep(
     todo = []
     for run in sweep.runs:
         summary = finished_summary(out / run.run_id)
-        if summary is not None and summary.get("status") in ("ok", "diverged"):
+        if summary is not None:  # the table shows every run directory, interrupted ones too
             summaries[run.run_id] = summary
-        else:
+        if summary is None or summary.get("status", "ok") not in DONE:
             todo.append(run)
     write_results(out, sweep, summaries)
-    for run_id, summary in _execute(todo, base_path, out, workers=workers, scheduler=scheduler):
-        summaries[run_id] = summary
+    stop = _Stop()
+    try:
+        with stop.installed():
+            for run_id, summary in _execute(
+                todo, base_path, out, workers=workers, scheduler=scheduler, stop=stop
+            ):
+                if summary.get("status") in ("interrupted", "not_run"):
+                    stop.requested = True  # a run (or a worker) was stopped: the sweep stops
+                    if summary["status"] == "not_run":
+                        continue
+                    written = finished_summary(out / run_id)  # the table shows what the run wrote
+                    if written is not None:  # marked interrupted, or finished after all
+                        summaries[run_id] = summary = written
+                else:
+                    summaries[run_id] = summary
+                write_results(out, sweep, summaries)
+                if on_done is not None:
+                    on_done(run_id, summary)
+    except BaseException:
+        _reread(out, todo, summaries)
         write_results(out, sweep, summaries)
-        if on_done is not None:
-            on_done(run_id, summary)
+        raise
+    if stop.requested:
+        _reread(out, todo, summaries)
+        write_results(out, sweep, summaries)
+    statuses = [s.get("status", "ok") for s in summaries.values()]
+    if any(r.run_id not in summaries or summaries[r.run_id].get("status", "ok") not in DONE for r in todo):
+        raise SweepInterrupted(
+            out / "results.csv",
+            finished=sum(s in DONE for s in statuses),
+            interrupted=statuses.count("interrupted"),
+            total=len(sweep.runs),
+            cause=stop.cause,
+        )
     return out / "results.csv"
 
 
+def _reread(out: Path, todo: list[SweepRun], summaries: dict[str, dict[str, Any]]) -> None:
+    """The run directories are the record: read back the summaries of the runs of this invocation."""
+    for run in todo:
+        summary = finished_summary(out / run.run_id)
+        if summary is not None:
+            summaries[run.run_id] = summary
+
+
 def _execute(
-    todo: list[SweepRun], base_path: str, out: Path, *, workers: int | None, scheduler: str | None
+    todo: list[SweepRun],
+    base_path: str,
+    out: Path,
+    *,
+    workers: int | None,
+    scheduler: str | None,
+    stop: _Stop,
 ) -> Iterable[tuple[str, dict[str, Any]]]:
     if not todo:
         return
     if scheduler is not None:
-        try:
-            from dask.distributed import Client
-            from dask.distributed import as_completed as dask_completed
-        except ImportError:
-            raise InputError(
-                "--scheduler",
-                scheduler,
-                "an address usable with the 'dask' extra installed (pip install -e '.[dask]')",
-            ) from None
-        with Client(scheduler) as client:
-            futures = {
-                client.submit(_run_one, base_path, r.changes, str(out / r.run_id), pure=False): r.run_id
-                for r in todo
-            }
-            for future in dask_completed(futures):
-                yield futures[future], future.result()
+        yield from _execute_dask(todo, base_path, out, scheduler, stop)
         return
     workers = workers or os.cpu_count() or 1
     if workers == 1:
         for run in todo:
-            yield run.run_id, _run_one(base_path, run.changes, str(out / run.run_id))
+            if stop.requested:
+                return
+            try:
+                stop.in_run = True
+                result = _run_one(base_path, run.changes, str(out / run.run_id))
+            except KeyboardInterrupt:
+                result = {"status": "interrupted"}
+            finally:
+                stop.in_run = False
+            yield run.run_id, result
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(_run_one, base_path, r.changes, str(out / r.run_id)): r.run_id for r in todo}
-        for future in as_completed(futures):
+    waiting = iter(todo)
+    running: dict[Future, str] = {}
+    signalled = False
+    with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init) as pool:
+        try:
+            while True:
+                while not stop.requested and len(running) < workers:  # no queue: a stop starts nothing
+                    run = next(waiting, None)
+                    if run is None:
+                        break
+                    running[pool.submit(_run_one, base_path, run.changes, str(out / run.run_id))] = run.run_id
+                if not running:
+                    return
+                done, _ = wait(running, timeout=0.2, return_when=FIRST_COMPLETED)
+                for future in done:
+                    try:
+                        result = future.result()
+                    except KeyboardInterrupt:  # the worker's, outside the run
+                        result = {"status": "interrupted"}
+                    except BrokenProcessPool:  # a worker died (SIGKILL, out of memory): all of them stop
+                        stop.cause = "stopped: a worker process died (killed?)"
+                        result = {"status": "not_run"}
+                    if result.get("status") in ("interrupted", "not_run"):
+                        stop.requested = True  # a worker was stopped: the sweep stops, all of it
+                    yield running.pop(future), result
+                if stop.requested and not signalled:
+                    _signal_workers(pool)
+                    signalled = True
+        finally:
+            if running and not signalled:  # leaving early (an error): stop the runs too
+                _signal_workers(pool)
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _signal_workers(pool: ProcessPoolExecutor) -> None:
+    """SIGTERM to every worker process (Ctrl-C in a terminal reaches them anyway; a worker
+    ignores the second signal)."""
+    processes = getattr(pool, "_processes", None) or {}  # CPython's pid -> Process, since 3.2
+    for process in list(processes.values()):
+        if process.pid is not None and process.is_alive():
+            try:
+                os.kill(process.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+
+
+def _execute_dask(
+    todo: list[SweepRun], base_path: str, out: Path, scheduler: str, stop: _Stop
+) -> Iterable[tuple[str, dict[str, Any]]]:
+    try:
+        from dask.distributed import Client
+        from dask.distributed import as_completed as dask_completed
+    except ImportError:
+        raise InputError(
+            "--scheduler",
+            scheduler,
+            "an address usable with the 'dask' extra installed (pip install -e '.[dask]')",
+        ) from None
+    with Client(scheduler) as client:
+        futures = {
+            client.submit(_run_one, base_path, r.changes, str(out / r.run_id), pure=False): r.run_id
+            for r in todo
+        }
+        completed = dask_completed(futures)
+        while True:
+            try:
+                stop.waiting = True
+                future = next(completed, None)
+            except KeyboardInterrupt:
+                future = None
+            finally:
+                stop.waiting = False
+            if future is None or stop.requested:
+                client.cancel(list(futures))
+                return
             yield futures[future], future.result()
