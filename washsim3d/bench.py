@@ -3,12 +3,9 @@
 Everything is measured in one run, side by side, so a shared or noisy machine shifts
 both sides alike (speed targets live here, never in timed unit tests):
 
-- ``bare_us_per_step``: the compiled washer stepped by ``mj_step(m, d, n)`` with no
-  callback, from the states the full run passes through: from a checkpoint every 20 ms,
-  ``BARE_STEPS`` steps with the controls frozen at their values there (short, so the
-  frozen drive cannot take the machine elsewhere: over 0.1 s a frozen reversing torque
-  spins the drum up and the bare engine then works harder than the full run), so both
-  sides step the same contacts;
+- ``bare_us_per_step``: the compiled washer stepped by ``mujoco.rollout`` with no
+  callback through the very motion of the full run (:class:`BareReplay`: its logged
+  controls, from its own states);
 - ``full_us_per_step``: the bench scenario as ``washsim3d run`` simulates it (two Spencer
   MR dampers, on-off skyhook, the PI drive, samples, walk metrics), construction excluded;
 - ``ratio_full_over_bare``: median of ``repeats`` interleaved (full, bare) pairs, with
@@ -35,6 +32,7 @@ from typing import Any
 import mujoco
 import numpy as np
 import tomli_w
+from mujoco import rollout
 
 from washsim3d import experiment
 from washsim3d.scenario import Scenario, load_scenario, scenario_from_dict
@@ -62,51 +60,74 @@ def _full_run(scenario: Scenario) -> tuple[float, float, Any]:
     return time.perf_counter() - start, simulated, (sim, trajectory)
 
 
-BARE_STEPS = 16
-"""Steps replayed from each checkpoint (2 ms at 0.125 ms: 10 % of the run is replayed)."""
+REPLAY_CHUNK_S = 0.5
+"""s: the bare replay runs in chunks this long, each from the full run's own state there."""
 
 
-def _checkpoints(scenario: Scenario, every_s: float = 0.02) -> tuple[mujoco.MjModel, list[np.ndarray]]:
-    """States (mjSTATE_INTEGRATION: qpos, qvel, controls, warm start...) every ``every_s``."""
-    sim = experiment.make_simulation(scenario)
-    m, d = sim.model, sim.washer.data
-    spec = mujoco.mjtState.mjSTATE_INTEGRATION
-    states = []
+class BareReplay:
+    """The full run's motion replayed by the bare engine: one full run logs the controls its
+    callback set at every step and its state every REPLAY_CHUNK_S; ``mujoco.rollout``
+    then steps the same model from those states with those controls and no callback. The
+    motion is the very same (each chunk ends on the full run's next state, bit for bit:
+    checked), so both sides step the same contacts."""
 
-    def grab(_: float) -> None:
-        state = np.empty(mujoco.mj_stateSize(m, spec))
-        mujoco.mj_getState(m, d, state, spec)
-        states.append(state)
+    def __init__(self, scenario: Scenario) -> None:
+        sim = experiment.make_simulation(scenario)
+        m, d = self.model, self.data = sim.model, sim.washer.data
+        steps = int(round(scenario.duration_s / m.opt.timestep))
+        self.chunk = int(round(REPLAY_CHUNK_S / m.opt.timestep))
+        self.controls = sim.log_controls(steps)
+        self.states, self.warmstarts = [self._state()], [d.qacc_warmstart.copy()]
 
-    sim.run(scenario.duration_s, progress=grab, progress_every_s=every_s)
-    return m, states
+        def grab(_: float) -> None:
+            self.states.append(self._state())
+            self.warmstarts.append(d.qacc_warmstart.copy())
 
+        sim.run(scenario.duration_s, progress=grab, progress_every_s=REPLAY_CHUNK_S)
+        self.steps = self.chunk * (len(self.states) - 1)
+        self._data = mujoco.MjData(m)
+        nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self._out = np.empty((1, self.chunk, nstate))
+        self._sensors = np.empty((1, self.chunk, m.nsensordata))
 
-def _bare_run(model: mujoco.MjModel, states: list[np.ndarray]) -> float:
-    """Seconds to step BARE_STEPS steps from every checkpoint, with no callback."""
-    assert mujoco.get_mjcb_control() is None
-    data = mujoco.MjData(model)
-    spec = mujoco.mjtState.mjSTATE_INTEGRATION
-    total = 0.0
-    for state in states:
-        mujoco.mj_setState(model, data, state, spec)
-        start = time.perf_counter()
-        mujoco.mj_step(model, data, BARE_STEPS)
-        total += time.perf_counter() - start
-    return total
+    def _state(self) -> np.ndarray:
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, state, spec)
+        return state
+
+    def run(self) -> float:
+        """Seconds the bare engine takes for the whole replay (state copies excluded)."""
+        assert mujoco.get_mjcb_control() is None
+        total = 0.0
+        for k in range(len(self.states) - 1):
+            controls = self.controls[k * self.chunk : (k + 1) * self.chunk][None]
+            start = time.perf_counter()
+            rollout.rollout(
+                self.model,
+                self._data,
+                self.states[k],
+                controls,
+                initial_warmstart=self.warmstarts[k],
+                state=self._out,
+                sensordata=self._sensors,
+            )
+            total += time.perf_counter() - start
+            if not np.array_equal(self._out[0, -1], self.states[k + 1]):
+                raise RuntimeError(f"bare replay left the full run's motion in chunk {k}")
+        return total
 
 
 def step_costs(scenario: Scenario, *, repeats: int) -> dict[str, Any]:
     steps = int(round(scenario.duration_s / scenario.params.physics.timestep))
     _full_run(scenario)  # warm-up: numba's cache, MuJoCo's and the OS's
-    model, states = _checkpoints(scenario)
-    bare_steps = BARE_STEPS * len(states)
+    replay = BareReplay(scenario)
     full, bare, simulated = [], [], []
     for _ in range(repeats):  # interleaved: drift in the machine's load hits both sides
         total, sim_only, last = _full_run(scenario)
         full.append(total / steps * 1e6)
         simulated.append(sim_only)
-        bare.append(_bare_run(model, states) / bare_steps * 1e6)
+        bare.append(replay.run() / replay.steps * 1e6)
     ratios = [f / b for f, b in zip(full, bare, strict=True)]
     sim, trajectory = last
     return {

@@ -48,6 +48,7 @@ Slot = IntEnum(
         *("motor", "drum_v", "slide_zq", "slide_zv", "cabinet_vz", "accel_z"),  # indices, -1: none
         *("tendon0", "tendon1", "actuator0", "actuator1"),
         *("damper_kind", "law", "ctrl_every", "steps", "has_drive"),
+        *("nu", "ctrl_log", "ctrl_log_rows"),  # optional: the controls of every step, for replays
     ],
     start=0,
 )
@@ -215,6 +216,10 @@ def control_step(slots_address, data_address):  # noqa: ANN001, ANN201
             if kind == KIND_MR:
                 passive += s[State.force0 + MR_STRIDE * i]
             s[State.last_force0 + i] = passive
+    if c[Slot.ctrl_log] != 0 and c[Slot.steps] <= c[Slot.ctrl_log_rows]:
+        log = numba.carray(_f64_array(c[Slot.ctrl_log]), (c[Slot.ctrl_log_rows], c[Slot.nu]))
+        for j in range(c[Slot.nu]):
+            log[c[Slot.steps] - 1, j] = ctrl[j]
     s[State.time] += dt  # as mj_step advances d->time after the callback
 
 
@@ -284,6 +289,16 @@ class CompiledCallback:
         self._point("program", table)
         self.slots[Slot["n_program"]] = table.shape[0]
         self.slots[Slot["has_drive"]] = 1
+
+    def log_controls(self, rows: int) -> np.ndarray:
+        """From the next step on, every step's ``ctrl`` goes into the returned (rows, nu) array
+        (``washsim3d bench`` replays them without callbacks: the very same motion)."""
+        log = np.zeros((rows, self.model.nu))
+        self._point("ctrl_log", log)
+        self.slots[Slot["ctrl_log_rows"]] = rows
+        self.slots[Slot["nu"]] = self.model.nu
+        self.slots[Slot["steps"]] = 0
+        return log
 
     def set_law(self, code: int, constants: np.ndarray, every: int) -> None:
         constants = np.ascontiguousarray(constants, dtype=float)

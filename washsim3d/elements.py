@@ -163,7 +163,11 @@ def _derivatives(y, z, u, x, v, volts, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b,
     ydot = (alpha * z + c0 * v + k0 * (x - y)) / (c0 + c1)
     rel = v - ydot
     az = abs(z)
-    zdot = -gamma * abs(rel) * z * az ** (n - 1.0) - beta * rel * az**n + a * rel
+    if n == 2.0:  # Spencer's exponent: products instead of pow() (the same values, 2x faster)
+        az_n1, az_n = az, az * az
+    else:
+        az_n1, az_n = az ** (n - 1.0), az**n
+    zdot = -gamma * abs(rel) * z * az_n1 - beta * rel * az_n + a * rel
     return ydot, zdot, -eta * (u - volts)
 
 

@@ -286,6 +286,14 @@ class Simulation:
         self._bingham_u = [cb.get("bingham_u0"), cb.get("bingham_u1")]
         self._steps = int(cb.slots[callbacks.Slot.steps])
 
+    def log_controls(self, steps: int) -> np.ndarray:
+        """The controls the native callback sets at each of the next ``steps`` steps, filled
+        as the next run goes (for ``washsim3d bench``: replayed without callbacks)."""
+        if self._native is None:
+            raise InputError("compiled", False, "the native callback (controls are logged there)")
+        self._steps = 0
+        return self._native.log_controls(steps)
+
     # --- the control callback -------------------------------------------------------------
     def measurements(self) -> Measurements:
         """What a real machine's sensors give now (vertical components; see controllers)."""
