@@ -75,25 +75,23 @@ N_SLOTS, N_STATE = len(Slot), len(State)
 MR_STRIDE = State.home1 - State.home0
 
 
-@intrinsic
-def _f64_array(typingctx, address):  # noqa: ANN001, ANN202
-    """The float64 pointer at an integer address."""
-    sig = types.CPointer(types.float64)(types.int64)
+def _pointer_at(dtype: types.Type) -> object:
+    """An intrinsic: the ``dtype`` pointer at an integer address."""
 
-    def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202
-        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+    @intrinsic
+    def pointer(typingctx, address):  # noqa: ANN001, ANN202
+        sig = types.CPointer(dtype)(types.int64)
 
-    return sig, codegen
+        def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202
+            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+        return sig, codegen
+
+    return pointer
 
 
-@intrinsic
-def _i64_array(typingctx, address):  # noqa: ANN001, ANN202
-    sig = types.CPointer(types.int64)(types.int64)
-
-    def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202
-        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
-
-    return sig, codegen
+_f64_array = _pointer_at(types.float64)
+_i64_array = _pointer_at(types.int64)
 
 
 @intrinsic

@@ -215,6 +215,7 @@ class Simulation:
             )
         self.compiled = (controller is None or law is not None) if compiled is None else compiled
         self._native = self._native_callback(law) if self.compiled else None
+        self._native_index = self._native_outputs()
 
     def _native_callback(self, law: tuple[int, np.ndarray] | None) -> callbacks.CompiledCallback:
         """The compiled callback's constants and indices (its states are loaded per run)."""
@@ -380,7 +381,7 @@ class Simulation:
 
     def _outputs(self) -> np.ndarray:
         if self._native is not None:
-            return self._native.state[self._native_outputs]
+            return self._native.state[self._native_index]
         drive = self.drive
         forces = [dm.force for dm in self._mr] or [0.0, 0.0]
         if self._mr:
@@ -401,8 +402,8 @@ class Simulation:
             ]
         )
 
-    @property
     def _native_outputs(self) -> np.ndarray:
+        """Where OUTPUTS lie in the native callback's state."""
         bingham = self.params.suspension.damper_kind == "bingham"
         filtered = ("bingham_u0", "bingham_u1") if bingham else ("u0", "u1")
         keys = ("volts", "active_force", "active_per_damper", "current", "voltage", "force0", "force1")
