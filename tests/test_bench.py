@@ -1,0 +1,62 @@
+"""Smoke runs of the two study commands of issue 6 (their numbers are reported in the
+README from full runs, never asserted here: timings on a shared machine are noise)."""
+
+from __future__ import annotations
+
+import pytest
+
+from washsim3d.bench import TARGETS, BareReplay, run_bench
+from washsim3d.scenario import scenario_from_dict
+from washsim3d.step_study import CRITERION, QUANTITIES, step_study
+
+
+def test_bench_quick_reports_every_step_key_and_replays_the_same_motion():
+    # BareReplay.run raises if the callback-free replay leaves the full run's motion, so a
+    # finished bench means the bare side stepped the very same states (bit for bit)
+    result = run_bench(repeats=1, quick=True)
+    for key in ("bare_us_per_step", "full_us_per_step", "ratio_full_over_bare", "realtime_factor"):
+        assert result[key] > 0
+    assert result["ratio_min"] <= result["ratio_full_over_bare"] <= result["ratio_max"]
+    assert set(result["targets_met"]) <= set(TARGETS)
+
+
+SHORT = {
+    "name": "short_step",
+    "load": {"unbalance_kg": 2.0},
+    "floor": {"mu": 0.15},
+    "program": {
+        "segment": [
+            {"kind": "ramp", "to_rpm": 300.0, "duration_s": 1.5},
+            {"kind": "hold", "speed_rpm": 300.0, "duration_s": 1.0},
+        ]
+    },
+    "run": {"baseline": False},
+    "outputs": {"recording": False, "trajectory": False},
+}
+
+
+def test_replay_of_a_mr_run_is_exact():
+    # the bench's bare side on its own: logged controls through mujoco.rollout land on
+    # the full run's states (it raises otherwise)
+    scenario = scenario_from_dict(
+        {
+            **SHORT,
+            "machine": {"set": {"suspension.damper_kind": "mr"}},
+            "controller": {"kind": "skyhook_on_off"},
+        },
+        where="test",
+        base_dir=None,
+    )
+    replay = BareReplay(scenario)
+    assert replay.run() > 0 and replay.steps == 5 * replay.chunk  # 2.5 s in 0.5 s chunks
+
+
+def test_step_study_compares_each_step_with_a_finer_one():
+    scenario = scenario_from_dict(SHORT, where="test", base_dir=None)
+    result = step_study(scenario, timesteps=(1e-3,), refinement=4)
+    (row,) = result["rows"]
+    assert row["reference_timestep_s"] == pytest.approx(2.5e-4)
+    for q in QUANTITIES:
+        expected = abs(row[q] - row[f"reference_{q}"]) / abs(row[f"reference_{q}"])
+        assert row[f"error_{q}"] == pytest.approx(expected)
+    assert row["converged"] == all(row[f"error_{q}"] < result["tolerance"] for q in CRITERION)
