@@ -136,7 +136,7 @@ def control_step(slots_address, data_address):  # noqa: ANN001, ANN201
     if data_address != c[Slot.data]:
         return
     s = numba.carray(_f64_array(c[Slot.state]), N_STATE)
-    qpos = _f64_array(c[Slot.qpos])  # raw pointers: indices come from the model, checked in Python
+    qpos = _f64_array(c[Slot.qpos])  # raw pointers: every index is an id of the same compiled model
     qvel = _f64_array(c[Slot.qvel])
     ctrl = _f64_array(c[Slot.ctrl])
     ten_length = _f64_array(c[Slot.ten_length])
