@@ -47,7 +47,7 @@ def assert_same_trajectory(make: callable, duration: float | None = None) -> Non
         scale = max(float(np.nanmax(x) - np.nanmin(x)), 1e-12)
         np.testing.assert_allclose(y, x, rtol=0, atol=RTOL * scale, err_msg=name)  # NaN where NaN
     # and the element states the run leaves behind
-    for attr in ("volts", "active_force", "_steps"):
+    for attr in ("volts", "active_force", "steps"):
         assert getattr(reference, attr) == pytest.approx(getattr(fast, attr), rel=1e-12, abs=1e-12)
 
 
@@ -157,3 +157,99 @@ def test_signals_do_not_depend_on_the_recorder_block(monkeypatch):
     blocks = run()
     for name in SIGNAL_UNITS:
         np.testing.assert_array_equal(blocks[name], whole[name], err_msg=name)
+
+
+def test_a_second_install_or_a_concurrent_simulation_is_refused():
+    # MuJoCo's control callback is process-global (DESIGN.md): one simulation per process,
+    # checked, not assumed; the previous state comes back after a refusal and after a run
+    from washsim3d import callbacks
+    from washsim3d.errors import SimulationBusy
+
+    def foreign(m, d):
+        pass
+
+    sim = Simulation(MR, hold_rpm=180.0, sample_dt=0.01)
+    mujoco.set_mjcb_control(foreign)
+    try:
+        with pytest.raises(SimulationBusy, match="already installed"):
+            sim.run(0.01)
+        assert mujoco.get_mjcb_control() is foreign and not callbacks.busy()
+    finally:
+        mujoco.set_mjcb_control(None)
+
+    # a simulation that runs while another thread of the process starts one (on either
+    # binding: both leave a model compiling beside them alone)
+    for compiled in (True, False):
+        _concurrent_run_is_refused(compiled)
+
+
+def _concurrent_run_is_refused(compiled: bool) -> None:
+    import threading
+
+    from washsim3d import callbacks
+    from washsim3d.errors import SimulationBusy
+
+    started, release = threading.Event(), threading.Event()
+    controller = None if compiled else ctl.Repetitive(sdof=MR.to_sdof(), ctrl_dt=5e-4)
+    first = Simulation(MR, hold_rpm=180.0, sample_dt=0.01, controller=controller)
+    assert first.compiled == compiled
+    errors: list[BaseException] = []
+
+    def hold(t: float) -> None:
+        started.set()
+        release.wait(30)
+
+    def run_first() -> None:
+        try:
+            first.run(0.02, progress=hold, progress_every_s=0.01)
+        except BaseException as err:  # noqa: BLE001  reported below
+            errors.append(err)
+
+    thread = threading.Thread(target=run_first)
+    thread.start()
+    try:
+        assert started.wait(60)
+        with pytest.raises(SimulationBusy, match="another simulation is running in this process"):
+            Simulation(MR, hold_rpm=180.0, sample_dt=0.01).run(0.01)
+    finally:
+        release.set()
+        thread.join(60)
+    assert not errors and not callbacks.busy() and mujoco.get_mjcb_control() is None
+
+
+def test_slot_indices_are_checked_against_the_model():
+    # the native binding reads raw arrays: an index outside the model is refused when set
+    from washsim3d import callbacks
+
+    sim = Simulation(MR, hold_rpm=180.0, sample_dt=0.01)
+    with pytest.raises(IndexError, match="tendon0"):
+        sim.tables.set_slots(tendon0=sim.model.ntendon)
+    with pytest.raises(IndexError, match="motor"):
+        sim.tables.set_slots(motor=-2)
+    sim.tables.set_slots(drum_v=-1)  # a model without the drum joint reads 0
+    assert isinstance(sim.tables, callbacks.ElementTables)
+
+
+@pytest.mark.parametrize("name", ["mr_constant", "mr_scheduled", "skyhook_on_off", "skyhook_continuous",
+                                  "groundhook", "lyapunov", "bang_bang", "clipped_optimal",
+                                  "acceleration_feedback"])
+def test_the_compiled_law_is_the_controller_class_law(name):
+    # the element step runs the law code (kernel) in both bindings; the SDOF twin calls the
+    # class: both must command the same, on measurements that switch every on/off law.
+    # Tolerance: the same arithmetic in the same order, so exact.
+    from washsim3d.element_step import _law
+
+    schedule = (np.array([0.0, 150.0, 400.0]), np.array([0.3, 1.2, 0.5]))
+    controller = make_controller(name, MR, volts=0.3, schedule=schedule)
+    code, k = ctl.compiled_law(controller)
+    rng = np.random.default_rng(7)
+    filt = 0.0
+    for _ in range(200):
+        x, v, cab, acc, force = rng.normal(size=5) * (0.01, 0.2, 0.05, 5.0, 200.0)
+        drum = rng.uniform(0, 110)
+        m = ctl.Measurements(time=0.0, drum_speed=drum, tub_acceleration=acc, tub_displacement=x,
+                             tub_velocity=v, cabinet_velocity=cab, vertical_damper_force=force)
+        command = controller(m)
+        volts, active, filt = _law(code, k, filt, drum, acc, x, v, cab, force)
+        assert min(max(volts, 0.0), ctl.V_MAX) == min(max(command.volts, 0.0), ctl.V_MAX)
+        assert active == command.force

@@ -1,29 +1,28 @@
-"""The control callback compiled: drive, MR dampers and controller in one native function.
+"""The control callback: the one element step, bound twice, installed through a context.
 
-MuJoCo calls ``mjcb_control`` once a physics step. A Python callback costs the GIL, the
-crossing and about 1 µs per numpy operation (~50 µs a step for two MR dampers, the PI
-drive and a controller); this module runs the same laws as one numba ``cfunc`` that
-MuJoCo calls without the GIL, so ``mj_step(m, d, n)`` runs n steps without Python.
+MuJoCo calls ``mjcb_control`` once a physics step. :mod:`washsim3d.element_step` holds
+what that call does; this module binds it two ways:
 
-The laws are not written twice: the Spencer kernels (elements), the drive step (drive),
-the program table (programs) and the controller laws (controllers) are plain functions
-marked ``register_jitable``; the Python callback (``Simulation``, ``compiled=False``)
-calls them interpreted, this one compiled. tests/test_callbacks.py checks the two give
-the same forces and trajectory to round-off.
+- **native** (default): ``control_step``, compiled by numba, called from a ``cfunc``
+  trampoline without the GIL, so ``mj_step(m, d, n)`` runs n steps without Python. The
+  trampoline receives only (mjModel*, mjData*); it reads the address of the active
+  simulation's ``slots`` from a process-wide table and builds sized arrays from the
+  addresses and sizes the slots hold.
+- **Python** (the reference, and the path of a controller whose law only exists in Python,
+  e.g. repetitive control): :func:`python_callback` runs the same function interpreted
+  on numpy views of MjData.
 
-Data flow: the callback receives only (mjModel*, mjData*). What it needs is in two
-arrays owned by :class:`CompiledCallback`: ``slots`` (int64: addresses of the MjData /
-MjModel arrays and of ``state``, indices, counters) and ``state`` (float64: element
-states, constants, outputs). The address of ``slots`` goes in a process-wide table that
-the trampoline, compiled once per process, reads (callbacks are process-global anyway:
-one simulation per process at a time).
+:func:`installed` is the only way in: it refuses while another simulation of this
+process holds the callback (the table and ``mjcb_control`` are process-global) and
+restores the previous state on exit (dm_control's ``callback_context`` is the model).
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
-import math
-from enum import IntEnum
+import threading
+from collections.abc import Callable, Iterator
 
 import mujoco
 import numba
@@ -31,48 +30,18 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
-from washsim3d import controllers as ctl
-from washsim3d.drive import drive_step
-from washsim3d.elements import _force_fast, _rk4_fast, _substeps
-from washsim3d.programs import reference_from_table
-
-# --- layout ---------------------------------------------------------------------------
-# (numba reads IntEnum members as compile-time constants)
-Slot = IntEnum(
-    "Slot",
-    [
-        "data",  # the MjData this callback serves (others are left alone)
-        *("qpos", "qvel", "ctrl", "ten_length", "ten_velocity", "sensordata"),  # MjData arrays
-        *("tendon_damping", "tendon_frictionloss"),  # MjModel arrays (Bingham writes them)
-        *("state", "program", "n_program", "law_constants", "n_law_constants"),  # our arrays
-        *("motor", "drum_v", "slide_zq", "slide_zv", "cabinet_vz", "accel_z"),  # indices, -1: none
-        *("tendon0", "tendon1", "actuator0", "actuator1"),
-        *("damper_kind", "law", "ctrl_every", "steps", "has_drive"),
-        *("nu", "ctrl_log", "ctrl_log_rows"),  # optional: the controls of every step, for replays
-    ],
-    start=0,
+from washsim3d.controllers import V_MAX, Command, Controller, Measurements
+from washsim3d.element_step import (
+    EXTERNAL_LAW,
+    N_SLOTS,
+    N_STATE,
+    NO_LAW,
+    Slot,
+    State,
+    element_step,
+    empty_log,
 )
-"""int64 slots: addresses, indices and counters."""
-
-State = IntEnum(
-    "State",
-    [
-        *("time", "dt", "volts", "active_force", "active_per_damper", "lean", "gravity"),
-        *("last_force0", "last_force1", "law_filter"),  # load cells; controller filter state
-        *("current", "integral", "voltage", "r", "ell", "k_m", "k_t", "i_max", "kp", "ki"),  # drive
-        *("home0", "y0", "z0", "u0", "force0", "home1", "y1", "z1", "u1", "force1"),  # MR dampers
-        *("static", "k1", "x0", "c0a", "c0b", "k0", "c1a", "c1b", "alpha_a", "alpha_b"),
-        *("gamma", "beta", "a", "n", "eta", "sub_rate", "sub_z", "sub_rest"),
-        *("fc_a", "fc_b", "c0_a", "c0_b", "f0", "b_eta", "bingham_u0", "bingham_u1"),  # Bingham
-    ],
-    start=0,
-)
-"""float64 state: element states, constants and outputs."""
-
-KIND_NATIVE, KIND_MR, KIND_BINGHAM = 0, 1, 2
-NO_LAW = -1
-N_SLOTS, N_STATE = len(Slot), len(State)
-MR_STRIDE = State.home1 - State.home0
+from washsim3d.errors import SimulationBusy
 
 
 def _pointer_at(dtype: types.Type) -> object:
@@ -105,124 +74,32 @@ def _address(typingctx, pointer):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True)
-def _law(code, k, filt, time, drum_speed, accel, x, v, cabinet_v, damper_force):  # noqa: ANN001, ANN202
-    """(volts, force, filter state) of controller law ``code`` with constants ``k``."""
-    if code == ctl.LAW_CONSTANT:
-        return k[0], 0.0, filt
-    if code == ctl.LAW_SCHEDULED:
-        return ctl.scheduled_volts(drum_speed, k), 0.0, filt
-    if code == ctl.LAW_SKYHOOK_ON_OFF:
-        return ctl.skyhook_on_off(v, cabinet_v, k[0], k[1]), 0.0, filt
-    if code == ctl.LAW_SKYHOOK_CONTINUOUS:
-        return ctl.skyhook_continuous(v, cabinet_v, k[0], k[1]), 0.0, filt
-    if code == ctl.LAW_GROUNDHOOK:
-        return ctl.groundhook(v, cabinet_v, k[0]), 0.0, filt
-    if code == ctl.LAW_LYAPUNOV:
-        return ctl.lyapunov(x, v, damper_force, k[0], k[1]), 0.0, filt
-    if code == ctl.LAW_BANG_BANG:
-        return ctl.bang_bang(x, v, damper_force, k[0]), 0.0, filt
-    if code == ctl.LAW_CLIPPED_OPTIMAL:
-        return ctl.clipped_optimal(x, v, damper_force, k[0], k[1]), 0.0, filt
-    if code == ctl.LAW_ACCELERATION_FEEDBACK:
-        filt, force = ctl.acceleration_feedback(accel, filt, k[0], k[1], k[2])
-        return 0.0, force, filt
-    return 0.0, 0.0, filt  # passive
-
-
-@numba.njit(cache=True)
 def control_step(slots_address, data_address):  # noqa: ANN001, ANN201
-    """One control-callback call: the same sequence as Simulation's Python callback."""
+    """The native binding: sized arrays from the slots' addresses, then the element step."""
     c = numba.carray(_i64_array(slots_address), N_SLOTS)
     if data_address != c[Slot.data]:
         return
-    s = numba.carray(_f64_array(c[Slot.state]), N_STATE)
-    qpos = _f64_array(c[Slot.qpos])  # raw pointers: every index is an id of the same compiled model
-    qvel = _f64_array(c[Slot.qvel])
-    ctrl = _f64_array(c[Slot.ctrl])
-    ten_length = _f64_array(c[Slot.ten_length])
-    ten_velocity = _f64_array(c[Slot.ten_velocity])
-    sensordata = _f64_array(c[Slot.sensordata])
-    damping = _f64_array(c[Slot.tendon_damping])
-    frictionloss = _f64_array(c[Slot.tendon_frictionloss])
-    dt = s[State.dt]
-    tendons = (c[Slot.tendon0], c[Slot.tendon1])
-    actuators = (c[Slot.actuator0], c[Slot.actuator1])
-
-    # controller, every ctrl_every steps; its command is held in between
-    if c[Slot.law] != NO_LAW and c[Slot.steps] % c[Slot.ctrl_every] == 0:
-        k = numba.carray(_f64_array(c[Slot.law_constants]), c[Slot.n_law_constants])
-        x = qpos[c[Slot.slide_zq]] if c[Slot.slide_zq] >= 0 else 0.0
-        v = qvel[c[Slot.slide_zv]] if c[Slot.slide_zv] >= 0 else 0.0
-        cabinet_v = qvel[c[Slot.cabinet_vz]] if c[Slot.cabinet_vz] >= 0 else 0.0
-        drum = qvel[c[Slot.drum_v]] if c[Slot.drum_v] >= 0 else 0.0
-        accel = sensordata[c[Slot.accel_z]] - s[State.gravity]
-        damper_force = (s[State.last_force0] + s[State.last_force1]) * s[State.lean]
-        volts, force, filtered = _law(
-            c[Slot.law], k, s[State.law_filter], s[State.time], drum, accel, x, v, cabinet_v, damper_force
-        )
-        s[State.law_filter] = filtered
-        s[State.volts] = min(max(volts, 0.0), ctl.V_MAX)
-        s[State.active_force] = force
-        s[State.active_per_damper] = force / (2.0 * s[State.lean])
-    c[Slot.steps] += 1
-
-    if c[Slot.has_drive]:
-        program = numba.carray(_f64_array(c[Slot.program]), (c[Slot.n_program], 8))
-        speed = qvel[c[Slot.drum_v]] if c[Slot.drum_v] >= 0 else 0.0
-        current, integral, voltage, torque = drive_step(
-            s[State.current],
-            s[State.integral],
-            speed,
-            reference_from_table(program, s[State.time]),
-            dt,
-            s[State.r], s[State.ell], s[State.k_m], s[State.k_t], s[State.i_max], s[State.kp], s[State.ki],
-        )  # fmt: skip
-        s[State.current], s[State.integral], s[State.voltage] = current, integral, voltage
-        ctrl[c[Slot.motor]] = torque
-
-    volts = s[State.volts]
-    kind = c[Slot.damper_kind]
-    for i in range(2):
-        tendon, actuator = tendons[i], actuators[i]
-        if kind == KIND_MR:
-            base = State.home0 + MR_STRIDE * i  # home, y, z, u, force of damper i
-            x = ten_length[tendon] - s[base]
-            v = ten_velocity[tendon]
-            y, z, u = s[base + 1], s[base + 2], s[base + 3]
-            args = (
-                s[State.c0a], s[State.c0b], s[State.k0], s[State.c1a], s[State.c1b], s[State.alpha_a],
-                s[State.alpha_b], s[State.gamma], s[State.beta], s[State.a], s[State.n], s[State.eta],
-            )  # fmt: skip
-            force = _force_fast(y, z, u, x, v, s[State.k1], s[State.x0], *args) - s[State.static]
-            s[base + 4] = force
-            ctrl[actuator] = -force  # resists extension
-            substeps = _substeps(s[State.sub_rate], s[State.sub_z], s[State.sub_rest], dt, v)
-            y, z, u = _rk4_fast(y, z, u, x, v, volts, dt, substeps, *args)
-            s[base + 1], s[base + 2], s[base + 3] = y, z, u
-        elif kind == KIND_BINGHAM:
-            u = s[State.bingham_u0 + i]
-            frictionloss[tendon] = s[State.fc_a] + s[State.fc_b] * u
-            damping[tendon] = s[State.c0_a] + s[State.c0_b] * u
-            ctrl[actuator] = -s[State.f0] + s[State.active_per_damper]
-            s[State.bingham_u0 + i] = volts + (u - volts) * math.exp(-s[State.b_eta] * dt)
-        else:
-            ctrl[actuator] = s[State.active_per_damper]
-
-    if c[Slot.law] != NO_LAW:  # the load cells the next control step reads
-        for i in range(2):
-            passive = damping[tendons[i]] * ten_velocity[tendons[i]]
-            if kind == KIND_MR:
-                passive += s[State.force0 + MR_STRIDE * i]
-            s[State.last_force0 + i] = passive
-    if c[Slot.ctrl_log] != 0 and c[Slot.steps] <= c[Slot.ctrl_log_rows]:
-        log = numba.carray(_f64_array(c[Slot.ctrl_log]), (c[Slot.ctrl_log_rows], c[Slot.nu]))
-        for j in range(c[Slot.nu]):
-            log[c[Slot.steps] - 1, j] = ctrl[j]
-    s[State.time] += dt  # as mj_step advances d->time after the callback
+    f64 = _f64_array
+    element_step(
+        c,
+        numba.carray(f64(c[Slot.state]), N_STATE),
+        numba.carray(f64(c[Slot.qpos]), c[Slot.nq]),
+        numba.carray(f64(c[Slot.qvel]), c[Slot.nv]),
+        numba.carray(f64(c[Slot.ctrl]), c[Slot.nu]),
+        numba.carray(f64(c[Slot.ten_length]), c[Slot.ntendon]),
+        numba.carray(f64(c[Slot.ten_velocity]), c[Slot.ntendon]),
+        numba.carray(f64(c[Slot.sensordata]), c[Slot.nsensordata]),
+        numba.carray(f64(c[Slot.tendon_damping]), c[Slot.ntendon]),
+        numba.carray(f64(c[Slot.tendon_frictionloss]), c[Slot.ntendon]),
+        numba.carray(f64(c[Slot.program]), (c[Slot.n_program], 8)),
+        numba.carray(f64(c[Slot.law_constants]), c[Slot.n_law_constants]),
+        numba.carray(f64(c[Slot.ctrl_log]), (c[Slot.ctrl_log_rows], c[Slot.nu])),
+    )
 
 
-_TABLE = np.zeros(1, np.int64)  # the address of the active callback's slots
+_TABLE = np.zeros(1, np.int64)  # the address of the active native callback's slots
 _TABLE_ADDRESS = _TABLE.ctypes.data
+_BUSY = threading.Lock()  # held while a simulation of this process has the callback
 _trampoline = None
 
 
@@ -242,82 +119,176 @@ def _native_callback() -> ctypes._CFuncPtr:
     return _trampoline.ctypes
 
 
-class CompiledCallback:
-    """The slots and state of one simulation's compiled callback; install/remove it.
+class ElementTables:
+    """The slots and state one simulation's element step reads and writes.
 
-    Built by ``Simulation``, which fills the state from the same objects its Python
-    callback uses, and reads the outputs (volts, forces, drive) back from ``state``.
+    Every array whose address a slot holds is kept here (alive and unmoved), and every
+    index is checked against the model's sizes when it is set, so the native binding
+    never reads outside an array.
     """
+
+    # each index slot, the size slot it indexes, and whether -1 (the model lacks it) is allowed
+    INDEX_SIZES = {
+        "motor": ("nu", True), "drum_v": ("nv", True), "slide_zq": ("nq", True),
+        "slide_zv": ("nv", True), "cabinet_vz": ("nv", True), "accel_z": ("nsensordata", False),
+        "tendon0": ("ntendon", False), "tendon1": ("ntendon", False),
+        "actuator0": ("nu", False), "actuator1": ("nu", False),
+    }  # fmt: skip
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         self.model, self.data = model, data
         self.slots = np.zeros(N_SLOTS, np.int64)
         self.state = np.zeros(N_STATE)
-        self._keep: list[np.ndarray] = []  # arrays whose addresses the slots hold
+        self.program = np.zeros((0, 8))
+        self.law_constants = np.zeros(0)
+        self.log = empty_log(model.nu)
+        self._keep: dict[str, np.ndarray] = {}
         for name in ("qpos", "qvel", "ctrl", "ten_length", "ten_velocity", "sensordata"):
             self._point(name, getattr(data, name))
         self._point("tendon_damping", model.tendon_damping)
         self._point("tendon_frictionloss", model.tendon_frictionloss)
         self._point("state", self.state)
-        self.slots[Slot["data"]] = data._address
-        self.slots[Slot["ctrl_every"]] = 1
-        self.slots[Slot["law"]] = NO_LAW
-        self.state[State["dt"]] = model.opt.timestep
+        self._point("program", self.program)
+        self._point("law_constants", self.law_constants)
+        self._point("ctrl_log", self.log)
+        sizes = {"nq": model.nq, "nv": model.nv, "nu": model.nu, "ntendon": model.ntendon}
+        self.set_slots(**sizes, nsensordata=model.nsensordata, data=data._address)
+        self.set_slots(ctrl_every=1, law=NO_LAW)
+        self.state[State.dt] = model.opt.timestep
 
     def _point(self, slot: str, array: np.ndarray) -> None:
         if array.dtype != np.float64 or not array.flags.c_contiguous:
             raise TypeError(f"{slot}: a contiguous float64 array is needed")
-        self._keep.append(array)
+        self._keep[slot] = array
         self.slots[Slot[slot]] = array.ctypes.data if array.size else 0
 
     def set(self, **values: float) -> None:
-        """Set named state entries (see State)."""
+        """Set named state entries (see element_step.State)."""
         for key, value in values.items():
             self.state[State[key]] = value
-
-    def set_slots(self, **values: int) -> None:
-        for key, value in values.items():
-            self.slots[Slot[key]] = value
 
     def get(self, key: str) -> float:
         return float(self.state[State[key]])
 
+    def set_slots(self, **values: int) -> None:
+        """Set named slots (see element_step.Slot); indices are checked against the model."""
+        for key, value in values.items():
+            if key in self.INDEX_SIZES:
+                size, optional = self.INDEX_SIZES[key]
+                if not (0 <= value < self.slots[Slot[size]] or (optional and value == -1)):
+                    raise IndexError(f"slot {key} = {value}: outside 0..{self.slots[Slot[size]] - 1}")
+            self.slots[Slot[key]] = value
+
     def set_program(self, table: np.ndarray) -> None:
-        table = np.ascontiguousarray(table, dtype=float)
+        table = np.ascontiguousarray(table, dtype=float).reshape(-1, 8)
+        self.program = table
         self._point("program", table)
-        self.slots[Slot["n_program"]] = table.shape[0]
-        self.slots[Slot["has_drive"]] = 1
+        self.slots[Slot.n_program] = table.shape[0]
+        self.slots[Slot.has_drive] = 1
+
+    def set_law(self, code: int, constants: np.ndarray, every: int) -> None:
+        constants = np.ascontiguousarray(constants, dtype=float).ravel()
+        self.law_constants = constants
+        self._point("law_constants", constants)
+        self.slots[Slot.n_law_constants] = constants.size
+        self.slots[Slot.law] = code
+        self.slots[Slot.ctrl_every] = every
 
     def log_controls(self, rows: int) -> np.ndarray:
         """From the next step on, every step's ``ctrl`` goes into the returned (rows, nu) array
         (``washsim3d bench`` replays them without callbacks: the very same motion)."""
-        log = np.zeros((rows, self.model.nu))
-        self._point("ctrl_log", log)
-        self.slots[Slot["ctrl_log_rows"]] = rows
-        self.slots[Slot["nu"]] = self.model.nu
-        self.slots[Slot["steps"]] = 0
-        return log
-
-    def set_law(self, code: int, constants: np.ndarray, every: int) -> None:
-        constants = np.ascontiguousarray(constants, dtype=float)
-        self._point("law_constants", constants)
-        self.slots[Slot["n_law_constants"]] = constants.size
-        self.slots[Slot["law"]] = code
-        self.slots[Slot["ctrl_every"]] = every
-
-    def install(self) -> None:
-        self.state[State["time"]] = self.data.time
-        _TABLE[0] = self.slots.ctypes.data
-        mujoco.set_mjcb_control(_native_callback())
-
-    def remove(self) -> None:
-        mujoco.set_mjcb_control(None)
-        _TABLE[0] = 0
+        self.log = np.zeros((rows, self.model.nu))
+        self._point("ctrl_log", self.log)
+        self.slots[Slot.ctrl_log_rows] = rows
+        self.slots[Slot.steps] = 0
+        return self.log
 
     def check_clock(self) -> None:
         """The callback's clock must equal MuJoCo's: one call per step, nothing else."""
-        if self.state[State["time"]] != self.data.time:
+        if self.state[State.time] != self.data.time:
             raise RuntimeError(
-                f"compiled callback out of step: its clock {self.state[State['time']]!r} s, "
+                f"control callback out of step: its clock {self.state[State.time]!r} s, "
                 f"MuJoCo's {self.data.time!r} s (was mj_forward called during the run?)"
             )
+
+
+def python_callback(
+    tables: ElementTables,
+    *,
+    controller: Controller | None = None,
+    measure: Callable[[], Measurements] | None = None,
+) -> Callable[[mujoco.MjModel, mujoco.MjData], None]:
+    """The Python binding of the element step. ``controller`` (with ``measure``) is a law
+    that exists only in Python: it is called every ``ctrl_every`` steps and its command is
+    written into the state before the step (tables' law ``EXTERNAL_LAW``)."""
+    c, s = tables.slots, tables.state
+    if controller is not None and c[Slot.law] != EXTERNAL_LAW:
+        raise ValueError("a Python controller needs the tables' law EXTERNAL_LAW")
+
+    def step(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if d._address != c[Slot.data]:  # another model compiling or stepping: not ours
+            return
+        if controller is not None and c[Slot.steps] % c[Slot.ctrl_every] == 0:
+            command: Command = controller(measure())
+            s[State.volts] = min(max(command.volts, 0.0), V_MAX)
+            s[State.active_force] = command.force
+            s[State.active_per_damper] = command.force / (2.0 * s[State.lean])
+        element_step(
+            c, s, d.qpos, d.qvel, d.ctrl, d.ten_length, d.ten_velocity, d.sensordata,
+            m.tendon_damping, m.tendon_frictionloss, tables.program, tables.law_constants, tables.log,
+        )  # fmt: skip
+
+    return step
+
+
+_BUSY_TEXT = (
+    "another simulation is running in this process (MuJoCo's control callback is "
+    "process-global): run one simulation per process (a Dask worker needs --nthreads 1)"
+)
+
+
+def busy() -> bool:
+    """Whether a simulation of this process holds the control callback now."""
+    return _BUSY.locked()
+
+
+def refuse_if_busy() -> None:
+    """Raise SimulationBusy while a simulation of this process runs: compiling a model then
+    would call its callback (a Python one fails on a foreign MjData)."""
+    if _BUSY.locked():
+        raise SimulationBusy(_BUSY_TEXT)
+
+
+@contextlib.contextmanager
+def installed(
+    tables: ElementTables, callback: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None
+) -> Iterator[None]:
+    """The element step installed as MuJoCo's control callback for the ``with`` body:
+    natively (``callback`` None) or the given Python binding.
+
+    Refuses (:class:`~washsim3d.errors.SimulationBusy`) while another simulation of this
+    process holds it, or while a foreign control callback is installed (it would be
+    silently replaced); on exit the previous callback and an empty table are restored.
+    """
+    if not _BUSY.acquire(blocking=False):
+        raise SimulationBusy(_BUSY_TEXT)
+    try:
+        previous = mujoco.get_mjcb_control()
+        if previous is not None:
+            raise SimulationBusy(
+                f"a control callback is already installed in this process ({previous!r}); "
+                "remove it (mujoco.set_mjcb_control(None)) before running a simulation"
+            )
+        tables.state[State.time] = tables.data.time
+        if callback is None:
+            _TABLE[0] = tables.slots.ctypes.data
+            mujoco.set_mjcb_control(_native_callback())
+        else:
+            mujoco.set_mjcb_control(callback)
+        try:
+            yield
+        finally:
+            mujoco.set_mjcb_control(previous)
+            _TABLE[0] = 0
+    finally:
+        _BUSY.release()

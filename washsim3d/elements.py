@@ -180,6 +180,7 @@ def _force(y, z, u, x, v, k1, x0, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamm
     return c1 * ydot + k1 * (x - x0)
 
 
+@numba.extending.register_jitable
 def _rk4(
     y, z, u, x, v, volts, dt, substeps, c0a, c0b, k0, c1a, c1b, alpha_a, alpha_b, gamma, beta, a, n, eta
 ):  # noqa: ANN001, ANN202

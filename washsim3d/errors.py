@@ -38,3 +38,11 @@ class SimulationInterrupted(RuntimeError):
         self.time_s = time_s
         self.partial = partial  # the Trajectory up to time_s
         super().__init__(f"interrupted at t = {time_s:.4f} s")
+
+
+class SimulationBusy(RuntimeError):
+    """A second simulation in a process that already runs one.
+
+    MuJoCo's control callback is process-global, so one process runs one simulation at a
+    time: sweeps use one process per run, and a Dask worker must run one thread.
+    """

@@ -270,6 +270,18 @@ class Washer:
             return frames.xpos, frames.xquat
         return self.data.xpos[self.pose_bodies].copy(), self.data.xquat[self.pose_bodies].copy()
 
+    def vertical_addresses(self) -> dict[str, int]:
+        """Where the control step reads the vertical coordinates and the drum (-1: the model
+        lacks the joint): qpos of the tub's z slide, qvel of it, of the cabinet's z and of
+        the drum, and the motor actuator."""
+        return {
+            "slide_zq": self._slide_q[2],
+            "slide_zv": self._slide_v[2],
+            "cabinet_vz": self._cab_v + 2 if self._cab_v >= 0 else -1,
+            "drum_v": self._drum_v,
+            "motor": self.motor,
+        }
+
 
 def _pick(values: np.ndarray, addresses: list[int]) -> np.ndarray:
     """values[..., a] for each address, 0 where the address is -1 (a removed joint)."""
