@@ -103,7 +103,7 @@ _BUSY = threading.Lock()  # held while a simulation of this process has the call
 _trampoline = None
 
 
-def _native_callback() -> ctypes._CFuncPtr:
+def native_callback() -> ctypes._CFuncPtr:
     """The cfunc MuJoCo calls, compiled on first use in this process (it bakes in the
     address of _TABLE; control_step itself is cached on disk)."""
     global _trampoline
@@ -282,7 +282,7 @@ def installed(
         tables.state[State.time] = tables.data.time
         if callback is None:
             _TABLE[0] = tables.slots.ctypes.data
-            mujoco.set_mjcb_control(_native_callback())
+            mujoco.set_mjcb_control(native_callback())
         else:
             mujoco.set_mjcb_control(callback)
         try:

@@ -183,7 +183,9 @@ class Simulation:
         elif controller is not None:  # its law exists only in Python: the binding calls it
             self.tables.set_law(EXTERNAL_LAW, np.zeros(0), every=ctrl_every)
         self._callback = None
-        if not self.compiled:
+        if self.compiled:
+            callbacks.native_callback()  # compiled now (once per process), not as the run starts
+        else:
             self._callback = callbacks.python_callback(
                 self.tables, controller=controller if law is None else None, measure=self.measurements
             )
