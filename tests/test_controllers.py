@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from washsim3d import controllers as ctl
-from washsim3d.compare import design_schedule, make_controller
+from washsim3d.control_design import design_schedule, make_controller
+from washsim3d.control_registry import KINDS
 from washsim3d.elements import spencer_1997
 from washsim3d.errors import InputError
 from washsim3d.model import Constraints
@@ -107,18 +108,8 @@ def test_lyapunov_matrix_solves_eq_2_18():
     )
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        "mr_constant",
-        "skyhook_on_off",
-        "skyhook_continuous",
-        "groundhook",
-        "lyapunov",
-        "bang_bang",
-        "clipped_optimal",
-    ],
-)
+# every law that commands the MR damper (mr_scheduled's table is designed: slow)
+@pytest.mark.parametrize("name", [k for k, kind in KINDS.items() if kind.needs_mr and k != "mr_scheduled"])
 def test_semi_active_laws_stay_in_range_and_only_dissipate(name):
     # Semi-active: the command stays in 0-2.25 V and the dampers never inject energy. The
     # Spencer damper stores energy in its k0 spring and Bouc-Wen element, so F v may dip

@@ -29,23 +29,16 @@ import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from washsim3d import controllers as ctl
 from washsim3d import experiment
-from washsim3d.compare import ACTIVE, controller_gains
+from washsim3d.control_design import controller_gains
+from washsim3d.control_registry import ACTIVE, CONTROLLERS
+from washsim3d.drive import DriveReach
 from washsim3d.errors import InputError
 from washsim3d.model import build_model
 from washsim3d.params import override, thesis_2002
 from washsim3d.programs import load_program
-from washsim3d.scenario import (
-    ACTIVE_KINDS,
-    CONTROLLER_SECTIONS,
-    SECTIONS,
-    DriveReach,
-    ScenarioFile,
-    load_scenario,
-    scenario_from_dict,
-    scenario_keys,
-)
+from washsim3d.scenario import load_scenario, scenario_from_dict
+from washsim3d.scenario_schema import CONTROLLER_SECTIONS, SECTIONS, ScenarioFile, scenario_keys
 from washsim3d.sweep import load_sweep
 
 BROKEN = Path(__file__).parent / "broken"
@@ -198,7 +191,7 @@ CORRUPTIONS: list[tuple[tuple[Any, ...], st.SearchStrategy]] = [
     (("program", "segment", 2, "speed_rpm"), st.one_of(NUMBER_TYPES, below(0.0), above(1600.0))),
     (("program", "segment", 3, "duration_s"), st.one_of(NUMBER_TYPES, below(0.0, inclusive=True))),
     (("program", "segment", 1, "kind"), st.one_of(TEXT_TYPES, not_in(("tumble", "hold", "ramp", "coast")))),
-    (("controller", "kind"), st.one_of(TEXT_TYPES, not_in(ctl.CONTROLLERS))),
+    (("controller", "kind"), st.one_of(TEXT_TYPES, not_in(CONTROLLERS))),
     (("controller", "c_sky"), st.one_of(NUMBER_TYPES, below(0.0))),
     (("controller", "newton_per_volt"), st.one_of(NUMBER_TYPES, below(0.0, inclusive=True))),
     (("controller", "ctrl_dt_s"), st.one_of(NUMBER_TYPES, below(0.0, inclusive=True), above(0.1))),
@@ -338,8 +331,8 @@ def _with_controller(kind: str, config: dict[str, Any]) -> dict[str, Any]:
 
 
 def test_every_controller_kind_has_a_table_with_its_gains():
-    assert tuple(CONTROLLER_SECTIONS) == ctl.CONTROLLERS == tuple(KIND_CONFIG)
-    assert ACTIVE_KINDS == ACTIVE
+    assert tuple(CONTROLLER_SECTIONS) == CONTROLLERS == tuple(KIND_CONFIG)
+    assert ACTIVE == ("acceleration_feedback", "repetitive")  # the laws that apply a force
     for kind, section in CONTROLLER_SECTIONS.items():
         keys = set(section.model_fields) - {"kind", "ctrl_dt_s"}
         assert keys == set(controller_gains(kind)), kind
@@ -349,7 +342,7 @@ def test_every_controller_kind_has_a_table_with_its_gains():
     )
 
 
-@pytest.mark.parametrize("kind", ctl.CONTROLLERS)
+@pytest.mark.parametrize("kind", CONTROLLERS)
 def test_every_controller_kind_is_built_with_its_gains_and_period(kind):
     config = KIND_CONFIG[kind]
     scenario = scenario_from_dict(_with_controller(kind, config), where="test", base_dir=None)

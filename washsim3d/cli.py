@@ -394,7 +394,8 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
 def cmd_compare_controllers(args: argparse.Namespace) -> None:
     from washsim3d.compare import SPIN_PROGRAM, compare_controllers
-    from washsim3d.controllers import CONTROLLERS
+    from washsim3d.control_registry import CONTROLLERS
+    from washsim3d.elements import check_voltage
 
     names = tuple(args.controllers.split(",")) if args.controllers else CONTROLLERS
     for name in names:
@@ -404,8 +405,10 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
     for model in models:
         if model not in ("3d", "sdof"):
             raise InputError("--models", model, "3d, sdof or both")
-    if not 0.0 <= args.volts <= 2.25:
-        raise InputError("--volts", args.volts, "a voltage from 0 to 2.25 V (for mr_constant)")
+    try:
+        check_voltage(args.volts, field="--volts")
+    except InputError as err:
+        raise InputError(err.field, err.value, f"{err.allowed} (for mr_constant)") from None
     if args.scenario:
         from washsim3d.scenario import load_scenario
 

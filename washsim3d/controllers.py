@@ -18,7 +18,7 @@ import numpy as np
 from numba.extending import register_jitable
 from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
 
-from washsim3d.elements import VOLTAGE_RANGE
+from washsim3d.elements import VOLTAGE_RANGE, check_voltage, check_voltages
 from washsim3d.errors import InputError
 from washsim3d.params import SdofParams
 
@@ -92,8 +92,7 @@ class ConstantVoltage(Controller):
     name: str = "mr_constant"
 
     def __post_init__(self) -> None:
-        if not VOLTAGE_RANGE[0] <= self.volts <= VOLTAGE_RANGE[1]:
-            raise InputError("volts", self.volts, f"a voltage from {VOLTAGE_RANGE[0]:g} to {V_MAX:g} V")
+        check_voltage(self.volts, field="volts")
 
     def __call__(self, m: Measurements) -> Command:
         return Command(volts=self.volts)
@@ -114,8 +113,7 @@ class ScheduledMR(Controller):
         speeds, volts = np.asarray(self.speeds_rpm, float), np.asarray(self.volts, float)
         if speeds.shape != volts.shape or speeds.size < 1 or np.any(np.diff(speeds) <= 0):
             raise InputError("mr_scheduled.speeds_rpm", list(speeds), "increasing speeds, one voltage each")
-        if np.any((volts < VOLTAGE_RANGE[0]) | (volts > V_MAX)):
-            raise InputError("mr_scheduled.volts", list(volts), f"voltages from 0 to {V_MAX:g} V")
+        check_voltages(volts, field="mr_scheduled.volts")
 
     def __call__(self, m: Measurements) -> Command:
         return Command(volts=scheduled_volts(m.drum_speed, self._table()))
@@ -325,10 +323,11 @@ class Repetitive(Controller):
     """
 
     sdof: SdofParams = field(default_factory=SdofParams)
-    gain: float = 170.0
-    tau: float = 0.0002
+    # the P loop's defaults are AccelerationFeedback's (one source)
+    gain: float = AccelerationFeedback.gain
+    tau: float = AccelerationFeedback.tau
     q_tau: float = 0.001
-    ctrl_dt: float = 5e-5
+    ctrl_dt: float = AccelerationFeedback.ctrl_dt
     name: str = "repetitive"
     semi_active = False
 
@@ -440,7 +439,11 @@ def acceleration_feedback(acceleration, filtered, gain, tau, ctrl_dt):  # noqa: 
 
 
 def regeneration_spectrum(
-    omega: np.ndarray, p: SdofParams, *, gain: float = 170.0, q_tau: float = 0.001
+    omega: np.ndarray,
+    p: SdofParams,
+    *,
+    gain: float = AccelerationFeedback.gain,
+    q_tau: float = Repetitive.q_tau,
 ) -> np.ndarray:
     """R(w) = |q (1 - b G_p / (1 + G_p))| (eq. 5.11) for the thesis's q and b (eqs. 5.20-5.21)."""
     s = 1j * np.asarray(omega)
@@ -454,8 +457,8 @@ def sensitivity(
     omega: np.ndarray,
     p: SdofParams,
     *,
-    gain: float = 170.0,
-    q_tau: float = 0.001,
+    gain: float = AccelerationFeedback.gain,
+    q_tau: float = Repetitive.q_tau,
     period: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """|S| without and with repetitive control (eqs. 5.14-5.18; thesis Fig. 5.13).
@@ -484,17 +487,3 @@ def compiled_law(controller: Controller) -> tuple[int, np.ndarray] | None:
         return None
     return controller.kernel()
 
-
-CONTROLLERS = (
-    "passive",
-    "mr_constant",
-    "mr_scheduled",
-    "skyhook_on_off",
-    "skyhook_continuous",
-    "groundhook",
-    "lyapunov",
-    "bang_bang",
-    "clipped_optimal",
-    "acceleration_feedback",
-    "repetitive",
-)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numba.extending
 import numpy as np
 
-from washsim3d.params import Checked, quantity
+from washsim3d.params import Checked, MachineParams, quantity
 
 RPM = 2.0 * math.pi / 60.0
 _THESIS = "thesis (ITU 2002)"
@@ -137,3 +137,63 @@ def fit_coast_down(
     b = laundry_inertia_per_kg * masses + unbalance_inertia
     (b0, b1, j_dsm), *_ = np.linalg.lstsq(a, b, rcond=None)
     return float(j_dsm), float(b0), float(b1)
+
+
+@dataclass(frozen=True)
+class DriveReach:
+    """What the drum drive (thesis section 3.3) can do on this machine.
+
+    The motor's torque is at most T = K_T i_max (4 N m/A x 7 A = 28 N m; the voltage limit
+    of eq. 3.31 is i_max R + K_m w, so the current limit, not the voltage, binds). Against it:
+    the bearing damping B = B0 + B1 m_b (coast-down fit, washsim3d.params.DrumParams), the
+    drum's inertia J = J_dsm + j m_b + m_u r_u^2 (eq. 3.24) when it speeds up, and the
+    unbalance's gravity torque m_u g r_u, which the motor must lift over the top from rest.
+    Steady speed: B w <= T (the gravity torque averages out over a turn); a ramp:
+    J dw/dt + B w <= T at its end.
+    """
+
+    torque_max: float  # N m
+    bearing: float  # N m s/rad
+    inertia: float  # kg m^2
+    lift_torque: float  # N m
+
+    @classmethod
+    def of(cls, params: MachineParams, motor: MotorParams | None = None) -> DriveReach:
+        motor = motor or MotorParams()
+        d, load = params.drum, params.load
+        return cls(
+            torque_max=motor.torque_constant * motor.current_limit,
+            bearing=d.bearing_damping + d.bearing_damping_per_kg * load.balanced_mass,
+            inertia=d.axial_inertia
+            + laundry_inertia_per_kg(params) * load.balanced_mass
+            + load.unbalance_mass * load.unbalance_radius**2,
+            lift_torque=load.unbalance_mass * params.physics.gravity * load.unbalance_radius,
+        )
+
+    @property
+    def steady_rpm(self) -> float:
+        """The fastest speed the motor holds against the bearing damping, rpm."""
+        return self.torque_max / self.bearing / RPM if self.bearing > 0 else math.inf
+
+    def ramp_limit_rpm(self, from_rpm: float, to_rpm: float, duration_s: float) -> float:
+        """The farthest ``to_rpm`` a ramp from ``from_rpm`` in ``duration_s`` can follow
+        (upwards: J a + B w <= T; downwards: J a - B w <= T, braking)."""
+        w0, j = from_rpm * RPM, self.inertia / duration_s
+        if to_rpm >= from_rpm:
+            return (self.torque_max + j * w0) / (j + self.bearing) / RPM
+        return max(0.0, (j * w0 - self.torque_max) / (j + self.bearing) / RPM)
+
+    def text(self) -> str:
+        return (
+            f"K_T i_max = {self.torque_max:g} N m against B = {self.bearing:.4g} N m s/rad, "
+            f"J = {self.inertia:.3g} kg m^2"
+        )
+
+
+def laundry_inertia_per_kg(params: MachineParams) -> float:
+    """Axial inertia per kg of the balanced laundry: the thin cylindrical shell with end caps of
+    washsim3d.model (radius load.laundry_radius, length 2 MachineParams.laundry_half_length),
+    kg m^2/kg."""
+    r, length = params.load.laundry_radius, 2 * params.laundry_half_length
+    side, caps = 2 * math.pi * r * length, 2 * math.pi * r**2
+    return (side * r**2 + caps * r**2 / 2) / (side + caps)

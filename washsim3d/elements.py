@@ -122,6 +122,15 @@ def check_voltage(volts: float, *, field: str = "volts") -> float:
     return float(volts)
 
 
+def check_voltages(volts: np.ndarray, *, field: str = "volts") -> np.ndarray:
+    """Every voltage of a table must lie in VOLTAGE_RANGE; the table as floats."""
+    low, high = VOLTAGE_RANGE
+    volts = np.asarray(volts, float)
+    if np.any((volts < low) | (volts > high)):
+        raise InputError(field, list(volts), f"voltages from {low:g} to {high:g} V")
+    return volts
+
+
 def spencer_coefficients(p: SpencerParams, u: float) -> tuple[float, float, float]:
     """alpha(u), c0(u), c1(u) of eqs. 4.16-4.18."""
     return p.alpha_a + p.alpha_b * u, p.c0a + p.c0b * u, p.c1a + p.c1b * u

@@ -44,7 +44,6 @@ import numpy as np
 import tomli_w
 
 from washsim3d import __version__, metrics
-from washsim3d.controllers import ConstantVoltage, Passive
 from washsim3d.errors import InputError, SimulationDiverged, SimulationInterrupted
 from washsim3d.params import to_dict
 from washsim3d.scenario import Scenario
@@ -154,12 +153,12 @@ def make_simulation(scenario: Scenario, *, unbalance: bool = True) -> Simulation
     params = scenario.params
     if not unbalance:
         params = replace(params, load=replace(params.load, unbalance_mass=0.0))
-    controller = scenario.controller()
+    kind, controller = scenario.kind, scenario.controller()
     return Simulation(
         params,
         program=scenario.program,
-        controller=None if isinstance(controller, Passive) else controller,
-        volts=controller.volts if isinstance(controller, ConstantVoltage) else 0.0,
+        controller=None if kind.passive else controller,
+        volts=controller.volts if kind.constant_voltage else 0.0,  # type: ignore[attr-defined]
         sample_dt=scenario.data.run.sample_dt_s,
     )
 

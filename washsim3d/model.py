@@ -192,7 +192,8 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     spec.joint(names.DRUM_SPIN).damping = [bearing, 0.0, 0.0]
     laundry = spec.geom(names.LAUNDRY_SHELL)
     laundry.size = [load.laundry_radius, 0, 0]
-    laundry.fromto = [-0.9 * d.half_length, 0, 0, 0.9 * d.half_length, 0, 0]
+    half = params.laundry_half_length
+    laundry.fromto = [-half, 0, 0, half, 0, 0]
     laundry.mass = load.balanced_mass
     unbalance = spec.body(names.UNBALANCE)
     unbalance.pos = [load.unbalance_x, 0.0, -load.unbalance_radius]
@@ -317,6 +318,21 @@ def build_spec(params: MachineParams, *, constraints: Constraints = FULL) -> muj
 
 def build_model(params: MachineParams, *, constraints: Constraints = FULL) -> mujoco.MjModel:
     """Compile the machine; home (keyframe 0) is static equilibrium."""
+    spec = _sprung_spec(params, constraints)
+    model = spec.compile()
+    home = spec.add_key(name=names.HOME_KEY, qpos=_settle_cabinet(model))
+    del home
+    return spec.compile()
+
+
+def check_buildable(params: MachineParams) -> None:
+    """Raise the :class:`InputError` that :func:`build_model` would raise for these values,
+    at the cost of one compile (no equilibrium compile, no settling)."""
+    _sprung_spec(params, FULL)
+
+
+def _sprung_spec(params: MachineParams, constraints: Constraints) -> mujoco.MjSpec:
+    """The spec with its springs' rest lengths set for equilibrium (no keyframe yet)."""
     spec = build_spec(params, constraints=constraints)
     for key in list(spec.keys):
         spec.delete(key)
@@ -334,7 +350,4 @@ def build_model(params: MachineParams, *, constraints: Constraints = FULL) -> mu
                 "(a softer spring would need a negative rest length)",
             )
         spec.tendon(spring).springlength = [rest, rest]
-    model = spec.compile()
-    home = spec.add_key(name=names.HOME_KEY, qpos=_settle_cabinet(model))
-    del home
-    return spec.compile()
+    return spec

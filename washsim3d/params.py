@@ -361,6 +361,12 @@ class MachineParams:
         """Whole machine: cabinet plus suspended mass, kg."""
         return self.cabinet.mass + self.suspended_mass
 
+    @property
+    def laundry_half_length(self) -> float:
+        """The balanced laundry's shell (radius load.laundry_radius) spans 90 % of the drum's
+        length: half of its axial length, m (the model's geom and the drive's inertia)."""
+        return 0.9 * self.drum.half_length
+
     def to_sdof(self) -> SdofParams:
         """The SDOF reduction of this parameter set (thesis eq. 2.2): M, k_eq, c_eq, m_u."""
         return SdofParams(
@@ -403,6 +409,17 @@ def parameter_set(name: str) -> MachineParams:
     if name not in PARAMETER_SETS:
         raise InputError("params", name, "one of " + ", ".join(sorted(PARAMETER_SETS)))
     return PARAMETER_SETS[name]()
+
+
+def quantity_meta(path: str) -> dict[str, Any]:
+    """The :func:`quantity` metadata (unit, source, range) of machine parameter ``path``
+    (dotted, e.g. ``floor.friction``): the one source of its allowed values."""
+    obj: Any = MachineParams()
+    parts = path.split(".")
+    for part in parts[:-1]:
+        obj = getattr(obj, part)
+    names = {f.name: f for f in dataclasses.fields(obj)}
+    return dict(names[parts[-1]].metadata)
 
 
 def override(params: Any, changes: dict[str, Any]) -> Any:
