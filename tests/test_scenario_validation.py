@@ -361,6 +361,24 @@ def test_every_controller_kind_is_built_with_its_gains_and_period(kind):
     assert again.data.controller == scenario.data.controller
 
 
+def test_a_scenario_is_frozen_and_its_schedule_designed_once(monkeypatch):
+    import dataclasses
+
+    from washsim3d import control_design
+
+    calls = []
+    real = control_design.design_schedule
+    monkeypatch.setattr(control_design, "design_schedule", lambda p: calls.append(p) or real(p))
+    scenario = scenario_from_dict(_with_controller("mr_scheduled", {}), where="t", base_dir=None)
+    assert len(calls) == 1 and scenario.path is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        scenario.path = Path("x.toml")  # type: ignore[misc]
+    first, second = scenario.controller(), scenario.controller()  # the machine and its baseline
+    assert len(calls) == 1 and first is not second
+    speeds, volts = real(scenario.params)
+    assert np.array_equal(first.speeds_rpm, speeds) and np.array_equal(second.volts, volts)
+
+
 def test_simulate_passes_the_scenario_controller(monkeypatch):
     calls = []
 

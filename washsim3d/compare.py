@@ -127,7 +127,7 @@ def compare_controllers(
     progress=None,
 ) -> list[dict[str, Any]]:  # noqa: ANN001
     """One row per (controller, model) with the keys of the issue."""
-    schedule = design_schedule(params) if "mr_scheduled" in names else None
+    schedule = design_schedule(params) if any(KINDS[n].cls is ctl.ScheduledMR for n in names) else None
     rows = []
     for name in names:
         for model in models:
