@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from washsim3d import controllers as ctl
-from washsim3d.compare import make_controller
+from washsim3d.control_design import make_controller
+from washsim3d.control_registry import KINDS
 from washsim3d.errors import InputError
 from washsim3d.model import Constraints
 from washsim3d.params import override, thesis_2002
@@ -65,17 +66,7 @@ def test_default_machine_with_mr_dampers_skyhook_and_pi_drive():
 
 
 @pytest.mark.parametrize(
-    "name",
-    [
-        "passive",
-        "mr_constant",
-        "mr_scheduled",
-        "skyhook_continuous",
-        "groundhook",
-        "lyapunov",
-        "bang_bang",
-        "clipped_optimal",
-    ],
+    "name", [name for name, kind in KINDS.items() if kind.semi_active and kind.law is not None]
 )
 def test_every_compiled_semi_active_law(name):
     # one DOF at 180 rpm (thesis section 5.1): the on/off laws switch many times a second
@@ -230,9 +221,9 @@ def test_slot_indices_are_checked_against_the_model():
     assert isinstance(sim.tables, callbacks.ElementTables)
 
 
-@pytest.mark.parametrize("name", ["mr_constant", "mr_scheduled", "skyhook_on_off", "skyhook_continuous",
-                                  "groundhook", "lyapunov", "bang_bang", "clipped_optimal",
-                                  "acceleration_feedback"])
+@pytest.mark.parametrize(
+    "name", [name for name, kind in KINDS.items() if kind.law is not None and not kind.passive]
+)
 def test_the_compiled_law_is_the_controller_class_law(name):
     # the element step runs the law code (kernel) in both bindings; the SDOF twin calls the
     # class: both must command the same, on measurements that switch every on/off law.
@@ -247,8 +238,15 @@ def test_the_compiled_law_is_the_controller_class_law(name):
     for _ in range(200):
         x, v, cab, acc, force = rng.normal(size=5) * (0.01, 0.2, 0.05, 5.0, 200.0)
         drum = rng.uniform(0, 110)
-        m = ctl.Measurements(time=0.0, drum_speed=drum, tub_acceleration=acc, tub_displacement=x,
-                             tub_velocity=v, cabinet_velocity=cab, vertical_damper_force=force)
+        m = ctl.Measurements(
+            time=0.0,
+            drum_speed=drum,
+            tub_acceleration=acc,
+            tub_displacement=x,
+            tub_velocity=v,
+            cabinet_velocity=cab,
+            vertical_damper_force=force,
+        )
         command = controller(m)
         volts, active, filt = _law(code, k, filt, drum, acc, x, v, cab, force)
         assert min(max(volts, 0.0), ctl.V_MAX) == min(max(command.volts, 0.0), ctl.V_MAX)
