@@ -20,7 +20,8 @@ from washsim3d.errors import InputError
 from washsim3d.model import Constraints
 from washsim3d.params import override, thesis_2002
 from washsim3d.programs import Program, Segment
-from washsim3d.simulation import SIGNAL_UNITS, Simulation
+from washsim3d.simulation import Simulation
+from washsim3d.trajectory import SIGNAL_UNITS
 
 VERTICAL = Constraints(cabinet_fixed=True, tub_dofs=("z",))
 RTOL = 1e-9  # of each signal's range; see the module docstring

@@ -25,7 +25,7 @@ from washsim3d import experiment
 from washsim3d.errors import InputError, SimulationDiverged
 from washsim3d.experiment import RunInterrupted, run_scenario
 from washsim3d.scenario import scenario_from_dict
-from washsim3d.simulation import Trajectory
+from washsim3d.trajectory import Trajectory
 
 SCENARIO = {
     "name": "interrupt",

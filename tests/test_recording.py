@@ -19,7 +19,6 @@ from viz import blueprint as bp
 from viz.recording import (
     decimation_indices,
     derived_series,
-    quat_rotate,
     sanitize_application_id,
     site_world_positions,
     write_recording,
@@ -27,10 +26,15 @@ from viz.recording import (
 )
 from washsim3d import names
 from washsim3d.errors import InputError
-from washsim3d.params import thesis_2002
-from washsim3d.simulation import Simulation, Trajectory
+from washsim3d.geometry import quat_rotate
+from washsim3d.params import override, thesis_2002
+from washsim3d.simulation import Simulation
+from washsim3d.trajectory import Trajectory
 
 FRICTION = 0.5
+PARAMS = override(thesis_2002(), {"floor.friction": FRICTION})
+"""The machine the recordings describe: thesis_2002 with every foot at mu = FRICTION (the
+hold run itself is on thesis_2002; F_rsf of the recording uses these params' mu)."""
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +52,7 @@ def trajectory(run) -> Trajectory:
 def recording(trajectory, run, tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("rrd") / "hold.rrd"
     return write_recording(
-        path, trajectory, run.model, application_id="washsim3d_test/hold", friction=FRICTION
+        path, trajectory, run.model, application_id="washsim3d_test/hold", params=PARAMS
     )
 
 
@@ -132,10 +136,11 @@ def test_site_positions_equal_mujoco_in_a_displaced_pose(run):
 
 
 def test_derived_series_definitions(trajectory):
-    s = derived_series(trajectory, FRICTION)
+    s = derived_series(trajectory, PARAMS)
     susp, feet = trajectory["suspension_force_n"], trajectory["foot_force_n"]
     assert s["f_ver"][0] == 0.0
-    np.testing.assert_allclose(s["f_ver"], susp[0, 2] - susp[:, 2])
+    # the summary's definition (metrics.transmitted_forces): |F_z(t) - F_z(0)|, no longer signed
+    np.testing.assert_allclose(s["f_ver"], np.abs(susp[0, 2] - susp[:, 2]))
     np.testing.assert_allclose(s["f_hor"], np.linalg.norm(susp[:, :2], axis=1))
     total = feet.sum(axis=1)
     np.testing.assert_allclose(s["f_rsf"], FRICTION * total[:, 2] - np.linalg.norm(total[:, :2], axis=1))
@@ -146,7 +151,9 @@ def test_derived_series_definitions(trajectory):
     assert total[0, 2] == pytest.approx(77.0 * 9.81, rel=1e-2)
     assert s["f_rsf"][0] > 0
     with pytest.raises(InputError):
-        derived_series(trajectory, -0.1)
+        derived_series(trajectory, -0.1)  # a bare mu: per-foot mu come with the params
+    with pytest.raises(InputError):
+        override(PARAMS, {"floor.friction": -0.1})  # a negative mu never reaches the recording
 
 
 # --- the recording, read back --------------------------------------------------------------
@@ -172,7 +179,7 @@ def test_recording_holds_the_cabinet_pose_and_the_walk(recording, trajectory):
     walk = _chunks(recording, bp.WALK_DISTANCE.path)
     assert len(walk) == len(idx_s) == len(time)
     walk_mm = _values(walk, "Scalars:scalars", 1)[:, 0, 0]
-    np.testing.assert_allclose(walk_mm, derived_series(trajectory, FRICTION)["walk"][idx_s] * 1e3, rtol=1e-12)
+    np.testing.assert_allclose(walk_mm, derived_series(trajectory, PARAMS)["walk"][idx_s] * 1e3, rtol=1e-12)
 
     springs = _chunks(recording, bp.SPRINGS)
     strips = _values(springs, "LineStrips3D:strips", 3)
@@ -217,7 +224,7 @@ def test_a_ten_minute_program_stays_under_50_mb(trajectory, run, tmp_path):
     signals["time"] = np.arange(n * repeats) * 0.01
     long = replace(trajectory, signals=signals)
     path = write_recording(
-        tmp_path / "long.rrd", long, run.model, application_id="washsim3d_size", friction=0.5
+        tmp_path / "long.rrd", long, run.model, application_id="washsim3d_size", params=PARAMS
     )
     size_mb = path.stat().st_size / 1e6
     print(f"600 s recording: {size_mb:.1f} MB")
@@ -226,11 +233,11 @@ def test_a_ten_minute_program_stays_under_50_mb(trajectory, run, tmp_path):
 
 def test_bad_inputs_are_refused(trajectory, run, tmp_path):
     with pytest.raises(InputError):
-        write_recording(tmp_path / "x.rrd", trajectory, run.model, application_id="/", friction=0.5)
+        write_recording(tmp_path / "x.rrd", trajectory, run.model, application_id="/", params=PARAMS)
     with pytest.raises(InputError):
         write_recording(
-            tmp_path / "x.rrd", trajectory, run.model, application_id="a", friction=0.5, max_rate_hz=0
+            tmp_path / "x.rrd", trajectory, run.model, application_id="a", params=PARAMS, max_rate_hz=0
         )
     broken = replace(trajectory, signals={k: v for k, v in trajectory.signals.items() if k != "body_pos_m"})
     with pytest.raises(InputError):
-        write_recording(tmp_path / "x.rrd", broken, run.model, application_id="a", friction=0.5)
+        write_recording(tmp_path / "x.rrd", broken, run.model, application_id="a", params=PARAMS)

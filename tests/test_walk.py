@@ -19,7 +19,8 @@ from washsim3d.params import override, thesis_2002
 from washsim3d.physics import Washer
 from washsim3d.programs import DEFAULT_PROGRAM, load_program
 from washsim3d.scenario import load_scenario, scenario_from_dict
-from washsim3d.simulation import Simulation, Trajectory
+from washsim3d.simulation import Simulation
+from washsim3d.trajectory import Trajectory
 
 EXPERIMENTS = Path(__file__).resolve().parent.parent / "experiments"
 

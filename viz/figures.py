@@ -284,7 +284,9 @@ def run_figures(run_dir: Path, out: Path) -> list[Path]:
     A run whose summary status is not "ok" (diverged, interrupted) is refused (InputError)."""
     import json
 
+    from washsim3d import metrics
     from washsim3d.errors import InputError
+    from washsim3d.trajectory import Trajectory
 
     summary = json.loads((run_dir / "summary.json").read_text())
     status = summary.get("status", "ok")
@@ -313,9 +315,9 @@ def run_figures(run_dir: Path, out: Path) -> list[Path]:
     ]
     trajectory_path = run_dir / "trajectory.npz"
     if trajectory_path.exists():
-        t = np.load(trajectory_path)
+        t = Trajectory.load(trajectory_path)
         time = t["time"]
-        walk = np.linalg.norm(t["cabinet_position_m"][:, :2] - t["cabinet_position_m"][0, :2], axis=1)
+        walk = metrics.walk_series(t)
         made.append(
             _plot(
                 out,

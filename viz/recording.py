@@ -17,9 +17,11 @@ import numpy as np
 import rerun as rr
 
 from viz import blueprint as bp
-from washsim3d import names
+from washsim3d import metrics, names
 from washsim3d.errors import InputError
-from washsim3d.simulation import Trajectory
+from washsim3d.geometry import quat_multiply, quat_rotate
+from washsim3d.params import MachineParams
+from washsim3d.trajectory import Trajectory
 
 FORCE_SCALE_M_PER_N = 1e-3
 """Default length of a foot-force arrow per newton (1 mm per N)."""
@@ -35,10 +37,10 @@ FLOOR_HALF_SIZE_M = (0.8, 0.8, 0.005)
 """Half extents of the floor slab drawn under the machine, m; its top face is at z = 0."""
 
 _SUSPENSION_STYLE = {
-    # path: (element names, site pairs, colour, radius m)
-    bp.SPRINGS: (names.SPRINGS, tuple(names.spring_sites(s) for s in names.SPRINGS), (40, 120, 220), 0.006),
-    bp.DAMPERS: (names.DAMPERS, tuple(names.damper_sites(s) for s in names.DAMPERS), (230, 120, 20), 0.010),
-    bp.BELLOWS: (names.BELLOWS, tuple(names.bellows_sites(s) for s in names.BELLOWS), (60, 170, 90), 0.004),
+    # path: (element names, colour, radius m); the site pairs come from names.element_sites
+    bp.SPRINGS: (names.SPRINGS, (40, 120, 220), 0.006),
+    bp.DAMPERS: (names.DAMPERS, (230, 120, 20), 0.010),
+    bp.BELLOWS: (names.BELLOWS, (60, 170, 90), 0.004),
 }
 
 _REQUIRED = (
@@ -51,6 +53,7 @@ _REQUIRED = (
     "damper_force_n",
     "mr_filtered_volts",
     "foot_force_n",
+    "foot_pos_m",
     "suspension_force_n",
     "body_pos_m",
     "body_quat_wxyz",
@@ -66,26 +69,6 @@ def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
     if q.shape[-1:] != (4,):
         raise InputError("quaternion", q.shape, "an array whose last axis has length 4 (w, x, y, z)")
     return q[..., [1, 2, 3, 0]]
-
-
-def quat_rotate(q_wxyz: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vectors v (..., 3) by unit quaternions q (..., 4, w first); broadcasts, returns (..., 3)."""
-    q = np.asarray(q_wxyz, dtype=float)
-    v = np.asarray(v, dtype=float)
-    w, u = q[..., :1], q[..., 1:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
-
-
-def quat_multiply(a_wxyz: np.ndarray, b_wxyz: np.ndarray) -> np.ndarray:
-    """Hamilton product a * b of (..., 4) quaternions, w first (rotation b, then a)."""
-    a = np.asarray(a_wxyz, dtype=float)
-    b = np.asarray(b_wxyz, dtype=float)
-    aw, av = a[..., :1], a[..., 1:]
-    bw, bv = b[..., :1], b[..., 1:]
-    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
-    v = aw * bv + bw * av + np.cross(av, bv)
-    return np.concatenate([w, v], axis=-1)
 
 
 def sanitize_application_id(application_id: str) -> str:
@@ -119,24 +102,24 @@ def decimation_indices(time: np.ndarray, max_rate_hz: float) -> np.ndarray:
     return idx
 
 
-def derived_series(trajectory: Trajectory, friction: float) -> dict[str, np.ndarray]:
-    """The plotted quantities computed from the trajectory, each (n,), SI units.
+def derived_series(trajectory: Trajectory, params: MachineParams) -> dict[str, np.ndarray]:
+    """The plotted quantities computed from the trajectory, each (n,), SI units, all by
+    :mod:`washsim3d.metrics` (the numbers of summary.json):
 
-    ``f_ver`` [N]: dynamic vertical force on the cabinet, -F_z(t) + F_z(0) (the static -M g
-    is the first sample); ``f_hor`` [N]: |F_xy| of the suspension force; ``f_rsf`` [N]:
-    friction * sum of foot normal forces - |sum of foot horizontal forces| (> 0: no sliding);
-    ``walk`` [m]: planar distance of the cabinet from its start; ``yaw`` [rad].
+    ``f_ver`` [N]: dynamic vertical force on the cabinet, |F_z(t) - F_z(0)| (the static -M g
+    is the first sample); ``f_hor`` [N]: |F_xy| of the suspension force; ``f_rsf`` [N]: the
+    sliding margin sum_i mu_i N_i - |sum of foot horizontal forces| with each foot's own
+    mu_i of ``params`` (> 0: no sliding); ``walk`` [m]: planar distance of the cabinet from
+    its start; ``yaw`` [rad].
     """
-    if not (math.isfinite(friction) and friction >= 0):
-        raise InputError("friction", friction, "a finite friction coefficient >= 0")
-    suspension = np.asarray(trajectory["suspension_force_n"], dtype=float)
-    feet = np.asarray(trajectory["foot_force_n"], dtype=float).sum(axis=1)
-    cabinet = np.asarray(trajectory["cabinet_position_m"], dtype=float)
+    if not isinstance(params, MachineParams):
+        raise InputError("params", params, "the run's MachineParams (their floor gives each foot's mu)")
+    f_ver, f_hor = metrics.transmitted_forces(trajectory)
     return {
-        "f_ver": -(suspension[:, 2] - suspension[0, 2]),
-        "f_hor": np.hypot(suspension[:, 0], suspension[:, 1]),
-        "f_rsf": friction * feet[:, 2] - np.hypot(feet[:, 0], feet[:, 1]),
-        "walk": np.hypot(cabinet[:, 0] - cabinet[0, 0], cabinet[:, 1] - cabinet[0, 1]),
+        "f_ver": f_ver,
+        "f_hor": f_hor,
+        "f_rsf": metrics.sliding_margin(trajectory, params),
+        "walk": metrics.walk_series(trajectory),
         "yaw": np.asarray(trajectory["cabinet_yaw_rad"], dtype=float),
     }
 
@@ -257,14 +240,14 @@ def write_recording(
     model: mujoco.MjModel,
     *,
     application_id: str,
-    friction: float,
+    params: MachineParams,
     max_rate_hz: float = 30.0,
     scalar_rate_hz: float = 100.0,
     force_scale_m_per_n: float = FORCE_SCALE_M_PER_N,
 ) -> Path:
     """Write the trajectory as a Rerun .rrd file at ``path`` (with the default blueprint); returns it.
 
-    ``friction`` is the foot-floor coefficient used for the sliding margin F_rsf; the 3D scene
+    ``params`` are the run's machine (each foot's floor mu for the sliding margin F_rsf); the 3D scene
     is logged at most ``max_rate_hz`` [Hz], the plots at most ``scalar_rate_hz`` [Hz]; foot
     forces are drawn as arrows ``force_scale_m_per_n`` [m/N] long.
     """
@@ -272,7 +255,7 @@ def write_recording(
     app_id = sanitize_application_id(application_id)
     if not (math.isfinite(force_scale_m_per_n) and force_scale_m_per_n > 0):
         raise InputError("force_scale_m_per_n", force_scale_m_per_n, "a finite scale > 0 m/N")
-    derived = derived_series(trajectory, friction)
+    derived = derived_series(trajectory, params)
     time = np.asarray(trajectory["time"], dtype=float)
     idx3d = decimation_indices(time, max_rate_hz)
     idx_s = decimation_indices(time, scalar_rate_hz)
@@ -316,7 +299,8 @@ def _log_scene(
             strict=True,
         )
 
-    for path, (elements, pairs, color, radius) in _SUSPENSION_STYLE.items():
+    for path, (elements, color, radius) in _SUSPENSION_STYLE.items():
+        pairs = [names.element_sites(e) for e in elements]
         sites = [s for pair in pairs for s in pair]
         ends = site_world_positions(model, pos, quat, sites).reshape(k * len(pairs), 2, 3)
         rec.log(
@@ -335,11 +319,9 @@ def _log_scene(
         )
 
     feet = [model.geom(f) for f in names.FEET]
-    contacts = np.empty((k, len(feet), 3))
-    for j, foot in enumerate(feet):
-        index, p, _ = pose_frame(model, int(model.geom_bodyid[foot.id]), model.geom_pos[foot.id])
-        centre = p if index is None else pos[:, index] + quat_rotate(quat[:, index], p)
-        contacts[:, j] = centre - np.array([0.0, 0.0, model.geom_size[foot.id][0]])
+    radius = np.array([model.geom_size[foot.id][0] for foot in feet])
+    contacts = np.asarray(trajectory["foot_pos_m"], dtype=float)[idx].copy()
+    contacts[:, :, 2] -= radius  # the arrow starts where the sphere touches the floor
     vectors = np.asarray(trajectory["foot_force_n"], dtype=float)[idx] * force_scale
     rec.log(
         bp.FOOT_FORCES,

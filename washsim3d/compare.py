@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from washsim3d import controllers as ctl
-from washsim3d import sdof, twin
+from washsim3d import metrics, sdof, twin
 from washsim3d.elements import mr_loop, mr_parameter_set
 from washsim3d.errors import InputError, SimulationDiverged
 from washsim3d.params import MachineParams, override
@@ -188,12 +188,8 @@ def run_3d(name: str, params: MachineParams, controller: ctl.Controller, program
     z = t["tub_displacement_m"][:, 2]
     band = (speed >= RESONANCE_BAND_RPM[0]) & (speed <= RESONANCE_BAND_RPM[1])
     spin = time >= time[-1] - 2.0
-    force = t["suspension_force_n"]
-    f_ver = np.abs(force[:, 2] - force[0, 2])
-    f_hor = np.linalg.norm(force[:, :2], axis=1)
-    feet = t["foot_force_n"]
-    mu = machine.floor.friction
-    margin = mu * feet[:, :, 2].sum(axis=1) - np.linalg.norm(feet[:, :, :2].sum(axis=1), axis=1)
+    f_ver, f_hor = metrics.transmitted_forces(t)
+    margin = metrics.sliding_margin(t, machine)  # each foot's own mu, as in summary.json
     dissipated = np.trapezoid((t["damper_force_n"] * t["damper_velocity_m_s"]).sum(axis=1), time)
     tub_v = np.gradient(z, time)
     return {
@@ -203,7 +199,7 @@ def run_3d(name: str, params: MachineParams, controller: ctl.Controller, program
         "spin_f_ver_n": float(f_ver[spin].max()),
         "peak_f_hor_n": float(f_hor.max()),
         "min_f_rsf_n": float(margin.min()),
-        "walk_m": float(np.linalg.norm(t["cabinet_position_m"][-1, :2] - t["cabinet_position_m"][0, :2])),
+        "walk_m": metrics.walk_distance(t),
         "energy_j": float(dissipated),
         "actuator_power_w": float(np.mean(np.abs(t["active_force_n"] * tub_v))),
         "min_damper_power_w": float((t["damper_force_n"] * t["damper_velocity_m_s"]).min()),

@@ -23,8 +23,8 @@ import numba.extending
 import numpy as np
 
 from washsim3d.params import Checked, quantity
+from washsim3d.units import RPM
 
-RPM = 2.0 * math.pi / 60.0
 _THESIS = "thesis (ITU 2002)"
 
 

@@ -48,7 +48,8 @@ from washsim3d.controllers import ConstantVoltage, Passive
 from washsim3d.errors import InputError, SimulationDiverged, SimulationInterrupted
 from washsim3d.params import to_dict
 from washsim3d.scenario import Scenario
-from washsim3d.simulation import Simulation, Trajectory
+from washsim3d.simulation import Simulation
+from washsim3d.trajectory import Trajectory
 
 SUMMARY = "summary.json"
 RUN_FILES = (
@@ -182,12 +183,12 @@ def summarise(
         "washsim3d_version": __version__,
         "duration_s": float(trajectory["time"][-1]),
     }
-    summary.update(metrics.walk_metrics(trajectory, sim.model, params))
+    summary.update(metrics.walk_metrics(trajectory))
     summary.update(metrics.force_metrics(trajectory, params))
     summary.update(metrics.vibration_metrics(trajectory, params))
     summary.update(metrics.sdof_comparison(trajectory, params))
     if baseline is not None:
-        base = metrics.walk_metrics(baseline, sim.model, params)
+        base = metrics.walk_metrics(baseline)
         summary["baseline_walk_m"] = base["walk_m"]
         summary["baseline_walk_yaw_rad"] = base["walk_yaw_rad"]
     else:
@@ -389,7 +390,7 @@ def recording_writer(scenario: Scenario, sim: Simulation, trajectory: Trajectory
         trajectory,
         sim.model,
         application_id=f"washsim3d_{scenario.name}",
-        friction=scenario.params.floor.friction,
+        params=scenario.params,
     )
 
 

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from washsim3d.errors import SimulationDiverged
+from washsim3d.geometry import tub_clearance
 from washsim3d.params import MachineParams
 from washsim3d.physics import Washer
 
@@ -97,8 +98,6 @@ class Watchdog:
         self.last_good = self._state()
 
     def _check_tub_inside(self) -> None:
-        from washsim3d.metrics import tub_clearance  # (metrics reads trajectories of this package)
-
         w = self.washer
         sample = {
             "tub_displacement_m": w.tub_displacement()[None],

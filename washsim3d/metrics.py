@@ -4,21 +4,26 @@ Walk is the cabinet's own motion on the floor (planar displacement, yaw, per-foo
 the forces into the cabinet are those of the springs, dampers and bellows; the resistive
 sliding margin is measured at the feet (sum of mu_i N_i minus the net floor friction
 force). Beside each, the SDOF twin's prediction (thesis eq. 2.14).
+
+This module is the one home of the derived time-series quantities (walk_series,
+walk_distance, transmitted_forces, sliding_margin with each foot's own mu): the summary,
+the recording, the controller comparison, the figures and the constant-speed path all
+call these rather than keep their own formulas. It reads only recorded signals (a
+Trajectory and the machine's parameters), never the MjModel.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-import mujoco
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from washsim3d import names, sdof
+from washsim3d.geometry import tub_clearance
 from washsim3d.params import MachineParams
 from washsim3d.programs import Program
-from washsim3d.simulation import Trajectory
+from washsim3d.trajectory import Trajectory
+from washsim3d.units import RPM
 
 LOADED_N = 1.0
 """N: a foot with less normal force than this is off the floor."""
@@ -26,15 +31,6 @@ SLIDE_WINDOW_S = 0.5
 SLIDE_RANGE_M = 5e-4
 """A foot slides when its floor position spans more than 0.5 mm within 0.5 s: soft-contact
 elastic give under the largest loads is about 0.1 mm, so this is sliding, not compliance."""
-
-
-def foot_positions(trajectory: Trajectory, model: mujoco.MjModel) -> np.ndarray:
-    """World position of each foot's centre over time, (n, 4, 3), m."""
-    pos = trajectory["body_pos_m"][:, 0]
-    quat = trajectory["body_quat_wxyz"][:, 0]
-    rot = Rotation.from_quat(quat, scalar_first=True)
-    local = np.array([model.geom_pos[model.geom(f).id] for f in names.FEET])
-    return np.stack([pos + rot.apply(np.tile(p, (len(pos), 1))) for p in local], axis=1)
 
 
 def _rolling_range(values: np.ndarray, window: int) -> np.ndarray:
@@ -48,49 +44,52 @@ def _rolling_range(values: np.ndarray, window: int) -> np.ndarray:
     return out
 
 
-def tub_clearance(trajectory: Trajectory, params: MachineParams, *, points: int = 24) -> np.ndarray:
-    """Smallest distance from the tub's rim to the cabinet's inner walls over time, m (< 0: strike).
-
-    The tub is a cylinder (radius, rear_x..front_x in its frame) moved by the recorded
-    displacement and rotation relative to the cabinet; walls: sides, top panel, base,
-    back and front panels of the cabinet box.
-    """
-    t, c = params.tub, params.cabinet
-    angles = np.linspace(0.0, 2 * math.pi, points, endpoint=False)
-    rim = np.concatenate(
-        [
-            np.column_stack([np.full(points, x), t.radius * np.cos(angles), t.radius * np.sin(angles)])
-            for x in (t.rear_x, t.front_x)
-        ]
-    )
-    centre = np.array([t.center_x, 0.0, t.center_z]) + trajectory["tub_displacement_m"]
-    rot = Rotation.from_rotvec(trajectory["tub_rotation_rad"])
-    hx, hy = c.depth / 2, c.width / 2
-    floor_z, top_z = 3.5 * c.foot_radius, c.height - 0.01  # inner faces of base and top panels
-    clearance = np.full(len(centre), np.inf)
-    for p in rim:
-        world = centre + rot.apply(p)
-        gaps = np.stack(
-            [
-                hy - np.abs(world[:, 1]),
-                world[:, 2] - floor_z,
-                top_z - world[:, 2],
-                world[:, 0] + hx,
-                hx - world[:, 0],
-            ],
-            axis=1,
-        )
-        clearance = np.minimum(clearance, gaps.min(axis=1))
-    return clearance
+def walk_series(trajectory: Trajectory) -> np.ndarray:
+    """The cabinet's planar distance from its start at each sample, (n,) m."""
+    xy = trajectory["cabinet_position_m"][:, :2]
+    return np.linalg.norm(xy - xy[0], axis=1)
 
 
-def walk_metrics(trajectory: Trajectory, model: mujoco.MjModel, params: MachineParams) -> dict[str, Any]:
+def planar_distance(position: np.ndarray) -> float:
+    """Planar (x, y) distance between the first and the last of positions (n, >= 2), m."""
+    return float(np.linalg.norm(position[-1, :2] - position[0, :2]))
+
+
+def walk_distance(trajectory: Trajectory) -> float:
+    """The walk: the cabinet's planar distance from its start at the last sample, m."""
+    return planar_distance(trajectory["cabinet_position_m"])
+
+
+def transmitted_forces(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """Forces of the suspension into the cabinet, each (n,) N: f_ver = |F_z(t) - F_z(0)|, the
+    dynamic vertical force (the static weight share, the first sample, is the home value),
+    and f_hor = |F_xy(t)|."""
+    force = trajectory["suspension_force_n"]
+    f_ver = np.abs(force[:, 2] - force[0, 2])
+    f_hor = np.linalg.norm(force[:, :2], axis=1)
+    return f_ver, f_hor
+
+
+def foot_friction(params: MachineParams) -> np.ndarray:
+    """Each foot's friction coefficient mu_i (order names.FEET), (4,)."""
+    return np.array([params.floor.foot_friction(i) for i in range(len(names.FEET))])
+
+
+def sliding_margin(trajectory: Trajectory, params: MachineParams) -> np.ndarray:
+    """The resistive sliding margin measured at the feet, (n,) N (> 0: the floor holds):
+    F_rsf = sum_i mu_i N_i - |sum_i F_xy,i|, with each foot's own mu_i (foot_friction)."""
+    feet = trajectory["foot_force_n"]
+    mu = foot_friction(params)
+    return (feet[:, :, 2] * mu).sum(axis=1) - np.linalg.norm(feet[:, :, :2].sum(axis=1), axis=1)
+
+
+def walk_metrics(trajectory: Trajectory) -> dict[str, Any]:
     """The cabinet's walk: displacement, yaw, path, per-foot slip, lift-off, first slide."""
     time = trajectory["time"]
     dt = float(np.median(np.diff(time))) if len(time) > 1 else 0.0
     xy = trajectory["cabinet_position_m"][:, :2]
     yaw = np.unwrap(trajectory["cabinet_yaw_rad"])
-    feet = foot_positions(trajectory, model)
+    feet = trajectory["foot_pos_m"]
     normal = trajectory["foot_force_n"][:, :, 2]
     loaded = normal > LOADED_N
     slip = []
@@ -105,7 +104,7 @@ def walk_metrics(trajectory: Trajectory, model: mujoco.MjModel, params: MachineP
     first = int(np.argmax(sliding)) if sliding.any() else None
     off = ~loaded.all(axis=1)
     return {
-        "walk_m": float(np.linalg.norm(xy[-1] - xy[0])),
+        "walk_m": walk_distance(trajectory),
         "walk_path_m": float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1))),
         "walk_yaw_rad": float(yaw[-1] - yaw[0]),
         "max_walk_yaw_rad": float(np.max(np.abs(yaw - yaw[0]))),
@@ -122,12 +121,8 @@ def walk_metrics(trajectory: Trajectory, model: mujoco.MjModel, params: MachineP
 
 def force_metrics(trajectory: Trajectory, params: MachineParams) -> dict[str, Any]:
     """Forces into the cabinet (dynamic vertical, horizontal) and the measured sliding margin."""
-    force = trajectory["suspension_force_n"]
-    f_ver = np.abs(force[:, 2] - force[0, 2])  # the static weight share is the home value
-    f_hor = np.linalg.norm(force[:, :2], axis=1)
-    feet = trajectory["foot_force_n"]
-    mu = np.array([params.floor.foot_friction(i) for i in range(len(names.FEET))])
-    margin = (feet[:, :, 2] * mu).sum(axis=1) - np.linalg.norm(feet[:, :, :2].sum(axis=1), axis=1)
+    f_ver, f_hor = transmitted_forces(trajectory)
+    margin = sliding_margin(trajectory, params)
     max_ver, max_hor = float(f_ver.max()), float(f_hor.max())
     return {
         "max_f_ver_n": max_ver,
@@ -174,7 +169,7 @@ def by_segment(trajectory: Trajectory, program: Program) -> list[dict[str, Any]]
                     "end_s": end,
                     "speed_rpm_min": float(speed[inside].min()),
                     "speed_rpm_max": float(speed[inside].max()),
-                    "walk_m": float(np.linalg.norm(part[-1] - part[0])),
+                    "walk_m": planar_distance(part),
                     "path_m": float(steps.sum()),
                     "fastest_walk_rpm": float(speed[inside][1:][np.argmax(rate)]) if len(rate) else None,
                 }
@@ -190,10 +185,8 @@ def sdof_comparison(
     speed at which the SDOF first predicts sliding along this run's speed history."""
     p = params.to_sdof()
     speed = np.abs(trajectory["drum_speed_rpm"])
-    feet = trajectory["foot_force_n"]
-    mu = np.array([params.floor.foot_friction(i) for i in range(len(names.FEET))])
-    margin = (feet[:, :, 2] * mu).sum(axis=1) - np.linalg.norm(feet[:, :, :2].sum(axis=1), axis=1)
-    predicted = np.asarray(sdof.resistive_sliding_force(speed * sdof.RPM, p))
+    margin = sliding_margin(trajectory, params)
+    predicted = np.asarray(sdof.resistive_sliding_force(speed * RPM, p))
     negative = np.flatnonzero(predicted < 0)
     rows = []
     top = float(speed.max()) if len(speed) else 0.0
@@ -204,7 +197,7 @@ def sdof_comparison(
             rows.append(
                 {
                     "speed_rpm": float(centre),
-                    "sdof_f_rsf_n": float(sdof.resistive_sliding_force(centre * sdof.RPM, p)),
+                    "sdof_f_rsf_n": float(sdof.resistive_sliding_force(centre * RPM, p)),
                     "measured_min_f_rsf_n": float(margin[inside].min()),
                 }
             )

@@ -199,12 +199,7 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     unbalance.mass = load.unbalance_mass
 
     for name, anchor in suspension_anchors(params).items():
-        if name in names.SPRINGS:
-            cab_site, tub_site = names.spring_sites(name)
-        elif name in names.DAMPERS:
-            cab_site, tub_site = names.damper_sites(name)
-        else:
-            cab_site, tub_site = names.bellows_sites(name)
+        cab_site, tub_site = names.element_sites(name)
         spec.site(cab_site).pos = anchor.cabinet
         spec.site(tub_site).pos = anchor.tub
     for spring in names.SPRINGS:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from washsim3d.errors import InputError
+
 MJCF_DIR = Path(__file__).resolve().parent.parent / "mjcf" / "washer"
 SCENE_XML = MJCF_DIR / "scene.xml"
 
@@ -48,6 +50,17 @@ def damper_sites(damper: str) -> tuple[str, str]:
 
 def bellows_sites(element: str) -> tuple[str, str]:
     return f"{element}_panel", f"{element}_tub"
+
+
+def element_sites(element: str) -> tuple[str, str]:
+    """(cabinet site, tub site) of any suspension element of SPRINGS, DAMPERS or BELLOWS."""
+    if element in SPRINGS:
+        return spring_sites(element)
+    if element in DAMPERS:
+        return damper_sites(element)
+    if element in BELLOWS:
+        return bellows_sites(element)
+    raise InputError("element", element, "a name of names.SPRINGS, DAMPERS or BELLOWS")
 
 
 # Actuators

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from washsim3d import names
+from washsim3d import geometry, names
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
@@ -73,17 +73,13 @@ class Washer:
         self._tendon = {t: model.tendon(t).id for t in (*names.SPRINGS, *names.DAMPERS, *names.BELLOWS)}
         self._element_sites = []  # (tendon id, cabinet site id, tub site id, actuator id or -1)
         for tendon in (*names.SPRINGS, *names.DAMPERS, *names.BELLOWS):
-            if tendon in names.SPRINGS:
-                cab, tub = names.spring_sites(tendon)
-            elif tendon in names.DAMPERS:
-                cab, tub = names.damper_sites(tendon)
-            else:
-                cab, tub = names.bellows_sites(tendon)
+            cab, tub = names.element_sites(tendon)
             actuator = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{tendon}_force")
             self._element_sites.append(
                 (self._tendon[tendon], model.site(cab).id, model.site(tub).id, actuator)
             )
         self.pose_bodies = [model.body(b).id for b in names.POSE_BODIES]
+        self._foot_offsets = np.array([model.geom_pos[model.geom(f).id] for f in names.FEET])
 
     def _qadr(self, joint: str) -> int:
         j = _id(self.model, mujoco.mjtObj.mjOBJ_JOINT, joint)
@@ -179,11 +175,6 @@ class Washer:
         """Damper lengths, m (order: names.DAMPERS)."""
         return self.tendon_lengths(names.DAMPERS, ten_length)
 
-    def damper_velocities(self, ten_velocity: np.ndarray | None = None) -> np.ndarray:
-        """Damper extension rates, m/s."""
-        return self.tendon_lengths(
-            names.DAMPERS, self.data.ten_velocity if ten_velocity is None else ten_velocity
-        )
 
     # --- recorded frames -----------------------------------------------------------------
     def new_frames(self, n: int) -> Frames:
@@ -263,6 +254,15 @@ class Washer:
         unit = direction / np.linalg.norm(direction, axis=-1, keepdims=True)
         total = -(self.tendon_forces(f)[..., None] * unit).sum(axis=1)
         return total if frames is not None else total[0]
+
+    def foot_positions(self, frames: Frames | None = None) -> np.ndarray:
+        """World position of each foot sphere's centre (order: names.FEET), m; shape
+        (samples, 4, 3) for frames, (4, 3) for the live data. The feet are geoms of the
+        cabinet body: its recorded pose carries them."""
+        pos, quat = self.body_poses(self.frame() if frames is None else frames)
+        cabinet = names.POSE_BODIES.index(names.CABINET)
+        out = geometry.foot_positions(pos[:, cabinet], quat[:, cabinet], self._foot_offsets)
+        return out if frames is not None else out[0]
 
     def body_poses(self, frames: Frames | None = None) -> tuple[np.ndarray, np.ndarray]:
         """World positions (..., 4, 3) and quaternions wxyz (..., 4, 4) of cabinet, tub, drum, unbalance."""

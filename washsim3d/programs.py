@@ -84,12 +84,6 @@ class Program:
         value = reference_from_table(self.table, time_s)
         return None if math.isnan(value) else value
 
-    def segment_at(self, time_s: float) -> tuple[int, Segment] | None:
-        for index, (start, _, seg) in enumerate(self._starts()):
-            if time_s < start + seg.duration_s:
-                return index, seg
-        return None
-
 
 def _end_speed(seg: Segment, speed0: float) -> float:
     return {"tumble": 0.0, "hold": seg.speed_rpm, "ramp": seg.to_rpm, "coast": 0.0}[seg.kind]
@@ -122,13 +116,6 @@ def reference_from_table(table, time_s):  # noqa: ANN001, ANN201
 
 
 _TUMBLE, _HOLD, _RAMP = KINDS.index("tumble"), KINDS.index("hold"), KINDS.index("ramp")
-
-
-def constant_speed(speed_rpm: float, duration_s: float) -> Program:
-    return Program(
-        name=f"hold_{speed_rpm:g}",
-        segments=(Segment(kind="hold", duration_s=duration_s, speed_rpm=speed_rpm),),
-    )
 
 
 def program_from_dict(data: dict[str, Any], *, where: str = "program") -> Program:

@@ -17,12 +17,7 @@ from scipy.integrate import solve_ivp
 
 from washsim3d import names
 from washsim3d.params import SdofParams
-
-RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
-
-
-def rpm_to_rad_s(speed_rpm: np.ndarray | float) -> np.ndarray | float:
-    return np.asarray(speed_rpm) * RPM if isinstance(speed_rpm, np.ndarray) else speed_rpm * RPM
+from washsim3d.units import RPM  # noqa: F401  (sdof.RPM: callers' rad/s per rpm)
 
 
 def frequency_ratio(omega: np.ndarray | float, p: SdofParams) -> np.ndarray | float:

@@ -13,9 +13,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from washsim3d import metrics
 from washsim3d.health import check_health
 from washsim3d.physics import Washer
-from washsim3d.sdof import RPM, harmonic_amplitude
+from washsim3d.sdof import harmonic_amplitude
+from washsim3d.units import RPM
 
 AXES = ("x", "y", "z")
 
@@ -41,7 +43,7 @@ class SteadyState:
     @property
     def cabinet_walk(self) -> float:
         """Planar distance the cabinet moved from its start, m."""
-        return float(np.linalg.norm(self.cabinet_position[-1, :2] - self.cabinet_position[0, :2]))
+        return metrics.planar_distance(self.cabinet_position)
 
     def as_dict(self) -> dict[str, float]:
         out = {"speed_rpm": self.speed_rpm}

@@ -43,7 +43,7 @@ def _measure(scenario: Scenario, timestep: float) -> dict[str, float]:
     amplitude, _ = harmonic_amplitude(
         t["time"][window], t["tub_displacement_m"][window, 2], hold.speed_rpm * RPM
     )
-    walk = metrics.walk_metrics(t, sim.model, run.params)
+    walk = metrics.walk_metrics(t)
     return {
         "spin_amplitude_m": float(amplitude),
         "max_tub_amplitude_m": metrics.vibration_metrics(t, run.params)["max_tub_amplitude_m"],

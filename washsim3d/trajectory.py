@@ -1,0 +1,66 @@
+"""The record of a simulated run: named, decimated signals with their units.
+
+The ground floor of the package: it imports nothing of washsim3d, so the simulator, the
+metrics, the health checks and the viewers can all read it without importing each other.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+SIGNAL_UNITS = {
+    "time": "s",
+    "reference_rpm": "rpm",
+    "drum_speed_rpm": "rpm",
+    "drum_angle_rad": "rad",
+    "motor_current_a": "A",
+    "motor_voltage_v": "V",
+    "motor_torque_nm": "N m",
+    "tub_displacement_m": "m",
+    "tub_rotation_rad": "rad",
+    "tub_acceleration_m_s2": "m/s^2",
+    "cabinet_position_m": "m",
+    "cabinet_yaw_rad": "rad",
+    "damper_stroke_m": "m",
+    "damper_velocity_m_s": "m/s",
+    "damper_force_n": "N",
+    "mr_filtered_volts": "V",
+    "command_volts": "V",
+    "active_force_n": "N",
+    "foot_force_n": "N",
+    "foot_pos_m": "m",
+    "suspension_force_n": "N",
+    "body_pos_m": "m",
+    "body_quat_wxyz": "1",
+}
+"""Every recorded signal and its unit; multi-axis signals have trailing axes (x, y, z),
+dampers (names.DAMPERS) or feet (names.FEET). ``suspension_force_n`` is the force of the
+springs, dampers and bellows on the cabinet (world frame; -M g at rest); ``foot_pos_m``
+(n, 4, 3) the world position of each foot sphere's centre; ``body_pos_m`` and
+``body_quat_wxyz`` are the world poses of names.POSE_BODIES."""
+
+
+@dataclass
+class Trajectory:
+    """Named, decimated signals (numpy arrays, first axis time) with their units."""
+
+    signals: dict[str, np.ndarray]
+    units: dict[str, str] = field(default_factory=lambda: dict(SIGNAL_UNITS))
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signals[name]
+
+    def save(self, path: str | Path) -> None:
+        np.savez_compressed(
+            path, **self.signals, **{f"unit__{k}": np.array(v) for k, v in self.units.items()}
+        )
+
+    @classmethod
+    def load(cls, path: str | Path) -> Trajectory:
+        with np.load(path) as data:
+            signals = {k: data[k] for k in data.files if not k.startswith("unit__")}
+            units = {k.removeprefix("unit__"): str(data[k]) for k in data.files if k.startswith("unit__")}
+        return cls(signals=signals, units=units)
