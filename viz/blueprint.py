@@ -17,13 +17,13 @@ TIMELINE = "sim_time"
 WORLD = "world"
 FLOOR = "world/floor"
 SUSPENSION = "world/suspension"
-SPRINGS = "world/suspension/springs"
-DAMPERS = "world/suspension/dampers"
-BELLOWS = "world/suspension/bellows"
+SPRINGS = f"{SUSPENSION}/springs"
+DAMPERS = f"{SUSPENSION}/dampers"
+BELLOWS = f"{SUSPENSION}/bellows"
 FOOT_FORCES = "world/foot_forces"
 FLOOR_TRACE = "world/floor_trace"
-FLOOR_TRACE_ORIGIN = "world/floor_trace/origin"
-FLOOR_TRACE_DOOR = "world/floor_trace/door"
+FLOOR_TRACE_ORIGIN = f"{FLOOR_TRACE}/origin"
+FLOOR_TRACE_DOOR = f"{FLOOR_TRACE}/door"
 
 
 def body_path(body: str) -> str:

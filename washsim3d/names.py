@@ -32,7 +32,6 @@ TUB_COUNTERWEIGHT_FRONT = "tub_counterweight_front"
 TUB_COUNTERWEIGHT_TOP = "tub_counterweight_top"
 DRUM_SHELL = "drum_shell"
 LAUNDRY_SHELL = "laundry_shell"
-CABINET_WALLS = ("cabinet_base", "cabinet_top", "cabinet_left", "cabinet_right", "cabinet_back")
 
 # Tendons (force elements) and their anchor sites: (cabinet side, tub side)
 SPRINGS = ("spring_front_left", "spring_front_right", "spring_rear_left", "spring_rear_right")
@@ -70,15 +69,7 @@ DAMPER_FORCES = ("damper_left_force", "damper_right_force")
 
 # Sensors
 TUB_ACCEL = "tub_accel"
-CABINET_ACCEL = "cabinet_accel"
-DRUM_ANGLE = "drum_angle"
 DRUM_SPEED = "drum_speed"
-DAMPER_STROKES = ("damper_left_stroke", "damper_right_stroke")
-DAMPER_VELOCITIES = ("damper_left_velocity", "damper_right_velocity")
 FOOT_FORCES = tuple(f"{foot}_force" for foot in FEET)
-
-# Sites
-TUB_IMU = "tub_imu"
-CABINET_IMU = "cabinet_imu"
 
 HOME_KEY = "home"
