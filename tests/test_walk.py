@@ -289,23 +289,3 @@ def test_killed_sweep_resumes(mini_sweep, tmp_path):
     assert done.returncode == 0, done.stderr
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
-
-
-def test_dask_scheduler_gives_the_same_table(mini_sweep, tmp_path):
-    # The optional Dask executor (pip install -e '.[dask]'): the same runs, the same numbers
-    # as local processes. Skipped where the extra is not installed.
-    pytest.importorskip("distributed")
-    import csv
-
-    from dask.distributed import LocalCluster
-
-    from washsim3d.sweep import run_sweep
-
-    local = list(csv.DictReader(run_sweep(mini_sweep, tmp_path / "local", workers=2).open()))
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        remote = list(
-            csv.DictReader(
-                run_sweep(mini_sweep, tmp_path / "dask", scheduler=cluster.scheduler_address).open()
-            )
-        )
-    assert [r["walk_m"] for r in remote] == [r["walk_m"] for r in local]

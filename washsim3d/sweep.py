@@ -507,21 +507,34 @@ def _signal_workers(pool: ProcessPoolExecutor) -> None:
 def _execute_dask(
     todo: list[SweepRun], base_path: str, out: Path, scheduler: str, stop: _Stop
 ) -> Iterable[tuple[str, dict[str, Any]]]:
-    try:
-        from dask.distributed import Client
-        from dask.distributed import as_completed as dask_completed
-    except ImportError:
-        raise InputError(
-            "--scheduler",
-            scheduler,
-            "an address usable with the 'dask' extra installed (pip install -e '.[dask]')",
-        ) from None
-    with Client(scheduler) as client:
-        futures = {
-            client.submit(_run_one, base_path, r.changes, str(out / r.run_id), pure=False): r.run_id
+    """The runs as tasks on the Dask cluster at ``scheduler``; (run id, summary) as they finish.
+
+    Each run is simulated in a process of its own on its worker (washsim3d.cluster: MuJoCo's
+    callback is process-global), so workers may have any number of threads. Paths are made
+    absolute: workers resolve them in their own working directory, on a shared file system.
+    A worker that dies takes its task with it and the scheduler reruns that task elsewhere
+    (up to ``distributed.scheduler.allowed-failures`` times); a result is released as soon
+    as it is read, so a finished run is never recomputed because its worker died later.
+    """
+    from washsim3d import cluster
+
+    client = cluster.connect(scheduler)  # InputError on --scheduler: no dask, bad or silent address
+    from dask.distributed import as_completed as dask_completed
+
+    base_path = os.path.abspath(base_path)
+    token = os.urandom(4).hex()  # keys unique per invocation, readable in the dashboard
+    with client:
+        pending = {
+            client.submit(
+                cluster.run_in_own_process,
+                base_path,
+                r.changes,
+                os.path.abspath(out / r.run_id),
+                key=f"washsim3d-run-{r.run_id}-{token}",
+            ): r.run_id
             for r in todo
         }
-        completed = dask_completed(futures)
+        completed = dask_completed(list(pending))
         while True:
             try:
                 stop.waiting = True
@@ -531,6 +544,9 @@ def _execute_dask(
             finally:
                 stop.waiting = False
             if future is None or stop.requested:
-                client.cancel(list(futures))
+                client.cancel(list(pending))
                 return
-            yield futures[future], future.result()
+            run_id = pending.pop(future)
+            result = future.result()
+            future.release()  # the scheduler forgets it: no rerun if its worker dies later
+            yield run_id, result
