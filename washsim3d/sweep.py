@@ -513,8 +513,9 @@ def _execute_dask(
     callback is process-global), so workers may have any number of threads. Paths are made
     absolute: workers resolve them in their own working directory, on a shared file system.
     A worker that dies takes its task with it and the scheduler reruns that task elsewhere
-    (up to ``distributed.scheduler.allowed-failures`` times); a result is released as soon
-    as it is read, so a finished run is never recomputed because its worker died later.
+    (up to ``distributed.scheduler.allowed-failures`` times). A result is released as soon
+    as it is read, so the scheduler does not recompute it when its worker dies later; a
+    rerun of a run that had finished returns the summary on disk without simulating again.
     """
     from washsim3d import cluster
 
