@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 import tomli_w
 
-from washsim3d import experiment
+from washsim3d import experiment, rundir
 from washsim3d.errors import InputError, SimulationDiverged
 from washsim3d.experiment import RunInterrupted, run_scenario
 from washsim3d.scenario import scenario_from_dict
@@ -148,7 +148,7 @@ def test_a_kill_at_any_step_of_the_commit_never_mixes_two_runs(reference, tmp_pa
     old = _files(old_out)
     new_scenario = _scenario(duration_s=0.5, baseline=False)  # other numbers, one file less
     seen = []
-    real_replace, real_unlink = experiment.os.replace, Path.unlink
+    real_replace, real_unlink = rundir.os.replace, Path.unlink
     for kill_at in range(12):
         out = tmp_path / f"run{kill_at}"
         shutil.copytree(old_out, out)
@@ -161,7 +161,7 @@ def test_a_kill_at_any_step_of_the_commit_never_mixes_two_runs(reference, tmp_pa
             return real(*args, **kwargs)
 
         with monkeypatch.context() as patch:
-            patch.setattr(experiment.os, "replace", lambda *a, **k: step(*a, real=real_replace, **k))
+            patch.setattr(rundir.os, "replace", lambda *a, **k: step(*a, real=real_replace, **k))
             patch.setattr(Path, "unlink", lambda *a, **k: step(*a, real=real_unlink, **k))
             try:
                 new = run_scenario(new_scenario, out, force=True)

@@ -1,9 +1,12 @@
 """The ``washsim3d`` command line. Stable: users' scripts call it; ``--json`` for machines.
 
-Bad input exits with code 2 and one line that names the field, the value and what is
-allowed; a diverging simulation exits with code 3 and says when and why; Ctrl-C or SIGTERM
-exits with code 130 and one line saying what was kept (``run`` and ``sweep`` mark the run in
-progress interrupted; the same command again resumes).
+Every command parses its options, runs its study and prints the result. Bad input exits
+with code 2 and one line that names the field, the value and what is allowed (another
+process writing the same directory included); a diverging simulation exits with code 3 and
+says when and why; Ctrl-C or SIGTERM exits with code 130 and one line saying what was kept
+(``run`` and ``sweep`` mark the run in progress interrupted; the same command again
+resumes); anything else exits with code 1 and one line naming the crash log that holds the
+traceback. No traceback reaches the terminal.
 """
 
 from __future__ import annotations
@@ -12,29 +15,29 @@ import argparse
 import json
 import math
 import os
-import signal
+import re
 import sys
-import threading
+import time
+import traceback
 from collections.abc import Sequence
-from typing import Any, NoReturn
+from pathlib import Path
+from typing import Any
 
+from washsim3d import interrupts
+from washsim3d.cli_parser import EXIT_INPUT, build_parser
 from washsim3d.errors import InputError, SimulationDiverged, SimulationInterrupted
 from washsim3d.params import MachineParams, SdofParams, override, parameter_set
+from washsim3d.rundir import check_directory
 
-EXIT_INPUT = 2
+__all__ = ["EXIT_CRASH", "EXIT_DIVERGED", "EXIT_INPUT", "EXIT_INTERRUPTED", "build_parser", "main"]
+
+EXIT_CRASH = 1
 EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report Ctrl-C
 
 
 class _Interrupted(Exception):
     """A command stopped by Ctrl-C or SIGTERM, with the line to print."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line on stderr and exit code 2."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
 
 
 def _number_list(option: str, text: str, *, minimum: float = 0.0) -> list[float]:
@@ -71,13 +74,6 @@ def _machine(args: argparse.Namespace) -> MachineParams:
             raise InputError("--set", item, "PATH=VALUE, e.g. load.unbalance_mass=2.0")
         changes[path.strip()] = _parse_value(value.strip())
     return override(params, changes)
-
-
-def _add_machine_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--params", default="thesis_2002", help="parameter set (default thesis_2002)")
-    parser.add_argument(
-        "--set", action="append", metavar="PATH=VALUE", help="override a parameter, e.g. floor.friction=0.3"
-    )
 
 
 def _emit(args: argparse.Namespace, rows: Any, table: list[str]) -> None:
@@ -162,154 +158,68 @@ def cmd_validate_sdof(args: argparse.Namespace) -> None:
 
 
 def cmd_spin(args: argparse.Namespace) -> None:
-    from washsim3d import sdof
-    from washsim3d.model import build_model
-    from washsim3d.simulate import run_constant_speed
+    from washsim3d import simulate
 
     if not args.speed_rpm > 0 or not math.isfinite(args.speed_rpm):
         raise InputError("--speed-rpm", args.speed_rpm, "a number > 0 (rpm)")
     if not args.settle_s >= 0:
         raise InputError("--settle-s", args.settle_s, "a number >= 0 (s)")
     params = _machine(args)
-    steady = run_constant_speed(build_model(params), args.speed_rpm, settle_s=args.settle_s)
-    row = steady.as_dict()
-    p = params.to_sdof()
-    omega = args.speed_rpm * sdof.RPM
-    row["sdof_amplitude_m"] = float(sdof.amplitude(omega, p))
-    row["sdof_f_rsf_n"] = float(sdof.resistive_sliding_force(omega, p))
-    row["duration_s"] = float(steady.time[-1])
-    table = [
-        f"drum held at {args.speed_rpm:g} rpm for {row['duration_s']:.2f} s ({params.name}, "
-        f"mu = {params.floor.friction:g}, m_u = {params.load.unbalance_moment:.3f} kg m)",
-        "tub amplitude [mm]     x {:.3f}   y {:.3f}   z {:.3f}".format(*(steady.tub_amplitude * 1e3)),
-        f"SDOF amplitude [mm]    {row['sdof_amplitude_m'] * 1e3:.3f} (eq. 2.5)",
-        f"cabinet walk [mm]      {row['cabinet_walk_m'] * 1e3:.3f}   "
-        f"yaw [mrad] {row['cabinet_yaw_rad'] * 1e3:.3f}",
-        f"SDOF F_rsf [N]         {row['sdof_f_rsf_n']:.1f} (eq. 2.14; < 0 predicts sliding)",
-    ]
-    _emit(args, row, table)
+    row = simulate.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
+    _emit(args, row, simulate.table(row, params=params))
 
 
 def cmd_mr_loop(args: argparse.Namespace) -> None:
-    from pathlib import Path
-
-    import numpy as np
-
-    from washsim3d.elements import check_voltage, mr_loop, mr_parameter_set
+    from washsim3d import mr_study
+    from washsim3d.elements import check_voltage
 
     volts = [check_voltage(v, field="--volts") for v in _number_list("--volts", args.volts)]
     if not (args.freq_hz > 0 and math.isfinite(args.freq_hz)):
         raise InputError("--freq-hz", args.freq_hz, "a frequency > 0 Hz")
     if not (args.amplitude_m > 0 and math.isfinite(args.amplitude_m)):
         raise InputError("--amplitude-m", args.amplitude_m, "an amplitude > 0 m")
-    p = mr_parameter_set(args.params)
-    out = Path(args.out)
-    target = out / "mr_loops.npz"
-    if target.exists() and not args.force:
-        raise InputError("--out", str(out), "a directory without mr_loops.npz, or --force to overwrite")
-    loops = [mr_loop(p, volts=v, freq_hz=args.freq_hz, amplitude_m=args.amplitude_m) for v in volts]
-    rows = []
-    for loop in loops:
-        last = loop.time >= loop.time[-1] - 1.0 / args.freq_hz
-        rows.append(
-            {
-                "volts": loop.volts,
-                "f_max_n": float(loop.force[last].max()),
-                "f_min_n": float(loop.force[last].min()),
-                "energy_j": loop.energy_per_cycle(args.freq_hz),
-            }
-        )
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = out / "mr_loops.tmp.npz"
-    np.savez_compressed(
-        tmp,
-        volts=np.array(volts),
-        time=np.array([lp.time for lp in loops]),
-        x=np.array([lp.x for lp in loops]),
-        v=np.array([lp.v for lp in loops]),
-        force=np.array([lp.force for lp in loops]),
+    out = args.crash_dir = Path(args.out)
+    result = mr_study.mr_loops(
+        args.params,
+        volts=volts,
         freq_hz=args.freq_hz,
         amplitude_m=args.amplitude_m,
-        params_name=args.params,
+        out=out,
+        force=args.force,
     )
-    tmp.replace(target)
     figure = "matplotlib not installed (pip install -e '.[figures]')"
     from viz.figures import have_matplotlib, mr_loops_figure
 
     if have_matplotlib():
-        mr_loops_figure(target, out / "mr_loops.png")
+        mr_loops_figure(Path(result["loops"]), out / "mr_loops.png")
         figure = str(out / "mr_loops.png")
-    table = [f"MR damper {args.params}: x = {args.amplitude_m:g} m sin(2 pi {args.freq_hz:g} t)"]
-    table += [f"{'V':>5} {'F_max [N]':>10} {'F_min [N]':>10} {'E/cycle [J]':>12}"]
-    table += [
-        f"{r['volts']:5.2f} {r['f_max_n']:10.1f} {r['f_min_n']:10.1f} {r['energy_j']:12.3f}" for r in rows
-    ]
-    table += [f"loops: {target}", f"figure: {figure}"]
-    _emit(args, rows, table)
+    _emit(args, result["rows"], mr_study.table(result, figure=figure))
 
 
 def cmd_estimate_unbalance(args: argparse.Namespace) -> None:
-    from pathlib import Path
+    from washsim3d import unbalance
 
-    from washsim3d.unbalance import (
-        BALANCED_GRID_KG,
-        THESIS_800G_STD_RPM,
-        UNBALANCE_GRID_KG,
-        cached_table,
-        ripple_std,
+    # the loads' ranges first: a bad one is refused before the parameters are looked at
+    unbalance.check_loads(balanced_kg=args.balanced_kg, unbalance_kg=args.unbalance_kg)
+    row = unbalance.estimate(
+        _machine(args),
+        balanced_kg=args.balanced_kg,
+        unbalance_kg=args.unbalance_kg,
+        table_path=Path(args.table) if args.table else None,
+        workers=args.workers,
+        say=lambda text: print(text, file=sys.stderr),
     )
-
-    grid = BALANCED_GRID_KG
-    if not grid[0] <= args.balanced_kg <= grid[-1]:
-        raise InputError("--balanced-kg", args.balanced_kg, f"a load from {grid[0]:g} to {grid[-1]:g} kg")
-    if not 0.0 <= args.unbalance_kg <= UNBALANCE_GRID_KG[-1]:
-        raise InputError(
-            "--unbalance-kg", args.unbalance_kg, f"a mass from 0 to {UNBALANCE_GRID_KG[-1]:g} kg"
-        )
-    params = _machine(args)
-    # the table columns that bracket the load (one column when it is on the grid)
-    loads = tuple(
-        sorted({max(g for g in grid if g <= args.balanced_kg), min(g for g in grid if g >= args.balanced_kg)})
-    )
-    path = (
-        Path(args.table)
-        if args.table
-        else Path("runs") / f"unbalance_table_{'_'.join(f'{g:g}' for g in loads)}.json"
-    )
-    print(
-        f"look-up table: {len(loads) * len(UNBALANCE_GRID_KG)} runs of 26 s at 100 rpm (cached in {path})",
-        file=sys.stderr,
-    )
-    table = cached_table(
-        params, path, balanced_kg=loads, unbalance_kg=UNBALANCE_GRID_KG, workers=args.workers
-    )
-    std = ripple_std(params, balanced_kg=args.balanced_kg, unbalance_kg=args.unbalance_kg)
-    row = {
-        "std_rpm": std,
-        "estimated_unbalance_kg": table.estimate(std, args.balanced_kg),
-        "true_unbalance_kg": args.unbalance_kg,
-        "balanced_kg": args.balanced_kg,
-        "thesis_measured_std_rpm_at_800g": THESIS_800G_STD_RPM,
-    }
-    table_text = [
-        f"speed-ripple std at 100 rpm (eq. 3.13): {std:.3f} rpm "
-        f"(thesis, measured at 800 g: {THESIS_800G_STD_RPM} rpm)",
-        f"estimated unbalance: {row['estimated_unbalance_kg'] * 1e3:.0f} g "
-        f"(true {args.unbalance_kg * 1e3:.0f} g, balanced load {args.balanced_kg:g} kg)",
-    ]
-    _emit(args, row, table_text)
+    _emit(args, row, unbalance.table(row))
 
 
 def cmd_run(args: argparse.Namespace) -> None:
-    from pathlib import Path
-
     from tqdm import tqdm
 
-    from washsim3d.experiment import run_scenario
+    from washsim3d import experiment
     from washsim3d.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    out = Path(args.out) if args.out else Path("runs") / scenario.name
+    out = args.crash_dir = Path(args.out) if args.out else Path("runs") / scenario.name
     stages = 2 if scenario.data.run.baseline else 1
     total = scenario.duration_s * stages
     bar = tqdm(
@@ -324,46 +234,19 @@ def cmd_run(args: argparse.Namespace) -> None:
         bar.refresh()
 
     try:
-        summary = run_scenario(scenario, out, force=args.force, progress=progress)
+        summary = experiment.run_scenario(scenario, out, force=args.force, progress=progress)
     finally:  # an interruption (RunInterrupted: its directory marked, one line) passes through
         bar.close()
-    mm = 1e3
-    most = summary.get("walked_most_in") or {}
-    table = [
-        f"{scenario.name}: {scenario.duration_s:g} s program, run directory {out}",
-        f"walk [mm]               {summary['walk_m'] * mm:9.3f}   (baseline without unbalance: "
-        + (
-            f"{summary['baseline_walk_m'] * mm:.3f})"
-            if summary["baseline_walk_m"] is not None
-            else "not run)"
-        ),
-        f"walk yaw [mrad]         {summary['walk_yaw_rad'] * mm:9.3f}",
-        f"max tub amplitude [mm]  {summary['max_tub_amplitude_m'] * mm:9.3f}   "
-        f"min clearance [mm] {summary['min_clearance_m'] * mm:.1f}, strikes {len(summary['strikes'])}",
-        f"max F_ver, F_hor [N]    {summary['max_f_ver_n']:9.1f} {summary['max_f_hor_n']:9.1f}   "
-        f"ratio {summary['f_hor_over_f_ver']:.2f} (thesis: 0.25)",
-        "first slide [rpm]       "
-        + ("none" if summary["first_slide_rpm"] is None else f"{summary['first_slide_rpm']:.0f}")
-        + "   SDOF (eq. 2.14): "
-        + ("none" if summary["sdof_first_slide_rpm"] is None else f"{summary['sdof_first_slide_rpm']:.0f}"),
-        f"lift-off [s]            {summary['lift_off_s']:9.3f}",
-        f"walked most in          segment {most.get('segment')} ({most.get('kind')}, "
-        f"{most.get('speed_rpm_min', 0):.0f}-{most.get('speed_rpm_max', 0):.0f} rpm): "
-        f"{most.get('path_m', 0) * mm:.2f} mm of path",
-        f"SDOF vs 3D              {summary['sdof_vs_3d']}",
-    ]
-    _emit(args, summary, table)
+    _emit(args, summary, experiment.table(summary, scenario=scenario, out=out))
 
 
 def cmd_sweep(args: argparse.Namespace) -> None:
-    from pathlib import Path
-
     from washsim3d.sweep import SweepInterrupted, load_sweep, run_sweep
 
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", args.workers, "a whole number >= 1")
     sweep = load_sweep(args.sweep)
-    out = Path(args.out) if args.out else Path("runs") / sweep.name
+    out = args.crash_dir = Path(args.out) if args.out else Path("runs") / sweep.name
     done = {"n": 0}
 
     def on_done(run_id: str, summary: dict) -> None:
@@ -441,13 +324,12 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
 
 
 def cmd_figures(args: argparse.Namespace) -> None:
-    from pathlib import Path
-
     from viz import figures
 
     if not figures.have_matplotlib():
         raise InputError("figures", "matplotlib", "installed: pip install -e '.[figures]'")
-    out = Path(args.out)
+    out = args.crash_dir = Path(args.out)
+    check_directory(out)
     out.mkdir(parents=True, exist_ok=True)
     data = figures.sdof_figure_data(out / "sdof_curves.npz")
     made = figures.thesis_figures(data, out)
@@ -476,8 +358,6 @@ def cmd_figures(args: argparse.Namespace) -> None:
 def cmd_view(args: argparse.Namespace) -> None:
     import shutil
     import subprocess
-    from pathlib import Path
-
     recording = Path(args.run_dir) / "recording.rrd"
     if not recording.exists():
         raise InputError(
@@ -515,173 +395,61 @@ def cmd_step_study(args: argparse.Namespace) -> None:
     _emit(args, result, table(result))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="washsim3d", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
-    p = sub.add_parser("sdof", help="thesis SDOF steady state: amplitude, phase, F_ver, F_rsf")
-    p.add_argument("--speeds-rpm", default="100,180,600", help="comma-separated drum speeds, rpm")
-    p.add_argument("--mass", type=float, help="suspended mass M, kg (61)")
-    p.add_argument("--stiffness", type=float, help="k_eq, N/m (16000)")
-    p.add_argument("--damping", type=float, help="c_eq, N s/m (515)")
-    p.add_argument("--unbalance", type=float, help="m_u, kg m (0.7)")
-    p.add_argument("--mu", dest="friction", type=float, help="floor friction (0.4)")
-    p.add_argument("--machine-mass", type=float, help="whole machine, kg (77)")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_sdof)
-
-    p = sub.add_parser("modes", help="suspension modes of the 3D machine (drum locked)")
-    _add_machine_options(p)
-    p.add_argument("--max-freq-hz", type=float, default=100.0)
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_modes)
-
-    p = sub.add_parser("validate-sdof", help="3D machine constrained to 1 DOF (and released) vs eq. 2.5")
-    _add_machine_options(p)
-    p.add_argument("--speeds-rpm", help="comma-separated drum speeds, rpm (default: 11 from 60 to 1400)")
-    p.add_argument(
-        "--configurations", help="comma-separated: vertical, vertical+rotation, tub_6dof, free_cabinet"
+def _attributed(err: InputError, args: argparse.Namespace) -> InputError:
+    """A derived rule's error (a parameter the user did not set) named on the ``--set``
+    parameters that caused it: the parameter set itself is valid, so they did."""
+    changes = dict(item.partition("=")[::2] for item in getattr(args, "set", None) or [])
+    changes = {k.strip(): v.strip() for k, v in changes.items()}
+    allowed = re.sub(r"\d{16,}(\.\d*)?", lambda m: f"{float(m.group()):.4g}", err.allowed)  # no 120 digits
+    if not changes or err.where or err.field.startswith("-") or err.field in changes:
+        return err if allowed == err.allowed else InputError(err.field, err.value, allowed, where=err.where)
+    values = [_parse_value(v) for v in changes.values()]
+    return InputError(
+        ", ".join(changes),
+        values[0] if len(values) == 1 else values,
+        f"a value the machine can be built with (with it, {err.field} = {err.value!r}: expected {allowed})",
     )
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_validate_sdof)
-
-    p = sub.add_parser("spin", help="hold the drum at one speed: steady tub amplitude and cabinet walk")
-    _add_machine_options(p)
-    p.add_argument("--speed-rpm", type=float, default=180.0)
-    p.add_argument("--settle-s", type=float, default=4.0, help="time before measuring, s")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_spin)
-
-    p = sub.add_parser("run", help="run a scenario file headless and write its run directory")
-    p.add_argument("scenario", help="scenario TOML file (experiments/*.toml)")
-    p.add_argument("--out", help="run directory (default runs/<scenario name>)")
-    p.add_argument("--force", action="store_true", help="overwrite a finished run directory")
-    p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
-    p.set_defaults(run=cmd_run)
-
-    p = sub.add_parser("sweep", help="run a grid of scenarios (resumable) into one results table")
-    p.add_argument("sweep", help="sweep TOML file (experiments/*_sweep.toml)")
-    p.add_argument("--out", help="directory (default runs/<sweep name>)")
-    p.add_argument("--workers", type=int, help="local processes (default: all cores)")
-    p.add_argument("--scheduler", help="Dask scheduler address (needs the 'dask' extra)")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_sweep)
-
-    p = sub.add_parser("compare-controllers", help="every controller through one spin program, 3D and SDOF")
-    _add_machine_options(p)
-    p.add_argument("--scenario", help="scenario file: its machine and program (default: thesis_2002 spin)")
-    p.add_argument("--controllers", help="comma-separated subset (default: all)")
-    p.add_argument("--models", default="3d,sdof", help="3d, sdof or both (default)")
-    p.add_argument("--volts", type=float, default=0.3, help="voltage of mr_constant (thesis 5.1: 0.3 V)")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_compare_controllers)
-
-    p = sub.add_parser("figures", help="the thesis's SDOF figures and their 3D counterparts (matplotlib)")
-    p.add_argument("--out", default="figures", help="directory (default figures/)")
-    p.add_argument(
-        "--run", dest="run_dir", default="runs/walk_nominal", help="run directory for the 3D figures"
-    )
-    p.add_argument("--mr-loops", default="runs/mr-loop/mr_loops.npz", help="saved loops for Fig. 4.7")
-    p.add_argument(
-        "--validation", default="runs/validate_sdof.json", help="saved validate-sdof --json output"
-    )
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_figures)
-
-    p = sub.add_parser("bench", help="cost of the full simulation vs the bare MuJoCo step, side by side")
-    p.add_argument("--repeats", type=int, default=3, help="interleaved (full, bare) pairs (default 3)")
-    p.add_argument("--quick", action="store_true", help="10 s of the scenario, no sweep or long run (smoke)")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_bench)
-
-    p = sub.add_parser("step-study", help="convergence of the physics step: each step vs 4x finer")
-    p.add_argument("--scenario", default="experiments/step_study.toml", help="scenario file")
-    p.add_argument("--steps-ms", default="1,0.5,0.25,0.125", help="comma-separated physics steps, ms")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_step_study)
-
-    p = sub.add_parser("view", help="open a run's recording in the Rerun viewer")
-    p.add_argument("run_dir")
-    p.set_defaults(run=cmd_view)
-
-    p = sub.add_parser("mr-loop", help="MR damper force loops under sinusoidal motion (thesis Fig. 4.7)")
-    p.add_argument("--volts", default="0,0.75,1.5,2.25", help="comma-separated commanded voltages, 0-2.25 V")
-    p.add_argument("--freq-hz", type=float, default=2.5)
-    p.add_argument("--amplitude-m", type=float, default=0.015)
-    p.add_argument("--params", default="spencer_1997", help="spencer_1997 or washer_mr")
-    p.add_argument("--out", default="runs/mr-loop", help="directory for mr_loops.npz and the figure")
-    p.add_argument("--force", action="store_true", help="overwrite existing loops")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_mr_loop)
-
-    p = sub.add_parser("estimate-unbalance", help="unbalance from the 100 rpm speed ripple (thesis ch. 3)")
-    _add_machine_options(p)
-    p.add_argument("--balanced-kg", type=float, default=3.0)
-    p.add_argument("--unbalance-kg", type=float, default=0.8)
-    p.add_argument("--table", help="look-up table cache file (default runs/unbalance_table_<loads>.json)")
-    p.add_argument("--workers", type=int, default=2, help="processes for the table (default 2)")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=cmd_estimate_unbalance)
-    return parser
 
 
-def _interrupt(signum: int, frame: Any) -> None:
-    """SIGINT and SIGTERM: a KeyboardInterrupt in the main thread, which the runs handle
-    (washsim3d.experiment.interrupt). A second signal while the first one's is still pending
-    (swallowed by a C callback, not yet raised again) ends the process as the default would."""
-    experiment = sys.modules.get("washsim3d.experiment")  # no import in a signal handler
-    if experiment is not None:
-        if experiment.interrupt.pending:
-            signal.signal(signum, signal.SIG_DFL)
-            os.kill(os.getpid(), signum)
-        experiment.interrupt(signum, frame)
-    raise KeyboardInterrupt
-
-
-def _unraisable(hook: Any) -> Any:
-    """``hook``, less the KeyboardInterrupt a C callback swallowed during a run (the run
-    raises it again: washsim3d.experiment.interrupt), so that an interruption prints one line."""
-
-    def quiet(unraisable: Any) -> None:
-        experiment = sys.modules.get("washsim3d.experiment")
-        if experiment is not None and experiment.interrupt.pending:
-            if isinstance(unraisable.exc_value, KeyboardInterrupt):
-                return
-        hook(unraisable)
-
-    return quiet
+def _crash(args: argparse.Namespace, err: Exception) -> str:
+    """Write the traceback to ``crash-<time>.log`` (in the command's directory if it has one,
+    else the working directory); the line to print."""
+    text = "".join(traceback.format_exception(err))
+    name = f"crash-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.log"
+    places = [Path(".")]
+    crash_dir = getattr(args, "crash_dir", None)
+    if crash_dir is not None and Path(crash_dir).is_dir():
+        places.insert(0, Path(crash_dir))
+    what = f"{args.command} failed: {type(err).__name__}: {err}"
+    for place in places:
+        try:
+            (place / name).write_text(text)
+        except OSError:
+            continue
+        return f"{what} (full traceback in {place / name}; please attach it to a bug report)"
+    return f"{what} (the traceback could not be written to {' or '.join(map(str, places))})"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    experiment = sys.modules.get("washsim3d.experiment")
-    if experiment is not None:  # main() called again in one process: a fresh start
-        experiment.interrupt.clear()
-    previous = {}
-    if threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGINT, signal.SIGTERM):  # Python's own or the default: ours
-            if signal.getsignal(sig) in (signal.default_int_handler, signal.SIG_DFL):
-                previous[sig] = signal.signal(sig, _interrupt)
-    hook = sys.unraisablehook
-    sys.unraisablehook = _unraisable(hook)
-    try:
-        args.run(args)
-    except InputError as err:
-        print(f"washsim3d: error: {err}", file=sys.stderr)
-        return EXIT_INPUT
-    except SimulationDiverged as err:
-        print(f"washsim3d: {err}", file=sys.stderr)
-        return EXIT_DIVERGED
-    except (SimulationInterrupted, _Interrupted) as err:
-        print(f"washsim3d: {err}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except KeyboardInterrupt:
-        print("washsim3d: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    finally:
-        sys.unraisablehook = hook
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    with interrupts.installed():
+        try:
+            globals()[f"cmd_{args.run}"](args)
+        except InputError as err:
+            print(f"washsim3d: error: {_attributed(err, args)}", file=sys.stderr)
+            return EXIT_INPUT
+        except SimulationDiverged as err:
+            print(f"washsim3d: {err}", file=sys.stderr)
+            return EXIT_DIVERGED
+        except (SimulationInterrupted, _Interrupted) as err:
+            print(f"washsim3d: {err}", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except KeyboardInterrupt:
+            print("washsim3d: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except Exception as err:  # a bug or the system (a full disk): one line, the rest in a file
+            print(f"washsim3d: error: {_crash(args, err)}", file=sys.stderr)
+            return EXIT_CRASH
     return 0
 
 

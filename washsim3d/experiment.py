@@ -1,101 +1,34 @@
 """Run a scenario headless: the machine, its baseline (no unbalance), metrics, run directory.
 
-Run directory, by the ``status`` of its ``summary.json``:
-
-- ``"ok"``: ``scenario.toml`` (the scenario as run, program inline: re-running it gives the
-  same numbers), ``summary.json`` (metrics), ``trajectory.npz`` and
-  ``baseline_trajectory.npz`` (named signals with units; with ``outputs.trajectory``),
-  ``recording.rrd`` (Rerun; with ``outputs.recording``).
-- ``"diverged"``: ``scenario.toml`` and ``summary.json`` with the stage ("machine" or
-  "baseline"), the time, the cause and the last good state (time, qpos, qvel); no metrics.
-- ``"interrupted"`` (Ctrl-C or SIGTERM): ``scenario.toml``, ``summary.json`` with the stage
-  ("machine", "baseline", or "outputs" while the results were being written) and the time
-  reached, and what was recorded: ``partial_trajectory.npz`` (the machine, up to that time)
-  and, from the baseline stage on, ``partial_baseline_trajectory.npz``; no metrics.
-- no ``summary.json``: nothing finished (a new directory, or a process killed outright).
-
+The run directory's files and how a new run replaces an old one: :mod:`washsim3d.rundir`.
 A directory holding an "ok" run is only replaced with ``force``; any other is simply run
 again (this is how an interrupted run resumes; a diverged one diverges again unless its
 scenario changed). Bad input never touches the directory: the simulations (model,
 controller design) are built before anything is written, and nothing is written while they
-run. The new run's files (and summary) are written under temporary names beside the old
-ones; only then is the old run replaced, by a few renames with SIGINT/SIGTERM held: the old
-summary removed first, the new one renamed in last. So a kill at any moment, SIGKILL
-included, leaves the old run whole, the new one whole, or (killed within those renames) no
-summary, never a summary beside another run's files. With ``force`` on an "ok" directory
-the old run is kept until the new one is finished ("ok" or "diverged": both replace it); an
-interruption keeps it and writes nothing (RunInterrupted says so).
+run. ``"interrupted"`` (Ctrl-C or SIGTERM) records the stage ("machine", "baseline", or
+"outputs" while the results were being written), the time reached and the partial
+trajectories; ``"diverged"`` the stage, the time, the cause and the last good state. With
+``force`` on an "ok" directory the old run is kept until the new one is finished ("ok" or
+"diverged": both replace it); an interruption keeps it and writes nothing.
 """
 
 from __future__ import annotations
 
-import json
-import math
-import os
-import signal
-import threading
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
-import numpy as np
 import tomli_w
 
-from washsim3d import __version__, metrics
+from washsim3d import __version__, metrics, rundir
 from washsim3d.controllers import ConstantVoltage, Passive
-from washsim3d.errors import InputError, SimulationDiverged, SimulationInterrupted
+from washsim3d.errors import SimulationDiverged, SimulationInterrupted
+from washsim3d.interrupts import interrupt
 from washsim3d.params import to_dict
+from washsim3d.rundir import DirLock, Writer, prepare_run_dir
 from washsim3d.scenario import Scenario
 from washsim3d.simulation import Simulation, Trajectory
-
-SUMMARY = "summary.json"
-RUN_FILES = (
-    "scenario.toml",
-    "trajectory.npz",
-    "baseline_trajectory.npz",
-    "recording.rrd",
-    "partial_trajectory.npz",
-    "partial_baseline_trajectory.npz",
-)
-"""Every file a run directory may hold beside summary.json (a new run removes the others)."""
-
-Writer = Callable[[Path], None]
-
-
-class _Interrupt:
-    """The SIGINT and SIGTERM handler of the CLI and the sweep workers (``interrupt``): a
-    KeyboardInterrupt now, as Python's own SIGINT handler, and again at the next progress
-    report of a run (about every simulated second) should a C callback swallow it (numba,
-    compiling the control callback, reports an exception raised in its ctypes callbacks and
-    goes on). :func:`run_scenario` clears it when it handles the interruption."""
-
-    pending = False
-
-    def __call__(self, signum: int = signal.SIGINT, frame: object = None) -> None:
-        self.pending = True
-        raise KeyboardInterrupt
-
-    def check(self) -> None:
-        if self.pending:
-            raise KeyboardInterrupt
-
-    def clear(self) -> None:
-        self.pending = False
-
-    def quiet(self, hook: Callable[[Any], None]) -> Callable[[Any], None]:
-        """A ``sys.unraisablehook``: ``hook``, less the KeyboardInterrupt a C callback swallowed
-        (and printed as "Exception ignored ...") while an interruption is pending."""
-
-        def quiet(unraisable: Any) -> None:
-            if not (self.pending and isinstance(unraisable.exc_value, KeyboardInterrupt)):
-                hook(unraisable)
-
-        return quiet
-
-
-interrupt = _Interrupt()
 
 
 class RunInterrupted(SimulationInterrupted):
@@ -120,28 +53,6 @@ class RunInterrupted(SimulationInterrupted):
         else:
             outcome = f"{run_dir} unchanged"
         self.args = (f"interrupted at t = {time_s:.2f} s ({stage} stage): {outcome}",)
-
-
-def run_status(out: Path) -> str | None:
-    """The status of the run in ``out`` ("ok", "diverged", "interrupted"); None when it has
-    no readable summary. A summary without a status (written before statuses) is "ok"."""
-    try:
-        summary = json.loads((out / SUMMARY).read_text())
-    except (OSError, ValueError):  # missing, or not JSON (never half-written: atomic)
-        return None
-    return summary.get("status", "ok") if isinstance(summary, dict) else None
-
-
-def prepare_run_dir(out: Path, *, force: bool) -> str | None:
-    """Refuse to replace a finished ("ok") run unless ``force``; returns the current status."""
-    status = run_status(out)
-    if status == "ok" and not force:
-        raise InputError(
-            "--out",
-            str(out),
-            "a new run directory (this one holds a finished run; pass --force to overwrite)",
-        )
-    return status
 
 
 def make_simulation(scenario: Scenario, *, unbalance: bool = True) -> Simulation:
@@ -216,7 +127,7 @@ def run_scenario(
     "interrupted" with the partial trajectory and raises :class:`RunInterrupted`. See the
     module docstring for the files and the order in which they are written.
     """
-    previous = prepare_run_dir(out, force=force)
+    prepare_run_dir(out, force=force)  # a finished run refused before any work
     head = {"scenario": scenario.name, "washsim3d_version": __version__}
     try:  # bad input fails here, before the directory is touched
         interrupt.check()
@@ -226,7 +137,22 @@ def run_scenario(
     except KeyboardInterrupt:
         interrupt.clear()
         raise RunInterrupted(0.0, None, stage="setup", run_dir=out, marked=False, kept=False) from None
-    out.mkdir(parents=True, exist_ok=True)
+    with DirLock(out):  # held from before the first write to after the last rename
+        previous = prepare_run_dir(out, force=force)  # again: another process may have finished it
+        return _run(scenario, out, sim, base_sim, scenario_text, head, previous, progress)
+
+
+def _run(
+    scenario: Scenario,
+    out: Path,
+    sim: Simulation,
+    base_sim: Simulation | None,
+    scenario_text: str,
+    head: dict[str, Any],
+    previous: str | None,
+    progress: Callable[[str, float], None] | None,
+) -> dict[str, Any]:
+    """The simulations of :func:`run_scenario`, in ``out`` (locked), and the commit."""
     files: dict[str, Writer] = {"scenario.toml": lambda tmp: tmp.write_text(scenario_text)}
 
     def report(stage: str) -> Callable[[float], None]:
@@ -255,8 +181,8 @@ def run_scenario(
             summary["recording"] = None if writer is None else str(out / "recording.rrd")
             if writer is not None:
                 files["recording.rrd"] = writer
-        summary = _finite(summary)
-        staged = _stage(out, files, summary)
+        summary = rundir.finite(summary)
+        staged = rundir.stage(out, files, summary)
     except SimulationDiverged as err:
         summary = {
             "status": "diverged",
@@ -266,7 +192,7 @@ def run_scenario(
             "cause": err.cause,
             "last_good_state": err.last_good_state,
         }
-        _commit(out, files, _finite(summary))
+        rundir.commit(out, files, rundir.finite(summary))
         raise
     except (SimulationInterrupted, KeyboardInterrupt) as err:
         interrupt.clear()
@@ -277,7 +203,7 @@ def run_scenario(
             running = sim if stage == "machine" else base_sim if stage == "baseline" else None
             time_s = float(running.washer.data.time) if running is not None else scenario.duration_s
         raise _interrupted(out, files, head, previous, stage, time_s, partial, trajectory, baseline) from None
-    _swap(out, staged)
+    rundir.swap(out, staged)
     return summary
 
 
@@ -311,72 +237,8 @@ def _interrupted(
         "time_s": time_s,
         "partial": [name for name in files if name.startswith("partial_")],
     }
-    _commit(out, files, _finite(summary))
+    rundir.commit(out, files, rundir.finite(summary))
     return RunInterrupted(time_s, partial, stage=stage, run_dir=out, marked=True, kept=False)
-
-
-# --- writing a run directory -----------------------------------------------------------------
-
-
-def _stage(out: Path, files: dict[str, Writer], summary: dict[str, Any]) -> dict[str, Path]:
-    """Write ``files`` and the summary under temporary names in ``out`` (the old run untouched)."""
-    staged: dict[str, Path] = {}
-    text = json.dumps(summary, indent=2)
-    try:
-        for name, write in {**files, SUMMARY: lambda tmp: tmp.write_text(text)}.items():
-            tmp = out / f".{name}.{os.getpid()}.staged{Path(name).suffix}"
-            staged[name] = tmp
-            write(tmp)
-    except BaseException:
-        for tmp in staged.values():
-            tmp.unlink(missing_ok=True)
-        raise
-    return staged
-
-
-def _swap(out: Path, staged: dict[str, Path]) -> None:
-    """Replace the run in ``out`` by the staged one: the old summary goes first, the new one
-    comes last, with SIGINT and SIGTERM held (delivered after)."""
-    with _HeldSignals():
-        (out / SUMMARY).unlink(missing_ok=True)
-        for name in RUN_FILES:
-            if name not in staged:
-                (out / name).unlink(missing_ok=True)
-        for name, tmp in staged.items():
-            if name != SUMMARY:
-                os.replace(tmp, out / name)
-        os.replace(staged[SUMMARY], out / SUMMARY)
-    for left in out.glob(".*.staged*"):  # of an earlier process killed while staging
-        left.unlink(missing_ok=True)
-
-
-def _commit(out: Path, files: dict[str, Writer], summary: dict[str, Any]) -> None:
-    _swap(out, _stage(out, files, summary))
-
-
-class _HeldSignals:
-    """SIGINT and SIGTERM recorded instead of handled, then delivered on exit (main thread
-    only: Python runs signal handlers there, so another thread is never interrupted)."""
-
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-    def __enter__(self) -> _HeldSignals:
-        self.caught: list[int] = []
-        self.previous: dict[int, Any] = {}
-        if threading.current_thread() is threading.main_thread():
-            handlers = {s: signal.getsignal(s) for s in self.SIGNALS}
-            if all(h is not None for h in handlers.values()):  # None: set outside Python, kept
-                for s in self.SIGNALS:
-                    self.previous[s] = signal.signal(s, lambda signum, frame: self.caught.append(signum))
-        return self
-
-    def __exit__(
-        self, kind: type[BaseException] | None, error: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        for s, handler in self.previous.items():
-            signal.signal(s, handler)
-        for s in dict.fromkeys(self.caught):
-            signal.raise_signal(s)
 
 
 def recording_writer(scenario: Scenario, sim: Simulation, trajectory: Trajectory) -> Writer | None:
@@ -393,14 +255,30 @@ def recording_writer(scenario: Scenario, sim: Simulation, trajectory: Trajectory
     )
 
 
-def _finite(value: Any) -> Any:
-    """JSON has no NaN: non-finite floats become None (arrays become lists)."""
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value
+def table(summary: dict[str, Any], *, scenario: Scenario, out: Path) -> list[str]:
+    """The lines ``washsim3d run`` prints for a finished run's summary (mm, mrad, N, rpm, s)."""
+    mm = 1e3
+    most = summary.get("walked_most_in") or {}
+    return [
+        f"{scenario.name}: {scenario.duration_s:g} s program, run directory {out}",
+        f"walk [mm]               {summary['walk_m'] * mm:9.3f}   (baseline without unbalance: "
+        + (
+            f"{summary['baseline_walk_m'] * mm:.3f})"
+            if summary["baseline_walk_m"] is not None
+            else "not run)"
+        ),
+        f"walk yaw [mrad]         {summary['walk_yaw_rad'] * mm:9.3f}",
+        f"max tub amplitude [mm]  {summary['max_tub_amplitude_m'] * mm:9.3f}   "
+        f"min clearance [mm] {summary['min_clearance_m'] * mm:.1f}, strikes {len(summary['strikes'])}",
+        f"max F_ver, F_hor [N]    {summary['max_f_ver_n']:9.1f} {summary['max_f_hor_n']:9.1f}   "
+        f"ratio {summary['f_hor_over_f_ver']:.2f} (thesis: 0.25)",
+        "first slide [rpm]       "
+        + ("none" if summary["first_slide_rpm"] is None else f"{summary['first_slide_rpm']:.0f}")
+        + "   SDOF (eq. 2.14): "
+        + ("none" if summary["sdof_first_slide_rpm"] is None else f"{summary['sdof_first_slide_rpm']:.0f}"),
+        f"lift-off [s]            {summary['lift_off_s']:9.3f}",
+        f"walked most in          segment {most.get('segment')} ({most.get('kind')}, "
+        f"{most.get('speed_rpm_min', 0):.0f}-{most.get('speed_rpm_max', 0):.0f} rpm): "
+        f"{most.get('path_m', 0) * mm:.2f} mm of path",
+        f"SDOF vs 3D              {summary['sdof_vs_3d']}",
+    ]

@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from washsim3d.health import check_health
+from washsim3d.params import MachineParams
 from washsim3d.physics import Washer
 from washsim3d.sdof import RPM, harmonic_amplitude
 
@@ -107,3 +108,35 @@ def run_constant_speed(
         cabinet_position=cab,
         cabinet_yaw=yaw,
     )
+
+
+def spin(params: MachineParams, *, speed_rpm: float, settle_s: float) -> dict[str, float]:
+    """``washsim3d spin``: the machine held at ``speed_rpm`` (:func:`run_constant_speed`)
+    beside the SDOF reduction's amplitude (eq. 2.5) and F_rsf (eq. 2.14); a flat row (m,
+    rad, N, s)."""
+    from washsim3d import sdof
+    from washsim3d.model import build_model
+
+    steady = run_constant_speed(build_model(params), speed_rpm, settle_s=settle_s)
+    row = steady.as_dict()
+    p = params.to_sdof()
+    omega = speed_rpm * RPM
+    row["sdof_amplitude_m"] = float(sdof.amplitude(omega, p))
+    row["sdof_f_rsf_n"] = float(sdof.resistive_sliding_force(omega, p))
+    row["duration_s"] = float(steady.time[-1])
+    return row
+
+
+def table(row: dict[str, float], *, params: MachineParams) -> list[str]:
+    """The lines ``washsim3d spin`` prints for :func:`spin`'s row (mm, mrad, N)."""
+    return [
+        f"drum held at {row['speed_rpm']:g} rpm for {row['duration_s']:.2f} s ({params.name}, "
+        f"mu = {params.floor.friction:g}, m_u = {params.load.unbalance_moment:.3f} kg m)",
+        "tub amplitude [mm]     x {:.3f}   y {:.3f}   z {:.3f}".format(
+            *(row[f"tub_amplitude_{axis}_m"] * 1e3 for axis in AXES)
+        ),
+        f"SDOF amplitude [mm]    {row['sdof_amplitude_m'] * 1e3:.3f} (eq. 2.5)",
+        f"cabinet walk [mm]      {row['cabinet_walk_m'] * 1e3:.3f}   "
+        f"yaw [mrad] {row['cabinet_yaw_rad'] * 1e3:.3f}",
+        f"SDOF F_rsf [N]         {row['sdof_f_rsf_n']:.1f} (eq. 2.14; < 0 predicts sliding)",
+    ]

@@ -39,20 +39,19 @@ import json
 import math
 import os
 import signal
-import sys
-import threading
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from washsim3d import interrupts
 from washsim3d.errors import InputError, SimulationDiverged
 from washsim3d.files import read_toml, write_text
+from washsim3d.rundir import DirLock
 from washsim3d.scenario import Scenario, flatten_tables, load_scenario, pydantic_error, scenario_keys
 
 RESULT_KEYS = (
@@ -196,10 +195,6 @@ def _point_error(err: InputError, point: dict[str, Any], fixed: dict[str, Any], 
 DONE = ("ok", "diverged")
 """Statuses of finished runs: a resumed sweep keeps these and redoes every other run."""
 
-_WORKER: dict[str, Any] = {"busy": False, "stopping": False, "parent": None}
-"""A worker process's state: running a run, told to stop (SIGTERM or SIGINT), its parent's pid."""
-
-
 class SweepInterrupted(RuntimeError):
     """Ctrl-C or SIGTERM stopped a sweep: finished runs kept, the running ones marked interrupted."""
 
@@ -219,108 +214,21 @@ class SweepInterrupted(RuntimeError):
 def _run_one(base_path: str, changes: dict[str, Any], out: str) -> dict[str, Any]:
     """One run (in a worker process: MuJoCo callbacks are process-global); its summary, or
     ``{"status": "not_run"}`` in a worker told to stop before it started."""
-    from washsim3d import experiment
     from washsim3d.experiment import RunInterrupted, run_scenario
 
-    if _WORKER["stopping"]:
+    if interrupts.worker.stopping:
         return {"status": "not_run"}
     try:
-        _WORKER["busy"] = True
-        scenario = load_scenario(base_path).with_changes(changes)
-        return run_scenario(scenario, Path(out), force=True)
+        with interrupts.worker.running():
+            scenario = load_scenario(base_path).with_changes(changes)
+            return run_scenario(scenario, Path(out), force=True)
     except SimulationDiverged as err:
         return {"status": "diverged", "time_s": err.time_s, "cause": err.cause}
     except RunInterrupted as err:
         return {"status": "interrupted", "time_s": err.time_s, "stage": err.stage}
     except KeyboardInterrupt:  # before the run started (or just after it finished)
-        experiment.interrupt.clear()
+        interrupts.interrupt.clear()
         return {"status": "interrupted"}
-    finally:
-        _WORKER["busy"] = False
-        if _WORKER["stopping"] and _orphaned():  # the run is marked; there is nobody to tell
-            os._exit(1)
-
-
-def _orphaned() -> bool:
-    """A worker whose sweep process died (SIGKILL): it would wait for work forever."""
-    return _WORKER["parent"] is not None and os.getppid() != _WORKER["parent"]
-
-
-def _worker_init() -> None:
-    """Worker processes: SIGTERM and SIGINT interrupt the run in progress (which marks itself
-    interrupted), once; and on Linux the worker gets SIGTERM when the sweep's process dies,
-    even by SIGKILL, so that it marks its run and exits rather than running on beside a
-    resumed sweep, or waiting forever for work."""
-    from washsim3d import experiment
-
-    for sig in (signal.SIGTERM, signal.SIGINT):
-        signal.signal(sig, _worker_signal)
-    sys.unraisablehook = experiment.interrupt.quiet(sys.unraisablehook)
-    parent = os.getppid()
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        if libc.prctl(1, int(signal.SIGTERM), 0, 0, 0) != 0:  # PR_SET_PDEATHSIG
-            return
-    except (OSError, AttributeError):  # not Linux
-        return
-    _WORKER["parent"] = parent
-    if os.getppid() != parent:  # it died before prctl
-        os.kill(os.getpid(), signal.SIGTERM)
-
-
-def _worker_signal(signum: int, frame: Any) -> None:
-    first = not _WORKER["stopping"]
-    _WORKER["stopping"] = True
-    if _WORKER["busy"]:
-        if first:  # a second signal (the parent's, after Ctrl-C) is ignored
-            _interrupt_run(signum, frame)
-    elif _orphaned():  # idle, waiting for work that will never come
-        os._exit(1)
-
-
-def _interrupt_run(signum: int, frame: Any) -> None:
-    """KeyboardInterrupt for the run in progress (washsim3d.experiment.interrupt)."""
-    experiment = sys.modules.get("washsim3d.experiment")  # imported by _run_one; no import here
-    if experiment is not None:
-        experiment.interrupt(signum, frame)
-    raise KeyboardInterrupt
-
-
-class _Stop:
-    """SIGINT and SIGTERM in the sweep's process set ``requested`` (runs are no longer
-    started); while ``in_run`` (a run executing in this process) or ``waiting`` (a blocking
-    Dask wait) the first one also raises KeyboardInterrupt there."""
-
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-    def __init__(self) -> None:
-        self.requested = False
-        self.in_run = False
-        self.waiting = False
-        self.cause = ""  # why, if not a signal
-
-    def __call__(self, signum: int, frame: Any) -> None:
-        self.requested = True
-        if self.in_run:
-            self.in_run = False
-            _interrupt_run(signum, frame)
-        if self.waiting:
-            self.waiting = False
-            raise KeyboardInterrupt
-
-    @contextmanager
-    def installed(self) -> Iterator[None]:
-        previous = {}
-        if threading.current_thread() is threading.main_thread():  # else no signal reaches us
-            if all(signal.getsignal(s) is not None for s in self.SIGNALS):
-                previous = {s: signal.signal(s, self) for s in self.SIGNALS}
-        try:
-            yield
-        finally:
-            for s, handler in previous.items():
-                signal.signal(s, handler)
 
 
 def finished_summary(run_dir: Path) -> dict[str, Any] | None:
@@ -375,7 +283,19 @@ def run_sweep(
     """
     sweep = load_sweep(sweep_path)
     base_path = str(sweep.base.path)
-    out.mkdir(parents=True, exist_ok=True)
+    with DirLock(out):  # this sweep's; each run directory is locked by the process running it
+        return _sweep(sweep, base_path, out, workers=workers, scheduler=scheduler, on_done=on_done)
+
+
+def _sweep(
+    sweep: Sweep,
+    base_path: str,
+    out: Path,
+    *,
+    workers: int | None,
+    scheduler: str | None,
+    on_done: Callable[[str, dict[str, Any]], None] | None,
+) -> Path:
     summaries: dict[str, dict[str, Any]] = {}
     todo = []
     for run in sweep.runs:
@@ -385,7 +305,7 @@ def run_sweep(
         if summary is None or summary.get("status", "ok") not in DONE:
             todo.append(run)
     write_results(out, sweep, summaries)
-    stop = _Stop()
+    stop = interrupts.Stop()
     try:
         with stop.installed():
             for run_id, summary in _execute(
@@ -437,7 +357,7 @@ def _execute(
     *,
     workers: int | None,
     scheduler: str | None,
-    stop: _Stop,
+    stop: interrupts.Stop,
 ) -> Iterable[tuple[str, dict[str, Any]]]:
     if not todo:
         return
@@ -461,7 +381,7 @@ def _execute(
     waiting = iter(todo)
     running: dict[Future, str] = {}
     signalled = False
-    with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=interrupts.worker_init) as pool:
         try:
             while True:
                 while not stop.requested and len(running) < workers:  # no queue: a stop starts nothing
@@ -505,7 +425,7 @@ def _signal_workers(pool: ProcessPoolExecutor) -> None:
 
 
 def _execute_dask(
-    todo: list[SweepRun], base_path: str, out: Path, scheduler: str, stop: _Stop
+    todo: list[SweepRun], base_path: str, out: Path, scheduler: str, stop: interrupts.Stop
 ) -> Iterable[tuple[str, dict[str, Any]]]:
     try:
         from dask.distributed import Client

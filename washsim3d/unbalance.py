@@ -11,7 +11,7 @@ speed the tub amplitude gives it directly: m_u = M X (eqs. 3.5-3.6).
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -141,3 +141,56 @@ def _params_key(params: MachineParams, kwargs: dict) -> str:
 def high_speed_estimate(tub_amplitude_m: float, suspended_mass: float) -> float:
     """m_u = M X (eq. 3.5 with H = 1, the corrected eq. 3.6), kg m."""
     return suspended_mass * tub_amplitude_m
+
+
+def check_loads(*, balanced_kg: float, unbalance_kg: float) -> None:
+    """Both loads (kg) inside the look-up table's grid."""
+    grid = BALANCED_GRID_KG
+    if not grid[0] <= balanced_kg <= grid[-1]:
+        raise InputError("--balanced-kg", balanced_kg, f"a load from {grid[0]:g} to {grid[-1]:g} kg")
+    if not 0.0 <= unbalance_kg <= UNBALANCE_GRID_KG[-1]:
+        raise InputError("--unbalance-kg", unbalance_kg, f"a mass from 0 to {UNBALANCE_GRID_KG[-1]:g} kg")
+
+
+def estimate(
+    params: MachineParams,
+    *,
+    balanced_kg: float,
+    unbalance_kg: float,
+    table_path: Path | None = None,
+    workers: int = 2,
+    say: Callable[[str], None] = lambda text: None,
+) -> dict[str, float]:
+    """``washsim3d estimate-unbalance``: the speed ripple of a machine with this balanced load
+    and unbalance (kg), and the unbalance the look-up table reads from it (kg).
+
+    Only the table's balanced-load columns that bracket ``balanced_kg`` are built (one when
+    it is on the grid), cached in ``table_path`` (default
+    ``runs/unbalance_table_<loads>.json``); ``say`` hears what is being built.
+    """
+    check_loads(balanced_kg=balanced_kg, unbalance_kg=unbalance_kg)
+    grid = BALANCED_GRID_KG
+    # the table columns that bracket the load (one column when it is on the grid)
+    below, above = max(g for g in grid if g <= balanced_kg), min(g for g in grid if g >= balanced_kg)
+    loads = tuple(sorted({below, above}))
+    path = table_path or Path("runs") / f"unbalance_table_{'_'.join(f'{g:g}' for g in loads)}.json"
+    say(f"look-up table: {len(loads) * len(UNBALANCE_GRID_KG)} runs of 26 s at 100 rpm (cached in {path})")
+    lookup = cached_table(params, path, balanced_kg=loads, unbalance_kg=UNBALANCE_GRID_KG, workers=workers)
+    std = ripple_std(params, balanced_kg=balanced_kg, unbalance_kg=unbalance_kg)
+    return {
+        "std_rpm": std,
+        "estimated_unbalance_kg": lookup.estimate(std, balanced_kg),
+        "true_unbalance_kg": unbalance_kg,
+        "balanced_kg": balanced_kg,
+        "thesis_measured_std_rpm_at_800g": THESIS_800G_STD_RPM,
+    }
+
+
+def table(result: dict[str, float]) -> list[str]:
+    """The lines ``washsim3d estimate-unbalance`` prints for :func:`estimate` (rpm, g, kg)."""
+    return [
+        f"speed-ripple std at 100 rpm (eq. 3.13): {result['std_rpm']:.3f} rpm "
+        f"(thesis, measured at 800 g: {result['thesis_measured_std_rpm_at_800g']} rpm)",
+        f"estimated unbalance: {result['estimated_unbalance_kg'] * 1e3:.0f} g "
+        f"(true {result['true_unbalance_kg'] * 1e3:.0f} g, balanced load {result['balanced_kg']:g} kg)",
+    ]

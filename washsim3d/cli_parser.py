@@ -1,0 +1,136 @@
+"""The ``washsim3d`` argument parser: every command, its options and their defaults.
+
+Each command's ``run`` default names its ``cmd_<name>`` function in :mod:`washsim3d.cli`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import NoReturn
+
+EXIT_INPUT = 2
+DESCRIPTION = "The ``washsim3d`` command line. Stable: users' scripts call it; ``--json`` for machines."
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _add_machine_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--params", default="thesis_2002", help="parameter set (default thesis_2002)")
+    parser.add_argument(
+        "--set", action="append", metavar="PATH=VALUE", help="override a parameter, e.g. floor.friction=0.3"
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="washsim3d", description=DESCRIPTION)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("sdof", help="thesis SDOF steady state: amplitude, phase, F_ver, F_rsf")
+    p.add_argument("--speeds-rpm", default="100,180,600", help="comma-separated drum speeds, rpm")
+    p.add_argument("--mass", type=float, help="suspended mass M, kg (61)")
+    p.add_argument("--stiffness", type=float, help="k_eq, N/m (16000)")
+    p.add_argument("--damping", type=float, help="c_eq, N s/m (515)")
+    p.add_argument("--unbalance", type=float, help="m_u, kg m (0.7)")
+    p.add_argument("--mu", dest="friction", type=float, help="floor friction (0.4)")
+    p.add_argument("--machine-mass", type=float, help="whole machine, kg (77)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="sdof")
+
+    p = sub.add_parser("modes", help="suspension modes of the 3D machine (drum locked)")
+    _add_machine_options(p)
+    p.add_argument("--max-freq-hz", type=float, default=100.0)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="modes")
+
+    p = sub.add_parser("validate-sdof", help="3D machine constrained to 1 DOF (and released) vs eq. 2.5")
+    _add_machine_options(p)
+    p.add_argument("--speeds-rpm", help="comma-separated drum speeds, rpm (default: 11 from 60 to 1400)")
+    p.add_argument(
+        "--configurations", help="comma-separated: vertical, vertical+rotation, tub_6dof, free_cabinet"
+    )
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="validate_sdof")
+
+    p = sub.add_parser("spin", help="hold the drum at one speed: steady tub amplitude and cabinet walk")
+    _add_machine_options(p)
+    p.add_argument("--speed-rpm", type=float, default=180.0)
+    p.add_argument("--settle-s", type=float, default=4.0, help="time before measuring, s")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="spin")
+
+    p = sub.add_parser("run", help="run a scenario file headless and write its run directory")
+    p.add_argument("scenario", help="scenario TOML file (experiments/*.toml)")
+    p.add_argument("--out", help="run directory (default runs/<scenario name>)")
+    p.add_argument("--force", action="store_true", help="overwrite a finished run directory")
+    p.add_argument("--json", action="store_true", help="print summary.json instead of the table")
+    p.set_defaults(run="run")
+
+    p = sub.add_parser("sweep", help="run a grid of scenarios (resumable) into one results table")
+    p.add_argument("sweep", help="sweep TOML file (experiments/*_sweep.toml)")
+    p.add_argument("--out", help="directory (default runs/<sweep name>)")
+    p.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    p.add_argument("--scheduler", help="Dask scheduler address (needs the 'dask' extra)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="sweep")
+
+    p = sub.add_parser("compare-controllers", help="every controller through one spin program, 3D and SDOF")
+    _add_machine_options(p)
+    p.add_argument("--scenario", help="scenario file: its machine and program (default: thesis_2002 spin)")
+    p.add_argument("--controllers", help="comma-separated subset (default: all)")
+    p.add_argument("--models", default="3d,sdof", help="3d, sdof or both (default)")
+    p.add_argument("--volts", type=float, default=0.3, help="voltage of mr_constant (thesis 5.1: 0.3 V)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="compare_controllers")
+
+    p = sub.add_parser("figures", help="the thesis's SDOF figures and their 3D counterparts (matplotlib)")
+    p.add_argument("--out", default="figures", help="directory (default figures/)")
+    p.add_argument(
+        "--run", dest="run_dir", default="runs/walk_nominal", help="run directory for the 3D figures"
+    )
+    p.add_argument("--mr-loops", default="runs/mr-loop/mr_loops.npz", help="saved loops for Fig. 4.7")
+    p.add_argument(
+        "--validation", default="runs/validate_sdof.json", help="saved validate-sdof --json output"
+    )
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="figures")
+
+    p = sub.add_parser("bench", help="cost of the full simulation vs the bare MuJoCo step, side by side")
+    p.add_argument("--repeats", type=int, default=3, help="interleaved (full, bare) pairs (default 3)")
+    p.add_argument("--quick", action="store_true", help="10 s of the scenario, no sweep or long run (smoke)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="bench")
+
+    p = sub.add_parser("step-study", help="convergence of the physics step: each step vs 4x finer")
+    p.add_argument("--scenario", default="experiments/step_study.toml", help="scenario file")
+    p.add_argument("--steps-ms", default="1,0.5,0.25,0.125", help="comma-separated physics steps, ms")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="step_study")
+
+    p = sub.add_parser("view", help="open a run's recording in the Rerun viewer")
+    p.add_argument("run_dir")
+    p.set_defaults(run="view")
+
+    p = sub.add_parser("mr-loop", help="MR damper force loops under sinusoidal motion (thesis Fig. 4.7)")
+    p.add_argument("--volts", default="0,0.75,1.5,2.25", help="comma-separated commanded voltages, 0-2.25 V")
+    p.add_argument("--freq-hz", type=float, default=2.5)
+    p.add_argument("--amplitude-m", type=float, default=0.015)
+    p.add_argument("--params", default="spencer_1997", help="spencer_1997 or washer_mr")
+    p.add_argument("--out", default="runs/mr-loop", help="directory for mr_loops.npz and the figure")
+    p.add_argument("--force", action="store_true", help="overwrite existing loops")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="mr_loop")
+
+    p = sub.add_parser("estimate-unbalance", help="unbalance from the 100 rpm speed ripple (thesis ch. 3)")
+    _add_machine_options(p)
+    p.add_argument("--balanced-kg", type=float, default=3.0)
+    p.add_argument("--unbalance-kg", type=float, default=0.8)
+    p.add_argument("--table", help="look-up table cache file (default runs/unbalance_table_<loads>.json)")
+    p.add_argument("--workers", type=int, default=2, help="processes for the table (default 2)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="estimate_unbalance")
+    return parser
