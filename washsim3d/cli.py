@@ -416,10 +416,10 @@ def _crash(args: argparse.Namespace, err: Exception) -> str:
     else the working directory); the line to print."""
     text = "".join(traceback.format_exception(err))
     name = f"crash-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.log"
-    places = [Path(".")]
+    places = [Path.cwd()]
     crash_dir = getattr(args, "crash_dir", None)
     if crash_dir is not None and Path(crash_dir).is_dir():
-        places.insert(0, Path(crash_dir))
+        places.insert(0, Path(crash_dir).absolute())
     what = f"{args.command} failed: {type(err).__name__}: {err}"
     for place in places:
         try:
