@@ -15,7 +15,6 @@ import argparse
 import json
 import math
 import os
-import re
 import sys
 import time
 import traceback
@@ -24,9 +23,9 @@ from pathlib import Path
 from typing import Any
 
 from washsim3d import interrupts
-from washsim3d.cli_parser import EXIT_INPUT, build_parser
+from washsim3d.cli_parser import EXIT_INPUT, attributed, build_parser, machine, number_list
 from washsim3d.errors import InputError, SimulationDiverged, SimulationInterrupted
-from washsim3d.params import MachineParams, SdofParams, override, parameter_set
+from washsim3d.params import SdofParams
 from washsim3d.rundir import check_directory
 
 __all__ = ["EXIT_CRASH", "EXIT_DIVERGED", "EXIT_INPUT", "EXIT_INTERRUPTED", "build_parser", "main"]
@@ -38,42 +37,6 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report Ctrl-C
 
 class _Interrupted(Exception):
     """A command stopped by Ctrl-C or SIGTERM, with the line to print."""
-
-
-def _number_list(option: str, text: str, *, minimum: float = 0.0) -> list[float]:
-    values = []
-    for item in text.split(","):
-        try:
-            value = float(item)
-        except ValueError:
-            raise InputError(option, item, f"comma-separated numbers >= {minimum:g}") from None
-        if not math.isfinite(value) or value < minimum:
-            raise InputError(option, item, f"comma-separated numbers >= {minimum:g}")
-        values.append(value)
-    return values
-
-
-def _parse_value(text: str) -> Any:
-    try:
-        return int(text)
-    except ValueError:
-        pass
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-def _machine(args: argparse.Namespace) -> MachineParams:
-    """The parameter set named by --params with the --set PATH=VALUE overrides applied."""
-    params = parameter_set(args.params)
-    changes = {}
-    for item in args.set or []:
-        path, sep, value = item.partition("=")
-        if not sep:
-            raise InputError("--set", item, "PATH=VALUE, e.g. load.unbalance_mass=2.0")
-        changes[path.strip()] = _parse_value(value.strip())
-    return override(params, changes)
 
 
 def _emit(args: argparse.Namespace, rows: Any, table: list[str]) -> None:
@@ -99,7 +62,7 @@ _SDOF_OPTIONS = {
 def cmd_sdof(args: argparse.Namespace) -> None:
     from washsim3d import sdof
 
-    speeds = _number_list("--speeds-rpm", args.speeds_rpm)
+    speeds = number_list("--speeds-rpm", args.speeds_rpm)
     given = {f: getattr(args, f) for f in _SDOF_OPTIONS if getattr(args, f) is not None}
     try:
         p = SdofParams(**given)
@@ -129,7 +92,7 @@ def cmd_sdof(args: argparse.Namespace) -> None:
 def cmd_modes(args: argparse.Namespace) -> None:
     from washsim3d.modes import modes
 
-    found = modes(_machine(args), max_freq_hz=args.max_freq_hz)
+    found = modes(machine(args), max_freq_hz=args.max_freq_hz)
     rows = [m.as_dict() for m in found]
     table = [f"{'f [Hz]':>8} {'rpm':>7} {'zeta':>6}  mode"]
     table += [f"{m.freq_hz:8.3f} {m.freq_hz * 60:7.1f} {m.damping_ratio:6.3f}  {m.label}" for m in found]
@@ -145,9 +108,9 @@ def cmd_validate_sdof(args: argparse.Namespace) -> None:
         if name not in known:
             raise InputError("--configurations", name, "comma-separated names from " + ", ".join(known))
     speeds = (
-        _number_list("--speeds-rpm", args.speeds_rpm, minimum=1.0) if args.speeds_rpm else DEFAULT_SPEEDS_RPM
+        number_list("--speeds-rpm", args.speeds_rpm, minimum=1.0) if args.speeds_rpm else DEFAULT_SPEEDS_RPM
     )
-    rows = compare(_machine(args), speeds_rpm=tuple(speeds), configurations=tuple(configurations))
+    rows = compare(machine(args), speeds_rpm=tuple(speeds), configurations=tuple(configurations))
     table = [f"{'configuration':<18} {'rpm':>7} {'SDOF X [mm]':>12} {'MJCF X [mm]':>12} {'error':>8}"]
     table += [
         f"{r.configuration:<18} {r.speed_rpm:7.1f} {r.sdof_amplitude_m * 1e3:12.3f} "
@@ -164,7 +127,7 @@ def cmd_spin(args: argparse.Namespace) -> None:
         raise InputError("--speed-rpm", args.speed_rpm, "a number > 0 (rpm)")
     if not args.settle_s >= 0:
         raise InputError("--settle-s", args.settle_s, "a number >= 0 (s)")
-    params = _machine(args)
+    params = machine(args)
     row = simulate.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
     _emit(args, row, simulate.table(row, params=params))
 
@@ -173,7 +136,7 @@ def cmd_mr_loop(args: argparse.Namespace) -> None:
     from washsim3d import mr_study
     from washsim3d.elements import check_voltage
 
-    volts = [check_voltage(v, field="--volts") for v in _number_list("--volts", args.volts)]
+    volts = [check_voltage(v, field="--volts") for v in number_list("--volts", args.volts)]
     if not (args.freq_hz > 0 and math.isfinite(args.freq_hz)):
         raise InputError("--freq-hz", args.freq_hz, "a frequency > 0 Hz")
     if not (args.amplitude_m > 0 and math.isfinite(args.amplitude_m)):
@@ -202,7 +165,7 @@ def cmd_estimate_unbalance(args: argparse.Namespace) -> None:
     # the loads' ranges first: a bad one is refused before the parameters are looked at
     unbalance.check_loads(balanced_kg=args.balanced_kg, unbalance_kg=args.unbalance_kg)
     row = unbalance.estimate(
-        _machine(args),
+        machine(args),
         balanced_kg=args.balanced_kg,
         unbalance_kg=args.unbalance_kg,
         table_path=Path(args.table) if args.table else None,
@@ -241,7 +204,7 @@ def cmd_run(args: argparse.Namespace) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> None:
-    from washsim3d.sweep import SweepInterrupted, load_sweep, run_sweep
+    from washsim3d.sweep import SweepInterrupted, load_sweep, progress_line, run_sweep
 
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", args.workers, "a whole number >= 1")
@@ -252,15 +215,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
     def on_done(run_id: str, summary: dict) -> None:
         done["n"] += 1
         if not args.json:
-            status = summary.get("status", "ok")
-            walk = summary.get("walk_m")
-            if walk is not None:
-                detail = f"walk {walk * 1e3:.2f} mm"
-            elif status == "interrupted" and summary.get("time_s") is not None:
-                detail = f"at t = {summary['time_s']:.2f} s ({summary.get('stage')} stage)"
-            else:
-                detail = summary.get("cause", "")
-            print(f"[{done['n']}] {run_id}: {status} {detail}", file=sys.stderr)
+            print(progress_line(done["n"], run_id, summary), file=sys.stderr)
 
     try:
         results = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done)
@@ -295,7 +250,7 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
         scenario = load_scenario(args.scenario)
         params, program = scenario.params, scenario.program
     else:
-        params, program = _machine(args), SPIN_PROGRAM
+        params, program = machine(args), SPIN_PROGRAM
 
     def progress(row: dict) -> None:
         if not args.json:
@@ -386,29 +341,13 @@ def cmd_step_study(args: argparse.Namespace) -> None:
     from washsim3d.step_study import step_study, table
 
     scenario = load_scenario(args.scenario)
-    steps = tuple(v * 1e-3 for v in _number_list("--steps-ms", args.steps_ms, minimum=1e-3))
+    steps = tuple(v * 1e-3 for v in number_list("--steps-ms", args.steps_ms, minimum=1e-3))
     result = step_study(
         scenario,
         timesteps=steps,
         say=(lambda s: None) if args.json else (lambda s: print(s, file=sys.stderr)),
     )
     _emit(args, result, table(result))
-
-
-def _attributed(err: InputError, args: argparse.Namespace) -> InputError:
-    """A derived rule's error (a parameter the user did not set) named on the ``--set``
-    parameters that caused it: the parameter set itself is valid, so they did."""
-    changes = dict(item.partition("=")[::2] for item in getattr(args, "set", None) or [])
-    changes = {k.strip(): v.strip() for k, v in changes.items()}
-    allowed = re.sub(r"\d{16,}(\.\d*)?", lambda m: f"{float(m.group()):.4g}", err.allowed)  # no 120 digits
-    if not changes or err.where or err.field.startswith("-") or err.field in changes:
-        return err if allowed == err.allowed else InputError(err.field, err.value, allowed, where=err.where)
-    values = [_parse_value(v) for v in changes.values()]
-    return InputError(
-        ", ".join(changes),
-        values[0] if len(values) == 1 else values,
-        f"a value the machine can be built with (with it, {err.field} = {err.value!r}: expected {allowed})",
-    )
 
 
 def _crash(args: argparse.Namespace, err: Exception) -> str:
@@ -436,7 +375,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             globals()[f"cmd_{args.run}"](args)
         except InputError as err:
-            print(f"washsim3d: error: {_attributed(err, args)}", file=sys.stderr)
+            print(f"washsim3d: error: {attributed(err, args)}", file=sys.stderr)
             return EXIT_INPUT
         except SimulationDiverged as err:
             print(f"washsim3d: {err}", file=sys.stderr)

@@ -1,4 +1,5 @@
-"""The ``washsim3d`` argument parser: every command, its options and their defaults.
+"""The ``washsim3d`` argument parser (every command, its options and their defaults) and the
+parsing of option values: number lists, ``--params`` with ``--set PATH=VALUE``.
 
 Each command's ``run`` default names its ``cmd_<name>`` function in :mod:`washsim3d.cli`.
 """
@@ -6,7 +7,12 @@ Each command's ``run`` default names its ``cmd_<name>`` function in :mod:`washsi
 from __future__ import annotations
 
 import argparse
-from typing import NoReturn
+import math
+import re
+from typing import Any, NoReturn
+
+from washsim3d.errors import InputError
+from washsim3d.params import MachineParams, override, parameter_set
 
 EXIT_INPUT = 2
 DESCRIPTION = "The ``washsim3d`` command line. Stable: users' scripts call it; ``--json`` for machines."
@@ -17,6 +23,58 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def number_list(option: str, text: str, *, minimum: float = 0.0) -> list[float]:
+    values = []
+    for item in text.split(","):
+        try:
+            value = float(item)
+        except ValueError:
+            raise InputError(option, item, f"comma-separated numbers >= {minimum:g}") from None
+        if not math.isfinite(value) or value < minimum:
+            raise InputError(option, item, f"comma-separated numbers >= {minimum:g}")
+        values.append(value)
+    return values
+
+
+def parse_value(text: str) -> Any:
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def machine(args: argparse.Namespace) -> MachineParams:
+    """The parameter set named by --params with the --set PATH=VALUE overrides applied."""
+    params = parameter_set(args.params)
+    changes = {}
+    for item in args.set or []:
+        path, sep, value = item.partition("=")
+        if not sep:
+            raise InputError("--set", item, "PATH=VALUE, e.g. load.unbalance_mass=2.0")
+        changes[path.strip()] = parse_value(value.strip())
+    return override(params, changes)
+
+
+def attributed(err: InputError, args: argparse.Namespace) -> InputError:
+    """A derived rule's error (a parameter the user did not set) named on the ``--set``
+    parameters that caused it: the parameter set itself is valid, so they did."""
+    changes = dict(item.partition("=")[::2] for item in getattr(args, "set", None) or [])
+    changes = {k.strip(): v.strip() for k, v in changes.items()}
+    allowed = re.sub(r"\d{16,}(\.\d*)?", lambda m: f"{float(m.group()):.4g}", err.allowed)  # no 120 digits
+    if not changes or err.where or err.field.startswith("-") or err.field in changes:
+        return err if allowed == err.allowed else InputError(err.field, err.value, allowed, where=err.where)
+    values = [parse_value(v) for v in changes.values()]
+    return InputError(
+        ", ".join(changes),
+        values[0] if len(values) == 1 else values,
+        f"a value the machine can be built with (with it, {err.field} = {err.value!r}: expected {allowed})",
+    )
 
 
 def _add_machine_options(parser: argparse.ArgumentParser) -> None:

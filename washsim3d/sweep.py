@@ -342,6 +342,20 @@ def _sweep(
     return out / "results.csv"
 
 
+def progress_line(count: int, run_id: str, summary: dict[str, Any]) -> str:
+    """The line ``washsim3d sweep`` prints as the ``count``-th run finishes: its status and
+    walk (mm), or where it stopped."""
+    status = summary.get("status", "ok")
+    walk = summary.get("walk_m")
+    if walk is not None:
+        detail = f"walk {walk * 1e3:.2f} mm"
+    elif status == "interrupted" and summary.get("time_s") is not None:
+        detail = f"at t = {summary['time_s']:.2f} s ({summary.get('stage')} stage)"
+    else:
+        detail = summary.get("cause", "")
+    return f"[{count}] {run_id}: {status} {detail}"
+
+
 def _reread(out: Path, todo: list[SweepRun], summaries: dict[str, dict[str, Any]]) -> None:
     """The run directories are the record: read back the summaries of the runs of this invocation."""
     for run in todo:
