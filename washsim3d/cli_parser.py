@@ -67,7 +67,7 @@ def attributed(err: InputError, args: argparse.Namespace) -> InputError:
     changes = dict(item.partition("=")[::2] for item in getattr(args, "set", None) or [])
     changes = {k.strip(): v.strip() for k, v in changes.items()}
     allowed = re.sub(r"\d{16,}(\.\d*)?", lambda m: f"{float(m.group()):.4g}", err.allowed)  # no 120 digits
-    if not changes or err.where or err.field.startswith("-") or err.field in changes:
+    if not changes or err.where or "." not in err.field or err.field.startswith("-") or err.field in changes:
         return err if allowed == err.allowed else InputError(err.field, err.value, allowed, where=err.where)
     values = [parse_value(v) for v in changes.values()]
     return InputError(

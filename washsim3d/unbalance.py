@@ -22,6 +22,7 @@ from washsim3d.errors import InputError
 from washsim3d.files import write_text
 from washsim3d.params import MachineParams, override
 from washsim3d.programs import Program, Segment
+from washsim3d.rundir import check_directory
 
 REFERENCE_RPM = 100.0
 SAMPLE_DT = 0.077
@@ -174,6 +175,9 @@ def estimate(
     below, above = max(g for g in grid if g <= balanced_kg), min(g for g in grid if g >= balanced_kg)
     loads = tuple(sorted({below, above}))
     path = table_path or Path("runs") / f"unbalance_table_{'_'.join(f'{g:g}' for g in loads)}.json"
+    if path.is_dir():
+        raise InputError("--table", str(path), "a file path (this is a directory)")
+    check_directory(path.parent, field="--table")
     say(f"look-up table: {len(loads) * len(UNBALANCE_GRID_KG)} runs of 26 s at 100 rpm (cached in {path})")
     lookup = cached_table(params, path, balanced_kg=loads, unbalance_kg=UNBALANCE_GRID_KG, workers=workers)
     std = ripple_std(params, balanced_kg=balanced_kg, unbalance_kg=unbalance_kg)
