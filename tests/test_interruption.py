@@ -261,8 +261,8 @@ def test_cli_run_stopped_by_a_signal_exits_130_with_one_line(tmp_path, sig):
     )
     deadline = time.monotonic() + 60
     while not out.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.02)  # the directory appears when the simulation starts
-    time.sleep(0.5)
+        time.sleep(0.02)  # the directory appears (locked) just before the simulation starts
+    time.sleep(1.5)  # past the callback's compilation: stepping, well short of 40 s
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr

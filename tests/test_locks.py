@@ -86,10 +86,25 @@ def test_a_stale_lock_file_and_staged_leftovers_are_taken_over(tmp_path):
     (out / rundir.LOCK).write_text("pid 999999 on nowhere\n")  # a dead holder: no flock held
     (out / ".summary.json.999999.staged.json").write_text("{}")
     (out / ".trajectory.npz.999999.staged.npz").write_bytes(b"x")
+    (out / ".results.csv.999999.tmp.csv").write_text("run_id\n")
     with DirLock(out):
         assert f"pid {os.getpid()}" in (out / rundir.LOCK).read_text()
-        assert not list(out.glob(rundir.STAGED))
+        assert [p.name for p in out.iterdir()] == [rundir.LOCK]
     _no_leftovers(out)
+
+
+def test_held_signals_are_delivered_after_the_block():
+    from washsim3d.interrupts import held_signals
+
+    seen = []
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: seen.append(signum))
+    try:
+        with held_signals():
+            signal.raise_signal(signal.SIGTERM)
+            assert seen == []
+        assert seen == [signal.SIGTERM]
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 # --- washsim3d run processes on one directory -----------------------------------------------------

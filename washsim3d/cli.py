@@ -359,7 +359,7 @@ def _crash(args: argparse.Namespace, err: Exception) -> str:
     crash_dir = getattr(args, "crash_dir", None)
     if crash_dir is not None and Path(crash_dir).is_dir():
         places.insert(0, Path(crash_dir).absolute())
-    what = f"{args.command} failed: {type(err).__name__}: {err}"
+    what = f"{args.command} failed: {type(err).__name__}: {' '.join(str(err).split())}"  # one line
     for place in places:
         try:
             (place / name).write_text(text)

@@ -24,9 +24,13 @@ def read_toml(path: str | Path, *, what: str) -> dict[str, Any]:
 
 def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
     """``write`` to a temporary name beside ``path``, then rename: readers never see half a file."""
-    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
-    write(tmp)
-    os.replace(tmp, path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp{path.suffix}")  # per process: no clash
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def write_text(path: Path, text: str) -> None:

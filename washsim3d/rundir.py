@@ -10,7 +10,7 @@ Ownership: :class:`DirLock` holds ``<dir>/.lock`` (``fcntl.flock``, with the hol
 and host in it) from before the first write to after the last rename; a second process
 gets :class:`DirectoryLocked` at once. The kernel releases a dead holder's lock, so a stale
 lock file is simply taken over; leftovers of a killed process (``.*.staged.*``) are
-removed once the lock is held.
+(and ``.*.tmp*``) removed once the lock is held.
 
 Replacing a run: the new files and summary are written under per-process temporary names
 (``.<name>.<pid>.staged<suffix>``) beside the old ones (:func:`stage`); then, with SIGINT
@@ -53,6 +53,8 @@ RUN_FILES = (
 LOCK = ".lock"
 STAGED = ".*.staged*"
 """Temporary names of :func:`stage` (any process's)."""
+ATOMIC = ".*.tmp*"
+"""Temporary names of :func:`washsim3d.files.atomic_write` (results.csv of a sweep)."""
 
 Writer = Callable[[Path], None]
 
@@ -121,8 +123,9 @@ class DirLock:
         except BaseException:
             self._release()
             raise
-        for left in self.directory.glob(STAGED):  # of an earlier process, killed while staging
-            os.unlink(left)
+        for pattern in (STAGED, ATOMIC):  # of an earlier process, killed while writing
+            for left in self.directory.glob(pattern):
+                os.unlink(left)
         return self
 
     def __exit__(
