@@ -211,16 +211,16 @@ def test_every_element_is_named(model):
 
 
 def test_same_scenario_gives_bit_identical_trajectories(params):
-    a = run_constant_speed(build_model(params), 400.0, settle_s=0.5, measure_revolutions=5)
-    b = run_constant_speed(build_model(params), 400.0, settle_s=0.5, measure_revolutions=5)
+    a = run_constant_speed(params, 400.0, settle_s=0.5, measure_revolutions=5)
+    b = run_constant_speed(params, 400.0, settle_s=0.5, measure_revolutions=5)
     assert np.array_equal(a.tub_displacement, b.tub_displacement)
     assert np.array_equal(a.cabinet_position, b.cabinet_position)
     assert np.array_equal(a.cabinet_yaw, b.cabinet_yaw)
 
 
-def test_scene_steps_two_seconds_at_1400_rpm_without_warnings(model):
+def test_scene_steps_two_seconds_at_1400_rpm_without_warnings(params):
     # run_constant_speed raises SimulationDiverged on any MuJoCo warning or NaN.
-    steady = run_constant_speed(model, 1400.0, settle_s=1.0, measure_revolutions=1, min_measure_s=1.0)
+    steady = run_constant_speed(params, 1400.0, settle_s=1.0, measure_revolutions=1, min_measure_s=1.0)
     assert steady.time[-1] >= 2.0
     assert np.all(np.isfinite(steady.tub_amplitude))
 

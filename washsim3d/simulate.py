@@ -1,4 +1,4 @@
-"""The first simulation path: the drum held at a constant speed until steady state.
+"""The drum held at a constant speed until steady state (``washsim3d spin``, the SDOF validation).
 
 The drum's speed servo holds omega; after ``settle_s`` the tub displacement, its rotation
 and the cabinet's motion on the floor are recorded, and the steady amplitudes are the
@@ -10,14 +10,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from washsim3d import metrics
-from washsim3d.health import check_health
+from washsim3d.model import FULL, Constraints
 from washsim3d.params import MachineParams
-from washsim3d.physics import Washer
 from washsim3d.sdof import harmonic_amplitude
+from washsim3d.simulation import Simulation
 from washsim3d.units import RPM
 
 AXES = ("x", "y", "z")
@@ -58,46 +57,32 @@ class SteadyState:
 
 
 def run_constant_speed(
-    model: mujoco.MjModel,
+    params: MachineParams,
     speed_rpm: float,
     *,
+    constraints: Constraints = FULL,
     settle_s: float = 4.0,
     measure_revolutions: int = 20,
     min_measure_s: float = 1.0,
 ) -> SteadyState:
     """Spin the drum at ``speed_rpm`` from home and measure the steady response.
 
-    Raises :class:`SimulationDiverged` if the state becomes non-finite or MuJoCo warns.
+    The one stepping loop (:class:`~washsim3d.simulation.Simulation`, drum held by its
+    servo, a sample every physics step) with its watchdog: raises
+    :class:`~washsim3d.errors.SimulationDiverged` on any physics fault.
     """
-    washer = Washer(model)
-    washer.reset_home()
+    dt = params.physics.timestep
     omega = speed_rpm * RPM
-    data = washer.data
-    washer.set_drum_speed(omega)  # start at speed: only the suspension transient remains
-    washer.hold_drum_speed(omega)
-    dt = model.opt.timestep
     period = 2.0 * math.pi / omega
     revolutions = max(measure_revolutions, math.ceil(min_measure_s / period))
     n_settle = int(round(settle_s / dt))
-    n_measure = int(round(revolutions * period / dt))
-    n = n_settle + n_measure
-    time = np.empty(n)
-    tub = np.empty((n, 3))
-    rot = np.empty((n, 3))
-    cab = np.empty((n, 3))
-    yaw = np.empty(n)
-    last_good = data.time
-    for i in range(n):
-        mujoco.mj_step(model, data)
-        time[i] = data.time
-        tub[i] = washer.tub_displacement()
-        rot[i] = washer.tub_rotation()
-        cab[i] = washer.cabinet_position()
-        yaw[i] = washer.cabinet_yaw()
-        if i % 256 == 0:
-            check_health(model, data, last_good=last_good)
-            last_good = data.time
-    check_health(model, data, last_good=last_good)
+    n = n_settle + int(round(revolutions * period / dt))
+    sim = Simulation(params, constraints=constraints, hold_rpm=speed_rpm, sample_dt=dt)
+    trajectory = sim.run(n * dt)
+    after_start = slice(1, None)  # the samples after each step (t = dt ... n dt)
+    time = trajectory["time"][after_start]
+    tub = trajectory["tub_displacement_m"][after_start]
+    rot = trajectory["tub_rotation_rad"][after_start]
     window = slice(n_settle, n)
     amp = np.array([harmonic_amplitude(time[window], tub[window, k], omega)[0] for k in range(3)])
     rot_amp = np.array([harmonic_amplitude(time[window], rot[window, k], omega)[0] for k in range(3)])
@@ -107,8 +92,8 @@ def run_constant_speed(
         tub_rotation_amplitude=rot_amp,
         time=time,
         tub_displacement=tub,
-        cabinet_position=cab,
-        cabinet_yaw=yaw,
+        cabinet_position=trajectory["cabinet_position_m"][after_start],
+        cabinet_yaw=trajectory["cabinet_yaw_rad"][after_start],
     )
 
 
@@ -117,9 +102,8 @@ def spin(params: MachineParams, *, speed_rpm: float, settle_s: float) -> dict[st
     beside the SDOF reduction's amplitude (eq. 2.5) and F_rsf (eq. 2.14); a flat row (m,
     rad, N, s)."""
     from washsim3d import sdof
-    from washsim3d.model import build_model
 
-    steady = run_constant_speed(build_model(params), speed_rpm, settle_s=settle_s)
+    steady = run_constant_speed(params, speed_rpm, settle_s=settle_s)
     row = steady.as_dict()
     p = params.to_sdof()
     omega = speed_rpm * RPM

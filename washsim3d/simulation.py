@@ -78,14 +78,12 @@ class Simulation:
         if (program is None) == (hold_rpm is None):
             raise InputError("program", program, "either a program or a hold speed, not both or neither")
         callbacks.refuse_if_busy()
-        kind = params.suspension.damper_kind
-        if kind in ("mr", "bingham") or program is not None or controller is not None:
-            if params.physics.integrator == "RK4":
-                raise InputError(
-                    "physics.integrator",
-                    "RK4",
-                    "implicitfast, implicit or Euler with callback elements (RK4 calls them 4 times a step)",
-                )
+        if params.physics.integrator == "RK4":
+            raise InputError(
+                "physics.integrator",
+                "RK4",
+                "implicitfast, implicit or Euler (RK4 calls the element step 4 times a step)",
+            )
         if program is not None:
             params = replace(params, drum=replace(params.drum, servo_gain=0.0))
         self.params = params

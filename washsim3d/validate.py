@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from washsim3d import sdof
-from washsim3d.model import Constraints, build_model
+from washsim3d.model import Constraints
 from washsim3d.params import MachineParams
 from washsim3d.simulate import run_constant_speed
 
@@ -66,9 +66,8 @@ def compare(
     sdof_params = params.to_sdof()
     rows = []
     for name in configurations:
-        model = build_model(params, constraints=known[name])
         for rpm in speeds_rpm:
-            steady = run_constant_speed(model, rpm, settle_s=settle_s)
+            steady = run_constant_speed(params, rpm, constraints=known[name], settle_s=settle_s)
             rows.append(
                 Comparison(
                     configuration=name,
