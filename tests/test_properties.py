@@ -391,15 +391,16 @@ def test_spencer_damper_under_switched_voltage_still_dissipates(stroke, volts):
 
 # Documented ranges of the SDOF twin (SdofParams: M, k > 0, c >= 0; speeds up to the drive's
 # 1600 rpm), widened around the thesis's machine (M 61 kg, k 16 kN/m, c 515 N s/m, 0.7 kg m).
-# c >= 1 N s/m: with c = 0 eq. 2.5 is infinite at r = 1, as it must be.
+# c >= 1 N s/m: with c = 0 eq. 2.5 is infinite at r = 1, as it must be. No subnormal
+# values (a mu of 5e-324): they carry no relative precision, so no relative bound holds.
 machines = st.builds(
     SdofParams,
     mass=st.floats(1.0, 500.0),
     stiffness=st.floats(100.0, 1e6),
     damping=st.floats(1.0, 1e4),
-    unbalance=st.floats(0.0, 5.0),
+    unbalance=st.floats(0.0, 5.0, allow_subnormal=False),
     machine_mass=st.floats(1.0, 600.0),
-    friction=st.floats(0.0, 5.0),
+    friction=st.floats(0.0, 5.0, allow_subnormal=False),
 )
 speeds = st.one_of(st.floats(0.0, MAX_SPEED_RPM), st.sampled_from([0.0, MAX_SPEED_RPM]))
 
