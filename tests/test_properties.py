@@ -30,6 +30,7 @@ from hypothesis import strategies as st
 
 from washsim3d import controllers as ctl
 from washsim3d import sdof
+from washsim3d.drive import MAX_SPEED_RPM
 from washsim3d.elements import (
     VOLTAGE_RANGE,
     BinghamParams,
@@ -46,7 +47,6 @@ from washsim3d.elements import (
     washer_mr,
 )
 from washsim3d.params import SdofParams
-from washsim3d.programs import MAX_SPEED_RPM
 
 V_LOW, V_HIGH = VOLTAGE_RANGE
 STROKE = 0.05  # m, |x| bound

@@ -12,9 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from washsim3d import controllers as ctl
+from washsim3d.drive import MAX_SPEED_RPM
 from washsim3d.elements import VOLTAGE_RANGE
 from washsim3d.errors import InputError
-from washsim3d.programs import MAX_SPEED_RPM
 
 ACTIVE_DT: float = ctl.AccelerationFeedback.ctrl_dt
 """s: the control period (and the physics step) of an active controller: the filtered

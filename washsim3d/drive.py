@@ -26,6 +26,8 @@ from washsim3d.params import Checked, MachineParams, quantity
 from washsim3d.units import RPM
 
 _THESIS = "thesis (ITU 2002)"
+MAX_SPEED_RPM = 1600.0
+"""rpm: the fastest spin the drive and the model are meant for (production machines: 1600)."""
 
 
 @dataclass(frozen=True, kw_only=True)

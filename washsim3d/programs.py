@@ -22,12 +22,11 @@ from typing import Any
 import numba.extending
 import numpy as np
 
+from washsim3d.drive import MAX_SPEED_RPM
 from washsim3d.errors import InputError
 from washsim3d.files import read_toml
 
 KINDS = ("tumble", "hold", "ramp", "coast")
-MAX_SPEED_RPM = 1600.0
-"""rpm: the fastest spin the drive and the model are meant for (production machines: 1600)."""
 
 _KEYS = {
     "tumble": {"kind", "duration_s", "speed_rpm", "turn_s", "pause_s"},

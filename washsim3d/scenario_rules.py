@@ -14,11 +14,11 @@ from typing import Any
 from washsim3d import controllers as ctl
 from washsim3d.control_design import ControllerSpec
 from washsim3d.control_registry import ACTIVE, KINDS
-from washsim3d.drive import DriveReach
+from washsim3d.drive import MAX_SPEED_RPM, DriveReach
 from washsim3d.errors import InputError
 from washsim3d.model import check_buildable
 from washsim3d.params import MachineParams
-from washsim3d.programs import MAX_SPEED_RPM, Program
+from washsim3d.programs import Program
 from washsim3d.scenario_schema import SCENARIO_KEYS, ScenarioFile
 
 SEMI_ACTIVE_DAMPERS = ("mr", "bingham")

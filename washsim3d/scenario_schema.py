@@ -26,9 +26,9 @@ from pydantic import (
 )
 
 from washsim3d.control_registry import KINDS, Kind, Range
+from washsim3d.drive import MAX_SPEED_RPM
 from washsim3d.errors import InputError
 from washsim3d.params import quantity_meta
-from washsim3d.programs import MAX_SPEED_RPM
 
 # --- value types ------------------------------------------------------------------------------
 
