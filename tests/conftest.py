@@ -13,7 +13,7 @@ import sys
 import mujoco
 import pytest
 
-from washsim3d import callbacks
+from washsim3d.sim import callback
 
 
 @pytest.fixture(autouse=True)
@@ -22,8 +22,8 @@ def no_global_state_leaks():
     hook = sys.unraisablehook
     yield
     assert mujoco.get_mjcb_control() is None, "a control callback was left installed"
-    assert callbacks._TABLE[0] == 0, "the native callback's table still points at a simulation"
-    assert not callbacks.busy(), "the callback lock is still held"
+    assert callback._TABLE[0] == 0, "the native callback's table still points at a simulation"
+    assert not callback.busy(), "the callback lock is still held"
     for s, handler in handlers.items():
         assert signal.getsignal(s) is handler, f"the {signal.Signals(s).name} handler was left changed"
     assert sys.unraisablehook is hook, "sys.unraisablehook was left changed"

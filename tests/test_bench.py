@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import pytest
 
-from washsim3d.bench import TARGETS, BareReplay, run_bench
-from washsim3d.scenario import scenario_from_dict
-from washsim3d.step_study import CRITERION, QUANTITIES, step_study
+from washsim3d.inputs.scenario import scenario_from_dict
+from washsim3d.studies.bench import TARGETS, BareReplay, run_bench
+from washsim3d.studies.step_study import CRITERION, QUANTITIES, step_study
 
 
 def test_bench_quick_reports_every_step_key_and_replays_the_same_motion():

@@ -14,14 +14,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from washsim3d import controllers as ctl
-from washsim3d.control_design import make_controller
-from washsim3d.control_registry import KINDS
+from washsim3d.control import controllers as ctl
+from washsim3d.control.design import make_controller
+from washsim3d.control.registry import KINDS
 from washsim3d.errors import InputError
-from washsim3d.model import Constraints
-from washsim3d.params import override, thesis_2002
-from washsim3d.programs import Program, Segment
-from washsim3d.simulation import Simulation
+from washsim3d.inputs.programs import Program, Segment
+from washsim3d.machine.model import Constraints
+from washsim3d.machine.params import override, thesis_2002
+from washsim3d.sim.simulation import Simulation
 from washsim3d.trajectory import SIGNAL_UNITS
 
 VERTICAL = Constraints(cabinet_fixed=True, tub_dofs=("z",))
@@ -138,7 +138,7 @@ def test_runs_continue_and_the_callback_is_removed():
 def test_signals_do_not_depend_on_the_recorder_block(monkeypatch):
     # the recorder turns raw frames into signals block by block (memory); block edges
     # must not show: a 7-sample block gives the very same trajectory as one block
-    from washsim3d import simulation
+    from washsim3d.sim import simulation
 
     def run() -> dict:
         sim = Simulation(MR, program=SPIN_UP, controller=ctl.SkyhookOnOff(), sample_dt=0.005)
@@ -154,8 +154,8 @@ def test_signals_do_not_depend_on_the_recorder_block(monkeypatch):
 def test_a_second_install_or_a_concurrent_simulation_is_refused():
     # MuJoCo's control callback is process-global (DESIGN.md): one simulation per process,
     # checked, not assumed; the previous state comes back after a refusal and after a run
-    from washsim3d import callbacks
     from washsim3d.errors import SimulationBusy
+    from washsim3d.sim import callback
 
     def foreign(m, d):
         pass
@@ -165,7 +165,7 @@ def test_a_second_install_or_a_concurrent_simulation_is_refused():
     try:
         with pytest.raises(SimulationBusy, match="already installed"):
             sim.run(0.01)
-        assert mujoco.get_mjcb_control() is foreign and not callbacks.busy()
+        assert mujoco.get_mjcb_control() is foreign and not callback.busy()
     finally:
         mujoco.set_mjcb_control(None)
 
@@ -178,8 +178,8 @@ def test_a_second_install_or_a_concurrent_simulation_is_refused():
 def _concurrent_run_is_refused(compiled: bool) -> None:
     import threading
 
-    from washsim3d import callbacks
     from washsim3d.errors import SimulationBusy
+    from washsim3d.sim import callback
 
     started, release = threading.Event(), threading.Event()
     controller = None if compiled else ctl.Repetitive(sdof=MR.to_sdof(), ctrl_dt=5e-4)
@@ -206,12 +206,12 @@ def _concurrent_run_is_refused(compiled: bool) -> None:
     finally:
         release.set()
         thread.join(60)
-    assert not errors and not callbacks.busy() and mujoco.get_mjcb_control() is None
+    assert not errors and not callback.busy() and mujoco.get_mjcb_control() is None
 
 
 def test_slot_indices_are_checked_against_the_model():
     # the native binding reads raw arrays: an index outside the model is refused when set
-    from washsim3d import callbacks
+    from washsim3d.sim import callback
 
     sim = Simulation(MR, hold_rpm=180.0, sample_dt=0.01)
     with pytest.raises(IndexError, match="tendon0"):
@@ -219,7 +219,7 @@ def test_slot_indices_are_checked_against_the_model():
     with pytest.raises(IndexError, match="motor"):
         sim.tables.set_slots(motor=-2)
     sim.tables.set_slots(drum_v=-1)  # a model without the drum joint reads 0
-    assert isinstance(sim.tables, callbacks.ElementTables)
+    assert isinstance(sim.tables, callback.ElementTables)
 
 
 @pytest.mark.parametrize(
@@ -229,7 +229,7 @@ def test_the_compiled_law_is_the_controller_class_law(name):
     # the element step runs the law code (kernel) in both bindings; the SDOF twin calls the
     # class: both must command the same, on measurements that switch every on/off law.
     # Tolerance: the same arithmetic in the same order, so exact.
-    from washsim3d.element_step import _law
+    from washsim3d.sim.element_step import _law
 
     schedule = (np.array([0.0, 150.0, 400.0]), np.array([0.3, 1.2, 0.5]))
     controller = make_controller(name, MR, volts=0.3, schedule=schedule)

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from washsim3d import sdof
-from washsim3d.params import SdofParams
+from washsim3d.machine.params import SdofParams
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess[str]:

@@ -5,16 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from washsim3d import controllers as ctl
-from washsim3d.control_design import design_schedule, make_controller
-from washsim3d.control_registry import KINDS
-from washsim3d.elements import spencer_1997
+from washsim3d.control import controllers as ctl
+from washsim3d.control.design import design_schedule, make_controller
+from washsim3d.control.registry import KINDS
 from washsim3d.errors import InputError
-from washsim3d.model import Constraints
-from washsim3d.params import SdofParams, override, thesis_2002
+from washsim3d.machine.dampers import spencer_1997
+from washsim3d.machine.model import Constraints
+from washsim3d.machine.params import SdofParams, override, thesis_2002
 from washsim3d.sdof import RPM, amplitude, harmonic_amplitude
-from washsim3d.simulation import Simulation
-from washsim3d.twin import TwinDamper, simulate, steady_amplitude
+from washsim3d.sim.simulation import Simulation
+from washsim3d.sim.twin import TwinDamper, simulate_twin, steady_amplitude
 
 P = SdofParams()
 W180 = 180 * RPM
@@ -22,7 +22,7 @@ VERTICAL = Constraints(cabinet_fixed=True, tub_dofs=("z",))
 
 
 def _twin(controller, *, dt=2e-4, damper=None, duration=8.0):
-    traj = simulate(
+    traj = simulate_twin(
         P,
         controller,
         speed_rpm=lambda t: 180.0,
@@ -216,14 +216,14 @@ def test_active_force_on_the_free_machine_diverges_and_is_reported(tmp_path, mon
     with pytest.raises(SimulationDiverged) as err:
         sim.run(2.0)
     assert 0.0 < err.value.time_s < 2.0
-    # the first fault seen: the tub thrown through the cabinet wall (washsim3d.health), or
+    # the first fault seen: the tub thrown through the cabinet wall (washsim3d.sim.watchdog), or
     # MuJoCo's bad acceleration when the state blows up
     assert "passed through the cabinet" in err.value.cause or "BADQACC" in err.value.cause
     # and in a run directory it is written down as diverged, without metrics
     import json
 
-    from washsim3d import experiment
-    from washsim3d.scenario import scenario_from_dict
+    from washsim3d.inputs.scenario import scenario_from_dict
+    from washsim3d.studies import experiment
 
     def explode(self, duration_s=None, *, progress=None):
         raise SimulationDiverged(12.5, "MuJoCo warning mjWARN_BADQACC after this time")

@@ -1,4 +1,4 @@
-"""The distributed sweep engine (washsim3d.cluster, sweep._execute_dask) on real Dask clusters.
+"""The distributed sweep engine (washsim3d.studies.cluster, sweep._execute_dask) on real Dask clusters.
 
 Every cluster here is on 127.0.0.1: a LocalCluster of worker processes, and a scheduler and
 workers started as separate processes (``python -m dask scheduler`` / ``dask worker``), as a
@@ -24,7 +24,7 @@ import psutil
 import pytest
 import tomli_w
 
-from washsim3d.sweep import run_sweep
+from washsim3d.studies.sweep import run_sweep
 
 # Runs of 6 s of simulated time (about 2 s each): long enough to kill a worker in one.
 TINY = {
@@ -57,7 +57,7 @@ BOUND_S = 240  # the most any one sweep or wait here may take (2 shared cores)
 
 @pytest.fixture(scope="module")
 def mini_sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from washsim3d.scenario import scenario_from_dict
+    from washsim3d.inputs.scenario import scenario_from_dict
 
     root = tmp_path_factory.mktemp("dask_sweep")
     scenario_from_dict(dict(TINY), where="check", base_dir=None)
@@ -147,7 +147,7 @@ def cli_cluster(tmp_path: Path, nthreads: list[int]) -> Iterator[tuple[str, list
 
 
 def _run_children(worker: subprocess.Popen) -> list[psutil.Process]:
-    """The runs' own processes (washsim3d.cluster) under a ``dask worker`` process."""
+    """The runs' own processes (washsim3d.studies.cluster) under a ``dask worker`` process."""
     try:
         tree = psutil.Process(worker.pid).children(recursive=True)
     except psutil.NoSuchProcess:
@@ -155,7 +155,7 @@ def _run_children(worker: subprocess.Popen) -> list[psutil.Process]:
     found = []
     for proc in tree:
         try:
-            if "washsim3d.cluster" in proc.cmdline():
+            if "washsim3d.studies.cluster" in proc.cmdline():
                 found.append(proc)
         except psutil.Error:  # gone meanwhile
             pass
@@ -258,8 +258,8 @@ def test_an_unreachable_or_malformed_scheduler_is_one_line_and_exit_2(mini_sweep
 
 
 def test_connecting_gives_up_after_the_connect_timeout():
-    from washsim3d.cluster import CONNECT_TIMEOUT_S, connect
     from washsim3d.errors import InputError
+    from washsim3d.studies.cluster import CONNECT_TIMEOUT_S, connect
 
     address = f"tcp://127.0.0.1:{_closed_port()}"
     start = time.monotonic()
@@ -274,16 +274,18 @@ def test_a_rerun_task_returns_the_finished_summary_and_errors_come_back(tmp_path
     # Dask reruns a task whose worker died, perhaps after the run had finished: the summary
     # there is returned, nothing is run again. An error in the run's process is raised in the
     # task, naming what failed, with the child's traceback as a note.
-    from washsim3d.cluster import run_in_own_process
+    from washsim3d.studies.cluster import run_in_own_process
+    from washsim3d.studies.sweep import _run_one, finished_run
 
     run = tmp_path / "0000_done"
     run.mkdir()
     summary = {"status": "ok", "walk_m": 0.0123}
     (run / "summary.json").write_text(json.dumps(summary))
     before = (run / "summary.json").stat().st_mtime_ns
-    assert run_in_own_process(str(tmp_path / "missing.toml"), {}, str(run)) == summary
+    assert run_in_own_process(_run_one, finished_run, str(tmp_path / "missing.toml"), {}, str(run)) == summary
     assert (run / "summary.json").stat().st_mtime_ns == before
     with pytest.raises(RuntimeError, match="InputError: .*missing.toml") as err:
-        run_in_own_process(str(tmp_path / "missing.toml"), {}, str(tmp_path / "0001_new"))
+        missing, new = str(tmp_path / "missing.toml"), str(tmp_path / "0001_new")
+        run_in_own_process(_run_one, finished_run, missing, {}, new)
     assert any("Traceback" in note for note in err.value.__notes__)
     assert not (tmp_path / "0001_new").exists()

@@ -8,14 +8,21 @@ import mujoco
 import numpy as np
 import pytest
 
-from washsim3d.drive import THESIS_COAST_DOWN, Drive, MotorParams, PIParams, fit_coast_down, voltage_limit
 from washsim3d.errors import InputError
-from washsim3d.model import build_model
-from washsim3d.params import override, thesis_2002
-from washsim3d.programs import DEFAULT_PROGRAM, Program, Segment, load_program, program_from_dict
+from washsim3d.inputs.programs import DEFAULT_PROGRAM, Program, Segment, load_program, program_from_dict
+from washsim3d.machine.drive import (
+    THESIS_COAST_DOWN,
+    Drive,
+    MotorParams,
+    PIParams,
+    fit_coast_down,
+    voltage_limit,
+)
+from washsim3d.machine.model import build_model
+from washsim3d.machine.params import override, thesis_2002
 from washsim3d.sdof import RPM
-from washsim3d.simulation import Simulation
-from washsim3d.unbalance import build_table, high_speed_estimate, ripple_std
+from washsim3d.sim.simulation import Simulation
+from washsim3d.studies.unbalance import build_table, high_speed_estimate, ripple_std
 
 
 def test_voltage_limit_of_eq_3_31_in_si():

@@ -10,7 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from washsim3d.elements import (
+from washsim3d.errors import InputError
+from washsim3d.machine.dampers import (
     WASHER_MR_SCALE,
     BinghamParams,
     bingham_force,
@@ -25,10 +26,9 @@ from washsim3d.elements import (
     spencer_step_fast,
     washer_mr,
 )
-from washsim3d.errors import InputError
-from washsim3d.model import Constraints
-from washsim3d.params import override, thesis_2002
-from washsim3d.simulation import Simulation
+from washsim3d.machine.model import Constraints
+from washsim3d.machine.params import override, thesis_2002
+from washsim3d.sim.simulation import Simulation
 
 # REFERENCES.md: steady loops of the Spencer 1997 damper for x = 1.5 cm sin(2 pi 2.5 t).
 SPENCER_PEAKS = {0.0: (478.0, -622.0), 0.75: (840.0, -984.0), 1.5: (1196.0, -1340.0), 2.25: (1547.0, -1691.0)}

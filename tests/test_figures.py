@@ -7,7 +7,7 @@ import pytest
 
 from viz import figures
 from washsim3d import sdof
-from washsim3d.params import SdofParams
+from washsim3d.machine.params import SdofParams
 
 pytestmark = pytest.mark.skipif(
     not figures.have_matplotlib(), reason="matplotlib (figures extra) not installed"
@@ -48,10 +48,10 @@ def test_optimum_damping_keeps_the_margin():
 def test_validation_figure_from_saved_comparison(tmp_path):
     import json
 
-    from washsim3d.params import thesis_2002
-    from washsim3d.validate import compare
+    from washsim3d.machine.params import thesis_2002
+    from washsim3d.studies.validate_sdof import run_ladder
 
-    rows = compare(thesis_2002(), speeds_rpm=(180.0, 600.0), configurations=("vertical",), settle_s=2.0)
+    rows = run_ladder(thesis_2002(), speeds_rpm=(180.0, 600.0), configurations=("vertical",), settle_s=2.0)
     saved = tmp_path / "validate_sdof.json"
     saved.write_text(json.dumps([r.as_dict() for r in rows]))
     path = figures.validation_figure(saved, tmp_path)

@@ -1,5 +1,5 @@
 """Physics faults stop a run with the time, the cause and the last good state
-(washsim3d.health; issue 7 part 2). Each fault is provoked on purpose."""
+(washsim3d.sim.watchdog; issue 7 part 2). Each fault is provoked on purpose."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ import math
 
 import pytest
 
-from washsim3d import controllers as ctl
+from washsim3d.control import controllers as ctl
 from washsim3d.errors import SimulationDiverged
-from washsim3d.model import Constraints
-from washsim3d.params import thesis_2002
-from washsim3d.simulation import Simulation
+from washsim3d.machine.model import Constraints
+from washsim3d.machine.params import thesis_2002
+from washsim3d.sim.simulation import Simulation
 
 VERTICAL = Constraints(cabinet_fixed=True, tub_dofs=("z",))
 

@@ -21,10 +21,10 @@ from pathlib import Path
 import pytest
 import tomli_w
 
-from washsim3d import experiment, rundir
 from washsim3d.errors import InputError, SimulationDiverged
-from washsim3d.experiment import RunInterrupted, run_scenario
-from washsim3d.scenario import scenario_from_dict
+from washsim3d.inputs.scenario import scenario_from_dict
+from washsim3d.studies import experiment, rundir
+from washsim3d.studies.experiment import RunInterrupted, run_scenario
 from washsim3d.trajectory import Trajectory
 
 SCENARIO = {
@@ -188,7 +188,7 @@ def test_a_kill_at_any_step_of_the_commit_never_mixes_two_runs(reference, tmp_pa
 
 def test_diverged_run_keeps_the_last_good_state_and_is_no_result(tmp_path, monkeypatch):
     from viz.figures import run_figures
-    from washsim3d.sweep import load_sweep, write_results
+    from washsim3d.studies.sweep import load_sweep, write_results
 
     state = {"time_s": 0.4, "qpos": [0.0, 1.0, float("nan")], "qvel": [0.5, 0.25, 0.0]}
 
@@ -492,7 +492,7 @@ def test_sweep_with_a_worker_killed_stops_cleanly_and_resumes(sweep_file, uninte
 def test_sweep_stopped_in_process_resumes(sweep_file, uninterrupted, tmp_path, workers):
     # SIGTERM as the first run finishes: no run starts after it, the one still running (two
     # workers) is stopped and marked, SweepInterrupted says what was kept; then resume.
-    from washsim3d.sweep import SweepInterrupted, run_sweep
+    from washsim3d.studies.sweep import SweepInterrupted, run_sweep
 
     out = tmp_path / "sweep"
     seen = []

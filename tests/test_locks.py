@@ -21,9 +21,10 @@ from pathlib import Path
 import pytest
 import tomli_w
 
-from washsim3d import cli, rundir
+from washsim3d import cli
 from washsim3d.errors import InputError
-from washsim3d.rundir import DirectoryLocked, DirLock
+from washsim3d.studies import rundir
+from washsim3d.studies.rundir import DirectoryLocked, DirLock
 
 SCENARIO = {
     "name": "locks",
@@ -94,7 +95,7 @@ def test_a_stale_lock_file_and_staged_leftovers_are_taken_over(tmp_path):
 
 
 def test_held_signals_are_delivered_after_the_block():
-    from washsim3d.interrupts import held_signals
+    from washsim3d.studies.interrupts import held_signals
 
     seen = []
     previous = signal.signal(signal.SIGTERM, lambda signum, frame: seen.append(signum))

@@ -25,9 +25,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from washsim3d.params import MachineParams, override, thesis_2002
-from washsim3d.programs import PROGRAM_DIR, Program, load_program, program_from_dict
-from washsim3d.simulation import Simulation
+from washsim3d.inputs.programs import PROGRAM_DIR, Program, load_program, program_from_dict
+from washsim3d.machine.params import MachineParams, override, thesis_2002
+from washsim3d.sim.simulation import Simulation
 
 pytestmark = pytest.mark.slow
 

@@ -1,4 +1,4 @@
-"""The derived quantities have one home (washsim3d.metrics): every report of them agrees."""
+"""The derived quantities have one home (washsim3d.studies.metrics): every report of them agrees."""
 
 from __future__ import annotations
 
@@ -11,10 +11,11 @@ from rerun.chunk import RrdReader
 
 from viz import blueprint as bp
 from viz.recording import decimation_indices, derived_series
-from washsim3d import compare, metrics, names
-from washsim3d import controllers as ctl
-from washsim3d.experiment import run_scenario
-from washsim3d.scenario import scenario_from_dict
+from washsim3d.control import controllers as ctl
+from washsim3d.inputs.scenario import scenario_from_dict
+from washsim3d.machine import names
+from washsim3d.studies import compare_controllers, metrics
+from washsim3d.studies.experiment import run_scenario
 from washsim3d.trajectory import Trajectory
 
 FOOT_MU = [0.2, 0.6, 0.35, 0.5]
@@ -84,8 +85,8 @@ def test_summary_recording_and_compare_agree_on_the_per_foot_sliding_margin(per_
         def run(self) -> Trajectory:
             return trajectory
 
-    monkeypatch.setattr(compare, "Simulation", Replay)
-    row = compare.run_3d("passive", params, ctl.Passive(), scenario.program)
+    monkeypatch.setattr(compare_controllers, "Simulation", Replay)
+    row = compare_controllers.run_3d("passive", params, ctl.Passive(), scenario.program)
     assert row["min_f_rsf_n"] == summary["min_f_rsf_measured_n"]
     assert row["walk_m"] == summary["walk_m"]
     assert row["peak_f_ver_n"] == summary["max_f_ver_n"]
@@ -119,7 +120,7 @@ def test_recorded_foot_positions_are_mujocos(per_foot_run):
     # foot_pos_m (from the cabinet pose) is where MuJoCo puts the foot geoms
     import mujoco
 
-    from washsim3d.simulation import Simulation
+    from washsim3d.sim.simulation import Simulation
 
     _, _, scenario = per_foot_run
     sim = Simulation(scenario.params, hold_rpm=300.0)

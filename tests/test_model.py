@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from washsim3d import names
 from washsim3d.errors import InputError
-from washsim3d.model import Constraints, build_model
-from washsim3d.params import MachineParams, override, parameter_set, thesis_2002
-from washsim3d.physics import Washer
+from washsim3d.machine import names
+from washsim3d.machine.model import Constraints, build_model
+from washsim3d.machine.params import MachineParams, override, parameter_set, thesis_2002
+from washsim3d.machine.physics import Washer
 from washsim3d.sdof import reduce_model
-from washsim3d.simulate import run_constant_speed
+from washsim3d.studies.steady import run_constant_speed
 
 VERTICAL = Constraints(cabinet_fixed=True, tub_dofs=("z",))
 

@@ -28,10 +28,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from washsim3d import controllers as ctl
 from washsim3d import sdof
-from washsim3d.drive import MAX_SPEED_RPM
-from washsim3d.elements import (
+from washsim3d.control import controllers as ctl
+from washsim3d.machine.dampers import (
     VOLTAGE_RANGE,
     BinghamParams,
     SpencerParams,
@@ -46,7 +45,8 @@ from washsim3d.elements import (
     spencer_substeps,
     washer_mr,
 )
-from washsim3d.params import SdofParams
+from washsim3d.machine.drive import MAX_SPEED_RPM
+from washsim3d.machine.params import SdofParams
 
 V_LOW, V_HIGH = VOLTAGE_RANGE
 STROKE = 0.05  # m, |x| bound
@@ -205,7 +205,7 @@ sdof_params = st.builds(
 
 @st.composite
 def semi_active_controllers(draw: st.DrawFn) -> ctl.Controller:
-    """Every semi-active controller of washsim3d.controllers, its gains drawn in their ranges."""
+    """Every semi-active controller of washsim3d.control.controllers, its gains drawn in their ranges."""
     cls = draw(st.sampled_from(sorted(SEMI_ACTIVE, key=lambda c: c.__name__)))
     controller = SEMI_ACTIVE[cls](draw)
     assert type(controller) is cls

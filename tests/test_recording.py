@@ -24,11 +24,11 @@ from viz.recording import (
     write_recording,
     wxyz_to_xyzw,
 )
-from washsim3d import names
 from washsim3d.errors import InputError
-from washsim3d.geometry import quat_rotate
-from washsim3d.params import override, thesis_2002
-from washsim3d.simulation import Simulation
+from washsim3d.machine import names
+from washsim3d.machine.geometry import quat_rotate
+from washsim3d.machine.params import override, thesis_2002
+from washsim3d.sim.simulation import Simulation
 from washsim3d.trajectory import Trajectory
 
 FRICTION = 0.5

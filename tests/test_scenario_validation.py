@@ -29,17 +29,17 @@ import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from washsim3d import experiment
-from washsim3d.control_design import controller_gains
-from washsim3d.control_registry import ACTIVE, CONTROLLERS
-from washsim3d.drive import DriveReach
+from washsim3d.control.design import controller_gains
+from washsim3d.control.registry import ACTIVE, CONTROLLERS
 from washsim3d.errors import InputError
-from washsim3d.model import build_model
-from washsim3d.params import override, thesis_2002
-from washsim3d.programs import load_program
-from washsim3d.scenario import load_scenario, scenario_from_dict
-from washsim3d.scenario_schema import CONTROLLER_SECTIONS, SECTIONS, ScenarioFile, scenario_keys
-from washsim3d.sweep import load_sweep
+from washsim3d.inputs.programs import load_program
+from washsim3d.inputs.scenario import load_scenario, scenario_from_dict
+from washsim3d.inputs.scenario_schema import CONTROLLER_SECTIONS, SECTIONS, ScenarioFile, scenario_keys
+from washsim3d.machine.drive import DriveReach
+from washsim3d.machine.model import build_model
+from washsim3d.machine.params import override, thesis_2002
+from washsim3d.studies import experiment
+from washsim3d.studies.sweep import load_sweep
 
 BROKEN = Path(__file__).parent / "broken"
 CORPUS = sorted(BROKEN.glob("*.toml"))
@@ -364,11 +364,11 @@ def test_every_controller_kind_is_built_with_its_gains_and_period(kind):
 def test_a_scenario_is_frozen_and_its_schedule_designed_once(monkeypatch):
     import dataclasses
 
-    from washsim3d import control_design
+    from washsim3d.control import design
 
     calls = []
-    real = control_design.design_schedule
-    monkeypatch.setattr(control_design, "design_schedule", lambda p: calls.append(p) or real(p))
+    real = design.design_schedule
+    monkeypatch.setattr(design, "design_schedule", lambda p: calls.append(p) or real(p))
     scenario = scenario_from_dict(_with_controller("mr_scheduled", {}), where="t", base_dir=None)
     assert len(calls) == 1 and scenario.path is None
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -392,8 +392,8 @@ def test_simulate_passes_the_scenario_controller(monkeypatch):
     monkeypatch.setattr(experiment, "Simulation", Recorder)
     for kind, volts in (("clipped_optimal", 0.0), ("mr_constant", 0.3), ("passive", 0.0)):
         scenario = scenario_from_dict(_with_controller(kind, KIND_CONFIG[kind]), where="t", base_dir=None)
-        experiment.simulate(scenario)
-        experiment.simulate(scenario, unbalance=False)
+        experiment.simulate_scenario(scenario)
+        experiment.simulate_scenario(scenario, unbalance=False)
         for _params, kwargs in calls[-2:]:
             controller = kwargs["controller"]
             assert (controller is None) == (kind == "passive")

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from washsim3d import sdof
-from washsim3d.params import SdofParams
+from washsim3d.machine.params import SdofParams
 
 THESIS = SdofParams()
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from washsim3d.params import thesis_2002
-from washsim3d.unbalance import BALANCED_GRID_KG, UNBALANCE_GRID_KG, build_table, ripple_std
+from washsim3d.machine.params import thesis_2002
+from washsim3d.studies.unbalance import BALANCED_GRID_KG, UNBALANCE_GRID_KG, build_table, ripple_std
 
 pytestmark = pytest.mark.slow
 
@@ -31,7 +31,13 @@ def test_scheduled_mr_beats_every_fixed_voltage_on_the_3d_machine():
     # 1.5, 2.25 V on the 3D machine through the same spin program; objective = peak
     # amplitude through resonance / passive + spin-speed transmitted force / passive.
     # Measured: scheduled 1.74; fixed 1.95, 1.88, 1.96, 2.09; passive 2.
-    from washsim3d.compare import SPIN_PROGRAM, combined_objective, design_schedule, make_controller, run_3d
+    from washsim3d.studies.compare_controllers import (
+        SPIN_PROGRAM,
+        combined_objective,
+        design_schedule,
+        make_controller,
+        run_3d,
+    )
 
     p = thesis_2002()
     passive = run_3d("passive", p, make_controller("passive", p), SPIN_PROGRAM)

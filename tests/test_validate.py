@@ -6,16 +6,16 @@ import math
 
 import pytest
 
-from washsim3d.modes import modes, vertical_bounce
-from washsim3d.params import thesis_2002
-from washsim3d.validate import LADDER, compare, worst_error
+from washsim3d.machine.params import thesis_2002
+from washsim3d.studies.modes import modes, vertical_bounce
+from washsim3d.studies.validate_sdof import LADDER, run_ladder, worst_error
 
 SPEEDS_RPM = (60.0, 100.0, 140.0, 155.0, 166.0, 180.0, 300.0, 600.0, 1000.0, 1400.0)
 
 
 @pytest.fixture(scope="module")
 def ladder():
-    return compare(thesis_2002(), speeds_rpm=SPEEDS_RPM)
+    return run_ladder(thesis_2002(), speeds_rpm=SPEEDS_RPM)
 
 
 def test_vertical_configuration_matches_eq_2_5_within_1_percent(ladder):

@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 
 from washsim3d.errors import InputError
-from washsim3d.experiment import run_scenario
-from washsim3d.model import Constraints, build_model
-from washsim3d.params import override, thesis_2002
-from washsim3d.physics import Washer
-from washsim3d.programs import DEFAULT_PROGRAM, load_program
-from washsim3d.scenario import load_scenario, scenario_from_dict
-from washsim3d.simulation import Simulation
+from washsim3d.inputs.programs import DEFAULT_PROGRAM, load_program
+from washsim3d.inputs.scenario import load_scenario, scenario_from_dict
+from washsim3d.machine.model import Constraints, build_model
+from washsim3d.machine.params import override, thesis_2002
+from washsim3d.machine.physics import Washer
+from washsim3d.sim.simulation import Simulation
+from washsim3d.studies.experiment import run_scenario
 from washsim3d.trajectory import Trajectory
 
 EXPERIMENTS = Path(__file__).resolve().parent.parent / "experiments"
@@ -193,7 +193,7 @@ def test_bad_scenario_files_exit_2_naming_key_and_file(tmp_path, text, key):
 
 
 def test_every_experiment_file_validates():
-    from washsim3d.sweep import load_sweep
+    from washsim3d.studies.sweep import load_sweep
 
     for path in sorted(EXPERIMENTS.glob("*.toml")):
         if path.name.endswith("_sweep.toml"):
@@ -220,7 +220,7 @@ scenario = "short.toml"
 def mini_sweep(tmp_path):
     import tomli_w
 
-    from washsim3d.scenario import scenario_from_dict as parse
+    from washsim3d.inputs.scenario import scenario_from_dict as parse
 
     short = dict(SHORT)
     parse(short, where="check", base_dir=None)
@@ -233,7 +233,7 @@ def mini_sweep(tmp_path):
 def test_sweep_table_and_resume_only_the_missing_runs(mini_sweep, tmp_path):
     import csv
 
-    from washsim3d.sweep import run_sweep
+    from washsim3d.studies.sweep import run_sweep
 
     out = tmp_path / "sweep"
     results = run_sweep(mini_sweep, out, workers=2)

@@ -112,7 +112,7 @@ def sdof_figure_data(path: Path) -> Path:
     """Compute every SDOF curve the thesis figures show and save them (npz); the figures are
     drawn from this file."""
     from washsim3d import sdof
-    from washsim3d.params import SdofParams
+    from washsim3d.machine.params import SdofParams
 
     p = SdofParams()
     rpm = np.linspace(10.0, 1400.0, 1400)
@@ -284,8 +284,8 @@ def run_figures(run_dir: Path, out: Path) -> list[Path]:
     A run whose summary status is not "ok" (diverged, interrupted) is refused (InputError)."""
     import json
 
-    from washsim3d import metrics
     from washsim3d.errors import InputError
+    from washsim3d.studies import metrics
     from washsim3d.trajectory import Trajectory
 
     summary = json.loads((run_dir / "summary.json").read_text())

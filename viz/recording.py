@@ -17,10 +17,11 @@ import numpy as np
 import rerun as rr
 
 from viz import blueprint as bp
-from washsim3d import metrics, names
 from washsim3d.errors import InputError
-from washsim3d.geometry import quat_multiply, quat_rotate
-from washsim3d.params import MachineParams
+from washsim3d.machine import names
+from washsim3d.machine.geometry import quat_multiply, quat_rotate
+from washsim3d.machine.params import MachineParams
+from washsim3d.studies import metrics
 from washsim3d.trajectory import Trajectory
 
 FORCE_SCALE_M_PER_N = 1e-3
@@ -104,7 +105,7 @@ def decimation_indices(time: np.ndarray, max_rate_hz: float) -> np.ndarray:
 
 def derived_series(trajectory: Trajectory, params: MachineParams) -> dict[str, np.ndarray]:
     """The plotted quantities computed from the trajectory, each (n,), SI units, all by
-    :mod:`washsim3d.metrics` (the numbers of summary.json):
+    :mod:`washsim3d.studies.metrics` (the numbers of summary.json):
 
     ``f_ver`` [N]: dynamic vertical force on the cabinet, |F_z(t) - F_z(0)| (the static -M g
     is the first sample); ``f_hor`` [N]: |F_xy| of the suspension force; ``f_rsf`` [N]: the

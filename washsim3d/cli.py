@@ -22,11 +22,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from washsim3d import interrupts
 from washsim3d.cli_parser import EXIT_INPUT, attributed, build_parser, machine, number_list
 from washsim3d.errors import InputError, SimulationDiverged, SimulationInterrupted
-from washsim3d.params import SdofParams
-from washsim3d.rundir import check_directory
+from washsim3d.machine.params import SdofParams
+from washsim3d.studies import interrupts
+from washsim3d.studies.rundir import check_directory
 
 __all__ = ["EXIT_CRASH", "EXIT_DIVERGED", "EXIT_INPUT", "EXIT_INTERRUPTED", "build_parser", "main"]
 
@@ -90,7 +90,7 @@ def cmd_sdof(args: argparse.Namespace) -> None:
 
 
 def cmd_modes(args: argparse.Namespace) -> None:
-    from washsim3d.modes import modes
+    from washsim3d.studies.modes import modes
 
     found = modes(machine(args), max_freq_hz=args.max_freq_hz)
     rows = [m.as_dict() for m in found]
@@ -100,7 +100,7 @@ def cmd_modes(args: argparse.Namespace) -> None:
 
 
 def cmd_validate_sdof(args: argparse.Namespace) -> None:
-    from washsim3d.validate import DEFAULT_SPEEDS_RPM, LADDER, compare
+    from washsim3d.studies.validate_sdof import DEFAULT_SPEEDS_RPM, LADDER, run_ladder
 
     known = [name for name, _ in LADDER]
     configurations = args.configurations.split(",") if args.configurations else known
@@ -110,7 +110,7 @@ def cmd_validate_sdof(args: argparse.Namespace) -> None:
     speeds = (
         number_list("--speeds-rpm", args.speeds_rpm, minimum=1.0) if args.speeds_rpm else DEFAULT_SPEEDS_RPM
     )
-    rows = compare(machine(args), speeds_rpm=tuple(speeds), configurations=tuple(configurations))
+    rows = run_ladder(machine(args), speeds_rpm=tuple(speeds), configurations=tuple(configurations))
     table = [f"{'configuration':<18} {'rpm':>7} {'SDOF X [mm]':>12} {'MJCF X [mm]':>12} {'error':>8}"]
     table += [
         f"{r.configuration:<18} {r.speed_rpm:7.1f} {r.sdof_amplitude_m * 1e3:12.3f} "
@@ -121,20 +121,20 @@ def cmd_validate_sdof(args: argparse.Namespace) -> None:
 
 
 def cmd_spin(args: argparse.Namespace) -> None:
-    from washsim3d import simulate
+    from washsim3d.studies import steady
 
     if not args.speed_rpm > 0 or not math.isfinite(args.speed_rpm):
         raise InputError("--speed-rpm", args.speed_rpm, "a number > 0 (rpm)")
     if not args.settle_s >= 0:
         raise InputError("--settle-s", args.settle_s, "a number >= 0 (s)")
     params = machine(args)
-    row = simulate.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
-    _emit(args, row, simulate.table(row, params=params))
+    row = steady.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
+    _emit(args, row, steady.table(row, params=params))
 
 
 def cmd_mr_loop(args: argparse.Namespace) -> None:
-    from washsim3d import mr_study
-    from washsim3d.elements import check_voltage
+    from washsim3d.machine.dampers import check_voltage
+    from washsim3d.studies import mr_loops
 
     volts = [check_voltage(v, field="--volts") for v in number_list("--volts", args.volts)]
     if not (args.freq_hz > 0 and math.isfinite(args.freq_hz)):
@@ -142,7 +142,7 @@ def cmd_mr_loop(args: argparse.Namespace) -> None:
     if not (args.amplitude_m > 0 and math.isfinite(args.amplitude_m)):
         raise InputError("--amplitude-m", args.amplitude_m, "an amplitude > 0 m")
     out = args.crash_dir = Path(args.out)
-    result = mr_study.mr_loops(
+    result = mr_loops.mr_loops(
         args.params,
         volts=volts,
         freq_hz=args.freq_hz,
@@ -156,11 +156,11 @@ def cmd_mr_loop(args: argparse.Namespace) -> None:
     if have_matplotlib():
         mr_loops_figure(Path(result["loops"]), out / "mr_loops.png")
         figure = str(out / "mr_loops.png")
-    _emit(args, result["rows"], mr_study.table(result, figure=figure))
+    _emit(args, result["rows"], mr_loops.table(result, figure=figure))
 
 
 def cmd_estimate_unbalance(args: argparse.Namespace) -> None:
-    from washsim3d import unbalance
+    from washsim3d.studies import unbalance
 
     # the loads' ranges first: a bad one is refused before the parameters are looked at
     unbalance.check_loads(balanced_kg=args.balanced_kg, unbalance_kg=args.unbalance_kg)
@@ -178,8 +178,8 @@ def cmd_estimate_unbalance(args: argparse.Namespace) -> None:
 def cmd_run(args: argparse.Namespace) -> None:
     from tqdm import tqdm
 
-    from washsim3d import experiment
-    from washsim3d.scenario import load_scenario
+    from washsim3d.inputs.scenario import load_scenario
+    from washsim3d.studies import experiment
 
     scenario = load_scenario(args.scenario)
     out = args.crash_dir = Path(args.out) if args.out else Path("runs") / scenario.name
@@ -204,7 +204,7 @@ def cmd_run(args: argparse.Namespace) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> None:
-    from washsim3d.sweep import SweepInterrupted, load_sweep, progress_line, run_sweep
+    from washsim3d.studies.sweep import SweepInterrupted, load_sweep, progress_line, run_sweep
 
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", args.workers, "a whole number >= 1")
@@ -231,9 +231,9 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
 
 def cmd_compare_controllers(args: argparse.Namespace) -> None:
-    from washsim3d.compare import SPIN_PROGRAM, compare_controllers
-    from washsim3d.control_registry import CONTROLLERS
-    from washsim3d.elements import check_voltage
+    from washsim3d.control.registry import CONTROLLERS
+    from washsim3d.machine.dampers import check_voltage
+    from washsim3d.studies.compare_controllers import SPIN_PROGRAM, compare_controllers
 
     names = tuple(args.controllers.split(",")) if args.controllers else CONTROLLERS
     for name in names:
@@ -248,7 +248,7 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
     except InputError as err:
         raise InputError(err.field, err.value, f"{err.allowed} (for mr_constant)") from None
     if args.scenario:
-        from washsim3d.scenario import load_scenario
+        from washsim3d.inputs.scenario import load_scenario
 
         scenario = load_scenario(args.scenario)
         params, program = scenario.params, scenario.program
@@ -326,7 +326,7 @@ def cmd_view(args: argparse.Namespace) -> None:
 
 
 def cmd_bench(args: argparse.Namespace) -> None:
-    from washsim3d.bench import run_bench, table
+    from washsim3d.studies.bench import run_bench, table
 
     if args.repeats < 1:
         raise InputError("--repeats", args.repeats, "a whole number >= 1")
@@ -340,8 +340,8 @@ def cmd_bench(args: argparse.Namespace) -> None:
 
 
 def cmd_step_study(args: argparse.Namespace) -> None:
-    from washsim3d.scenario import load_scenario
-    from washsim3d.step_study import step_study, table
+    from washsim3d.inputs.scenario import load_scenario
+    from washsim3d.studies.step_study import step_study, table
 
     scenario = load_scenario(args.scenario)
     steps = tuple(v * 1e-3 for v in number_list("--steps-ms", args.steps_ms, minimum=1e-3))

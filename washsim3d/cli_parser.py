@@ -12,7 +12,7 @@ import re
 from typing import Any, NoReturn
 
 from washsim3d.errors import InputError
-from washsim3d.params import MachineParams, override, parameter_set
+from washsim3d.machine.params import MachineParams, override, parameter_set
 
 EXIT_INPUT = 2
 DESCRIPTION = "The ``washsim3d`` command line. Stable: users' scripts call it; ``--json`` for machines."

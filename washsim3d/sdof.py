@@ -15,8 +15,8 @@ import mujoco
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from washsim3d import names
-from washsim3d.params import SdofParams
+from washsim3d.machine import names
+from washsim3d.machine.params import SdofParams
 from washsim3d.units import RPM  # noqa: F401  (sdof.RPM: callers' rad/s per rpm)
 
 

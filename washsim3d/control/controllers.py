@@ -1,0 +1,489 @@
+"""Controllers: one interface for the 3D machine and its SDOF twin (thesis ch. 2, 5).
+
+A controller is called every control step with the :class:`Measurements` a real machine
+has and returns a :class:`Command`: the MR damper voltage (semi-active laws) and/or an
+active vertical force on the tub (acceleration feedback, repetitive control). Sign
+conventions: x is the tub's vertical displacement relative to the cabinet (up), the
+damper force f resists the dampers' extension, and ``vertical_damper_force`` is their
+summed vertical resistance (positive: pushes the tub down when it moves up).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba.extending import register_jitable
+from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
+
+from washsim3d.errors import InputError
+from washsim3d.machine.dampers import VOLTAGE_RANGE, check_voltage, check_voltages
+from washsim3d.machine.params import SdofParams
+
+V_MAX = VOLTAGE_RANGE[1]
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """What the sensors give at one control step (SI, vertical components)."""
+
+    time: float
+    drum_speed: float  # rad/s (encoder)
+    tub_acceleration: float  # m/s^2, absolute vertical, gravity removed (accelerometer)
+    tub_displacement: float  # m, relative to the cabinet (damper strokes)
+    tub_velocity: float  # m/s, relative to the cabinet (damper velocities)
+    cabinet_velocity: float  # m/s, absolute vertical (cabinet accelerometer, integrated)
+    vertical_damper_force: float  # N, summed vertical resistance of the dampers (load cells)
+
+
+@dataclass(frozen=True)
+class Command:
+    volts: float = 0.0  # MR command voltage, both dampers
+    force: float = 0.0  # N, active vertical force on the tub (positive up)
+
+
+def _check(name: str, field: str, value: float, *, minimum: float = 0.0, strict: bool = False) -> None:
+    """A gain must be finite and >= (or > with ``strict``) ``minimum``; else InputError."""
+    ok = math.isfinite(value) and (value > minimum if strict else value >= minimum)
+    if not ok:
+        raise InputError(f"{name}.{field}", value, f"a finite number {'>' if strict else '>='} {minimum:g}")
+
+
+class Controller:
+    """Base: a name, whether it is semi-active (never injects energy), and a control law.
+
+    ``ctrl_dt`` (s) is the control period, an integer multiple of the physics step; None
+    calls the controller every physics step. The command is held between calls.
+    """
+
+    name = "controller"
+    semi_active = True
+    ctrl_dt: float | None = None
+
+    def reset(self) -> None:
+        """Forget any internal state (filters, delay lines)."""
+
+    def __call__(self, m: Measurements) -> Command:
+        raise NotImplementedError
+
+    def kernel(self) -> tuple[int, np.ndarray] | None:
+        """(law code, constants) for the compiled callback (:func:`compiled_law`), or None
+        where the law only exists in Python (the simulation then runs the Python callback)."""
+        return None
+
+
+class Passive(Controller):
+    name = "passive"
+
+    def __call__(self, m: Measurements) -> Command:
+        return Command()
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_PASSIVE, np.zeros(0)
+
+
+@dataclass
+class ConstantVoltage(Controller):
+    """Open-loop MR damper at a fixed voltage (thesis section 5.1: 0.3 V at 180 rpm)."""
+
+    volts: float = 0.0
+    name: str = "mr_constant"
+
+    def __post_init__(self) -> None:
+        check_voltage(self.volts, field="volts")
+
+    def __call__(self, m: Measurements) -> Command:
+        return Command(volts=self.volts)
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_CONSTANT, np.array([self.volts])
+
+
+@dataclass
+class ScheduledMR(Controller):
+    """The thesis's recommendation (ch. 6): an off-line voltage table against drum speed."""
+
+    speeds_rpm: np.ndarray
+    volts: np.ndarray
+    name: str = "mr_scheduled"
+
+    def __post_init__(self) -> None:
+        speeds, volts = np.asarray(self.speeds_rpm, float), np.asarray(self.volts, float)
+        if speeds.shape != volts.shape or speeds.size < 1 or np.any(np.diff(speeds) <= 0):
+            raise InputError("mr_scheduled.speeds_rpm", list(speeds), "increasing speeds, one voltage each")
+        check_voltages(volts, field="mr_scheduled.volts")
+
+    def __call__(self, m: Measurements) -> Command:
+        return Command(volts=scheduled_volts(m.drum_speed, self._table()))
+
+    def _table(self) -> np.ndarray:
+        return np.concatenate([np.asarray(self.speeds_rpm, float), np.asarray(self.volts, float)])
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_SCHEDULED, self._table()
+
+
+@dataclass
+class SkyhookOnOff(Controller):
+    """Karnopp 1974 (thesis section 2.6): high damping when x1' (x1' - x2') >= 0."""
+
+    v_high: float = V_MAX
+    v_low: float = 0.0
+    name: str = "skyhook_on_off"
+
+    def __call__(self, m: Measurements) -> Command:
+        return Command(volts=skyhook_on_off(m.tub_velocity, m.cabinet_velocity, self.v_high, self.v_low))
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_SKYHOOK_ON_OFF, np.array([self.v_high, self.v_low])
+
+
+@dataclass
+class SkyhookContinuous(Controller):
+    """Continuous skyhook: the damper tracks c_sky x1' when that force is dissipative.
+
+    The voltage is proportional to the wanted force over ``newton_per_volt`` (the washer
+    MR damper's force gain at typical stroke speed), clipped to the voltage range.
+    """
+
+    c_sky: float = 2000.0
+    newton_per_volt: float = 70.0
+    name: str = "skyhook_continuous"
+
+    def __post_init__(self) -> None:
+        _check(self.name, "c_sky", self.c_sky)
+        _check(self.name, "newton_per_volt", self.newton_per_volt, strict=True)
+
+    def __call__(self, m: Measurements) -> Command:
+        return Command(
+            volts=skyhook_continuous(m.tub_velocity, m.cabinet_velocity, self.c_sky, self.newton_per_volt)
+        )
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_SKYHOOK_CONTINUOUS, np.array([self.c_sky, self.newton_per_volt])
+
+
+@dataclass
+class Groundhook(Controller):
+    """Groundhook: high damping when it slows the cabinet, -x2' (x1' - x2') >= 0."""
+
+    v_high: float = V_MAX
+    name: str = "groundhook"
+
+    def __call__(self, m: Measurements) -> Command:
+        return Command(volts=groundhook(m.tub_velocity, m.cabinet_velocity, self.v_high))
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_GROUNDHOOK, np.array([self.v_high])
+
+
+def sdof_state_space(p: SdofParams) -> tuple[np.ndarray, np.ndarray]:
+    """A, B of M x'' + c x' + k x = u with state z = (x, x') (thesis eq. 2.15 for one DOF)."""
+    a = np.array([[0.0, 1.0], [-p.stiffness / p.mass, -p.damping / p.mass]])
+    b = np.array([[0.0], [1.0 / p.mass]])
+    return a, b
+
+
+@dataclass
+class Lyapunov(Controller):
+    """Leitmann 1994 (thesis eqs. 2.17-2.20): v = V_max H(-z^T P B f_on_mass).
+
+    P solves A^T P + P A = -Q_p (eq. 2.18) with Q_p = diag(k, M), the energy weights.
+    The damper force on the mass is -f (f: vertical damper resistance).
+    """
+
+    sdof: SdofParams = field(default_factory=SdofParams)
+    name: str = "lyapunov"
+
+    def __post_init__(self) -> None:
+        a, self._b = sdof_state_space(self.sdof)
+        q = np.diag([self.sdof.stiffness, self.sdof.mass])
+        self.p_matrix = solve_continuous_lyapunov(a.T, -q)
+        self._weights = self.p_matrix @ self._b[:, 0]  # z^T P B = w . z
+
+    def __call__(self, m: Measurements) -> Command:
+        w = self._weights
+        f = m.vertical_damper_force
+        return Command(volts=lyapunov(m.tub_displacement, m.tub_velocity, f, w[0], w[1]))
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_LYAPUNOV, self._weights.copy()
+
+
+@dataclass
+class DecentralizedBangBang(Controller):
+    """McClamroch & Gavin 1995 (thesis eqs. 2.21-2.23): v = V_max H(-(x + G x')^T U f).
+
+    U f is the damper force on the mass (-f); G = g_factor / omega_n weights the velocity,
+    so near resonance the law dissipates the vibratory energy.
+    """
+
+    sdof: SdofParams = field(default_factory=SdofParams)
+    g_factor: float = 10.0
+    name: str = "bang_bang"
+
+    def __post_init__(self) -> None:
+        _check(self.name, "g_factor", self.g_factor)
+
+    def __call__(self, m: Measurements) -> Command:
+        return Command(volts=bang_bang(m.tub_displacement, m.tub_velocity, m.vertical_damper_force, self._g))
+
+    @property
+    def _g(self) -> float:
+        return self.g_factor / self.sdof.natural_frequency
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_BANG_BANG, np.array([self._g])
+
+
+@dataclass
+class ClippedOptimal(Controller):
+    """Dyke et al. 1996 (thesis eqs. 2.25-2.26): LQR desired force, voltage by clipping.
+
+    f_c = -K z is the LQR force on the mass (Riccati with Q = diag(q_x, q_v), R = r);
+    the damper must resist with f_d = -f_c, so v = V_max H((f_d - f) f) (eq. 2.26).
+    """
+
+    sdof: SdofParams = field(default_factory=SdofParams)
+    q_x: float = 1.0e7
+    q_v: float = 1.0e3
+    r: float = 1.0e-3
+    name: str = "clipped_optimal"
+
+    def __post_init__(self) -> None:
+        _check(self.name, "q_x", self.q_x)
+        _check(self.name, "q_v", self.q_v)
+        _check(self.name, "r", self.r, strict=True)
+        self._a, self._b = sdof_state_space(self.sdof)
+        q = np.diag([self.q_x, self.q_v])
+        x = solve_continuous_are(self._a, self._b, q, np.array([[self.r]]))
+        self.gain = (self._b.T @ x / self.r)[0]
+
+    def closed_loop_poles(self) -> np.ndarray:
+        return np.linalg.eigvals(self._a - self._b @ self.gain[None, :])
+
+    def desired_force(self, m: Measurements) -> float:
+        """The LQR force on the mass, N."""
+        return lqr_force(m.tub_displacement, m.tub_velocity, self.gain[0], self.gain[1])
+
+    def __call__(self, m: Measurements) -> Command:
+        k = self.gain
+        return Command(
+            volts=clipped_optimal(m.tub_displacement, m.tub_velocity, m.vertical_damper_force, k[0], k[1])
+        )
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_CLIPPED_OPTIMAL, np.array(self.gain, float)
+
+
+@dataclass
+class AccelerationFeedback(Controller):
+    """Active force F = -K a_f, a_f the accelerometer through H(s) = 1/(tau s + 1) (eqs. 5.1-5.3).
+
+    It adds K to the suspended mass: (M + K) x'' + c x' + k x = d (eq. 5.3). The filter is
+    integrated exactly over each control step; the loop needs a step dt < 2 tau / (1 + K/M).
+    """
+
+    gain: float = 170.0
+    tau: float = 0.0002
+    ctrl_dt: float = 5e-5
+    name: str = "acceleration_feedback"
+    semi_active = False
+
+    def __post_init__(self) -> None:
+        _check(self.name, "gain", self.gain)
+        _check(self.name, "tau", self.tau, strict=True)
+        _check(self.name, "ctrl_dt", self.ctrl_dt, strict=True)
+        self.filtered = 0.0  # the accelerometer through H(s), m/s^2
+
+    def reset(self) -> None:
+        self.filtered = 0.0
+
+    def __call__(self, m: Measurements) -> Command:
+        self.filtered, force = acceleration_feedback(
+            m.tub_acceleration, self.filtered, self.gain, self.tau, self.ctrl_dt
+        )
+        return Command(force=force)
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_ACCELERATION_FEEDBACK, np.array([self.gain, self.tau, self.ctrl_dt])
+
+
+@dataclass
+class Repetitive(Controller):
+    """Repetitive control (Srinivasan 1991; thesis eqs. 5.4-5.21) on the acceleration loop.
+
+    e = -K a is the P-loop force; the repetitive signal v(t) = q * [v(t - T_D) + b e (t - T_D)]
+    with q(s) = 1/(0.001 s + 1) and b(s) = (1 + G_p)/G_p; the force is e + v. With
+    G_p = K s^2 / (M s^2 + c s + k) (eq. 5.13), b e = -[(M + K) x'' + c x' + k x], measurable
+    from the tub's acceleration, velocity and displacement, so b needs no improper filter.
+    T_D is one drum revolution at the present speed (the delay line follows the speed).
+    """
+
+    sdof: SdofParams = field(default_factory=SdofParams)
+    # the P loop's defaults are AccelerationFeedback's (one source)
+    gain: float = AccelerationFeedback.gain
+    tau: float = AccelerationFeedback.tau
+    q_tau: float = 0.001
+    ctrl_dt: float = AccelerationFeedback.ctrl_dt
+    name: str = "repetitive"
+    semi_active = False
+
+    def __post_init__(self) -> None:
+        _check(self.name, "q_tau", self.q_tau, strict=True)
+        # the P loop it sits on: the acceleration feedback of eqs. 5.1-5.3 (checks the gains)
+        self._p_loop = AccelerationFeedback(
+            gain=self.gain, tau=self.tau, ctrl_dt=self.ctrl_dt, name=self.name
+        )
+        self.reset()
+
+    def reset(self) -> None:
+        self._history: deque[tuple[float, float]] = deque()  # (time, v + b e)
+        self._v = 0.0
+        self._p_loop.reset()
+
+    def _delayed(self, t: float) -> float:
+        """v + b e at time t, linearly interpolated in the delay line (0 before it starts)."""
+        h = self._history
+        while len(h) > 2 and h[1][0] <= t:
+            h.popleft()
+        if not h or t < h[0][0]:
+            return 0.0
+        if len(h) == 1 or t <= h[0][0]:
+            return h[0][1]
+        (t0, y0), (t1, y1) = h[0], h[1]
+        return y0 + (y1 - y0) * (t - t0) / (t1 - t0) if t1 > t0 else y1
+
+    def __call__(self, m: Measurements) -> Command:
+        p = self.sdof
+        e = self._p_loop(m).force
+        filtered = self._p_loop.filtered
+        b_e = -(
+            (p.mass + self.gain) * filtered + p.damping * m.tub_velocity + p.stiffness * m.tub_displacement
+        )
+        period = 2 * math.pi / abs(m.drum_speed) if abs(m.drum_speed) > 1e-3 else math.inf
+        target = self._delayed(m.time - period) if math.isfinite(period) else 0.0
+        decay = math.exp(-self.ctrl_dt / self.q_tau)
+        self._v = target + (self._v - target) * decay  # q(s): first-order low pass
+        self._history.append((m.time, self._v + b_e))
+        return Command(force=e + self._v)
+
+
+# --- the laws as scalar functions -------------------------------------------------------
+# One source for both paths: the classes above call them as plain Python (the reference),
+# and washsim3d.sim.callback compiles them (numba) into the native control callback.
+LAW_PASSIVE, LAW_CONSTANT, LAW_SCHEDULED, LAW_SKYHOOK_ON_OFF, LAW_SKYHOOK_CONTINUOUS = 0, 1, 2, 3, 4
+LAW_GROUNDHOOK, LAW_LYAPUNOV, LAW_BANG_BANG, LAW_CLIPPED_OPTIMAL, LAW_ACCELERATION_FEEDBACK = 5, 6, 7, 8, 9
+
+
+@register_jitable
+def scheduled_volts(drum_speed, table):  # noqa: ANN001, ANN201
+    """Voltage table (speeds rpm, then volts) interpolated at the drum speed (rad/s)."""
+    n = table.shape[0] // 2
+    rpm = abs(drum_speed) * 60.0 / (2 * math.pi)
+    return float(np.interp(rpm, table[:n], table[n:]))
+
+
+@register_jitable
+def skyhook_on_off(tub_velocity, cabinet_velocity, v_high, v_low):  # noqa: ANN001, ANN201
+    absolute = tub_velocity + cabinet_velocity
+    return v_high if absolute * tub_velocity >= 0.0 else v_low
+
+
+@register_jitable
+def skyhook_continuous(tub_velocity, cabinet_velocity, c_sky, newton_per_volt):  # noqa: ANN001, ANN201
+    absolute = tub_velocity + cabinet_velocity
+    if absolute * tub_velocity <= 0.0:
+        return 0.0
+    return min(max(c_sky * abs(absolute) / newton_per_volt, 0.0), V_MAX)
+
+
+@register_jitable
+def groundhook(tub_velocity, cabinet_velocity, v_high):  # noqa: ANN001, ANN201
+    on = -cabinet_velocity * tub_velocity >= 0.0 and cabinet_velocity != 0.0
+    return v_high if on else 0.0
+
+
+@register_jitable
+def lyapunov(x, v, damper_force, w0, w1):  # noqa: ANN001, ANN201
+    """V_max H(-z^T P B (-f)) with z^T P B = w0 x + w1 v (eq. 2.20)."""
+    return V_MAX if -(w0 * x + w1 * v) * (-damper_force) > 0.0 else 0.0
+
+
+@register_jitable
+def bang_bang(x, v, damper_force, g):  # noqa: ANN001, ANN201
+    """V_max H(-(x + G x') (-f)) (eq. 2.23)."""
+    return V_MAX if -(x + g * v) * (-damper_force) > 0.0 else 0.0
+
+
+@register_jitable
+def lqr_force(x, v, k0, k1):  # noqa: ANN001, ANN201
+    return -(k0 * x + k1 * v)
+
+
+@register_jitable
+def clipped_optimal(x, v, damper_force, k0, k1):  # noqa: ANN001, ANN201
+    """V_max H((f_d - f) f) with f_d = -f_c the resistance the LQR force asks for (eq. 2.26)."""
+    wanted = -lqr_force(x, v, k0, k1)
+    return V_MAX if (wanted - damper_force) * damper_force > 0.0 else 0.0
+
+
+@register_jitable
+def acceleration_feedback(acceleration, filtered, gain, tau, ctrl_dt):  # noqa: ANN001, ANN201
+    """(filtered, force): H(s) = 1/(tau s + 1) integrated exactly over ctrl_dt; F = -K a_f."""
+    decay = math.exp(-ctrl_dt / tau)
+    filtered = acceleration + (filtered - acceleration) * decay
+    return filtered, -gain * filtered
+
+
+def regeneration_spectrum(
+    omega: np.ndarray,
+    p: SdofParams,
+    *,
+    gain: float = AccelerationFeedback.gain,
+    q_tau: float = Repetitive.q_tau,
+) -> np.ndarray:
+    """R(w) = |q (1 - b G_p / (1 + G_p))| (eq. 5.11) for the thesis's q and b (eqs. 5.20-5.21)."""
+    s = 1j * np.asarray(omega)
+    g_p = gain * s**2 / (p.mass * s**2 + p.damping * s + p.stiffness)
+    q = 1.0 / (q_tau * s + 1.0)
+    b = (1.0 + g_p) / g_p
+    return np.abs(q * (1.0 - b * g_p / (1.0 + g_p)))
+
+
+def sensitivity(
+    omega: np.ndarray,
+    p: SdofParams,
+    *,
+    gain: float = AccelerationFeedback.gain,
+    q_tau: float = Repetitive.q_tau,
+    period: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """|S| without and with repetitive control (eqs. 5.14-5.18; thesis Fig. 5.13).
+
+    S = 1/(1 + G_p) = (M s^2 + c s + k)/((M + K) s^2 + c s + k) (acceleration loop), and
+    S_R = S M_s with M_s = 1/(1 + q e^{-s T} b G_p / (1 + G_p)) ... = 1 - q e^{-sT} for the
+    thesis's b; T is the delay (one revolution)."""
+    s = 1j * np.asarray(omega)
+    g_p = gain * s**2 / (p.mass * s**2 + p.damping * s + p.stiffness)
+    q = 1.0 / (q_tau * s + 1.0)
+    b = (1.0 + g_p) / g_p
+    delay = np.exp(-s * period) if period is not None else 1.0
+    plain = 1.0 / (1.0 + g_p)
+    with_rc = plain / (1.0 + q * delay * b * g_p / ((1.0 + g_p) * (1.0 - q * delay)))
+    return np.abs(plain), np.abs(with_rc)
+
+
+def compiled_law(controller: Controller) -> tuple[int, np.ndarray] | None:
+    """The controller's compiled law, or None: none exists, or a subclass changed
+    ``__call__`` without giving a new ``kernel`` (the compiled law would not be its law)."""
+
+    def owner(name: str) -> type:
+        return next(k for k in type(controller).__mro__ if name in vars(k))
+
+    if owner("kernel") is not owner("__call__"):
+        return None
+    return controller.kernel()
+

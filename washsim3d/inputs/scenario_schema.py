@@ -1,0 +1,352 @@
+"""The scenario file's schema: value types, the pydantic sections, and its error messages.
+
+Every key, type and range of a scenario (washsim3d.inputs.scenario) is declared here: the keys
+that set machine parameters take their range from washsim3d.machine.params' metadata, the
+controller tables are generated from washsim3d.control.registry. :func:`pydantic_error`
+turns the first validation error into one :class:`~washsim3d.errors.InputError`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Callable
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    create_model,
+    field_validator,
+)
+
+from washsim3d.control.registry import KINDS, Kind, Range
+from washsim3d.errors import InputError
+from washsim3d.machine.drive import MAX_SPEED_RPM
+from washsim3d.machine.params import quantity_meta
+
+# --- value types ------------------------------------------------------------------------------
+
+
+def _range_text(ge: float | None, gt: float | None, le: float | None, lt: float | None, unit: str) -> str:
+    unit = f" {unit}" if unit else ""
+    if ge is not None and le is not None:
+        return f"a number from {ge:g} to {le:g}{unit}"
+    parts = []
+    if ge is not None:
+        parts.append(f">= {ge:g}")
+    if gt is not None:
+        parts.append(f"> {gt:g}")
+    if le is not None:
+        parts.append(f"<= {le:g}")
+    if lt is not None:
+        parts.append(f"< {lt:g}")
+    return ("a finite number " + " and ".join(parts)).strip() + unit
+
+
+def number(
+    *,
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    unit: str = "",
+) -> Any:
+    """A float field (TOML integers accepted) with its range and unit in every error."""
+    text = _range_text(ge, gt, le, lt, unit)
+
+    def check(value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ValueError(text)
+        bad = (
+            (ge is not None and not value >= ge)
+            or (gt is not None and not value > gt)
+            or (le is not None and not value <= le)
+            or (lt is not None and not value < lt)
+        )
+        if bad:
+            raise ValueError(text)
+        return float(value)
+
+    return Annotated[float, BeforeValidator(check)]
+
+
+def parameter_type(path: str, *, le: float | None = None, exclude: tuple[str, ...] = ()) -> Any:
+    """The value type of a scenario key that sets machine parameter ``path`` (its range or
+    choices from washsim3d.machine.params' ``quantity`` metadata, the one source): ``le`` narrows
+    the upper bound, ``exclude`` drops choices (for a list parameter: the type of an item)."""
+    meta = quantity_meta(path)
+    if meta["choices"] is not None:
+        return Literal[tuple(c for c in meta["choices"] if c not in exclude)]  # type: ignore[valid-type]
+    unit = meta["unit"] if meta["unit"] not in ("", "1") else ""
+    return number(ge=meta["ge"], gt=meta["gt"], le=meta["le"] if le is None else le, lt=meta["lt"], unit=unit)
+
+
+ControlPeriod = number(gt=0.0, le=0.1, unit="s")
+FourValues = Field(min_length=4, max_length=4)
+
+
+def flatten_tables(value: Any) -> Any:
+    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}``: a table of dotted keys may be written quoted
+    (``"suspension.damper_kind" = "mr"``) or as TOML dotted keys / nested tables."""
+    if not isinstance(value, dict):
+        return value
+    flat: dict[str, Any] = {}
+
+    def walk(prefix: str, node: dict[str, Any]) -> None:
+        for key, item in node.items():
+            if isinstance(item, dict) and item:
+                walk(f"{prefix}{key}.", item)
+            else:
+                flat[f"{prefix}{key}"] = item
+
+    walk("", value)
+    return flat
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+
+class MachineSection(_Section):
+    params: str = "thesis_2002"
+    set: dict[str, Any] = {}
+
+    @field_validator("set", mode="before")
+    @classmethod
+    def _flatten(cls, value: Any) -> Any:
+        return flatten_tables(value)
+
+
+class LoadSection(_Section):
+    balanced_kg: parameter_type("load.balanced_mass") | None = None
+    unbalance_kg: parameter_type("load.unbalance_mass") | None = None
+    unbalance_radius_m: parameter_type("load.unbalance_radius") | None = None
+    unbalance_position: parameter_type("load.unbalance_position") | None = None
+
+
+class FloorSection(_Section):
+    mu: parameter_type("floor.friction") = 0.4
+    foot_mu: Annotated[list[parameter_type("floor.friction_per_foot")], FourValues] | None = None
+    foot_height_offsets_m: (
+        Annotated[list[parameter_type("cabinet.foot_height_offsets")], FourValues] | None
+    ) = None
+
+
+class ProgramSection(_Section):
+    file: str | None = None
+    name: str | None = None
+    segment: list[Any] | None = None
+    spin_rpm: number(gt=0.0, le=MAX_SPEED_RPM, unit="rpm") | None = None
+
+
+# --- the controller: one table per kind, generated from washsim3d.control.registry -----------
+
+
+class _Controller(_Section):
+    def gains(self) -> dict[str, Any]:
+        """The kind's gains given in the file (the rest keep washsim3d.control.controllers' defaults)."""
+        return self.model_dump(exclude_none=True, exclude={"kind", "ctrl_dt_s"})
+
+
+def _gain_type(r: Range) -> Any:
+    value = number(ge=r.ge, gt=r.gt, le=r.le, lt=r.lt, unit=r.unit)
+    return Annotated[list[value], Field(min_length=1)] if r.items else value
+
+
+def controller_section(kind: Kind) -> type[_Controller]:
+    """The pydantic model of a ``[controller]`` table of ``kind``: ``kind``, its gains (None:
+    the class's default, unless the range gives one), then ``ctrl_dt_s`` where it takes one."""
+    fields: dict[str, Any] = {"kind": (Literal[kind.name], kind.name)}  # type: ignore[valid-type]
+    for gain, r in kind.gains.items():
+        fields[gain] = (_gain_type(r), r.default) if r.default is not None else (_gain_type(r) | None, None)
+    if kind.ctrl_dt:
+        fields["ctrl_dt_s"] = (ControlPeriod | None, None)
+    name = "".join(part.title() for part in kind.name.split("_")) + "Controller"
+    return create_model(name, __base__=_Controller, **fields)
+
+
+CONTROLLER_SECTIONS: dict[str, type[_Controller]] = {name: controller_section(k) for name, k in KINDS.items()}
+"""The ``[controller]`` table of each kind of washsim3d.control.registry.KINDS (a test keeps
+each kind's gains in step with its class)."""
+
+
+def _controller_kind(value: Any) -> str | None:
+    kind = value.get("kind", "passive") if isinstance(value, dict) else getattr(value, "kind", None)
+    return kind if isinstance(kind, str) else None
+
+
+ControllerSection = Annotated[
+    Union[tuple(Annotated[cls, Tag(kind)] for kind, cls in CONTROLLER_SECTIONS.items())],  # noqa: UP007
+    Discriminator(_controller_kind),
+]
+
+
+WALK_TIMESTEP_S = 0.000125
+"""s: the default step of a walk experiment, chosen by ``washsim3d step-study`` (README,
+"Physics step"): the coarsest whose tub amplitude and walk path are within 1 % of a 4x
+finer step. The machine's own default (0.5 ms, washsim3d.machine.params) converges the tub
+amplitude (0.03 %) but not the walk (soft-contact sliding converges at first order)."""
+
+
+class PhysicsSection(_Section):
+    # a walk experiment narrows the machine's ranges: steps up to 5 ms, and no RK4 (whose
+    # dry-friction dampers MuJoCo does not integrate implicitly)
+    timestep_s: parameter_type("physics.timestep", le=0.005) = WALK_TIMESTEP_S
+    integrator: parameter_type("physics.integrator", exclude=("RK4",)) = "implicitfast"
+
+
+class RunSection(_Section):
+    duration_s: number(gt=0.0, unit="s") | None = None
+    sample_dt_s: number(gt=0.0, le=1.0, unit="s") = 0.01
+    baseline: bool = True
+
+
+class OutputsSection(_Section):
+    trajectory: bool = True
+    recording: bool = True
+
+
+class ScenarioFile(_Section):
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    reproduces: str = ""
+    machine: MachineSection = MachineSection()
+    load: LoadSection = LoadSection()
+    floor: FloorSection = FloorSection()
+    program: ProgramSection
+    controller: ControllerSection = CONTROLLER_SECTIONS["passive"]()
+    physics: PhysicsSection = PhysicsSection()
+    run: RunSection = RunSection()
+    outputs: OutputsSection = OutputsSection()
+
+
+SECTIONS: dict[str, type[_Section]] = {
+    "machine": MachineSection,
+    "load": LoadSection,
+    "floor": FloorSection,
+    "program": ProgramSection,
+    "physics": PhysicsSection,
+    "run": RunSection,
+    "outputs": OutputsSection,
+}
+
+SCENARIO_KEYS = {
+    "load.balanced_mass": "load.balanced_kg",
+    "load.unbalance_mass": "load.unbalance_kg",
+    "load.unbalance_radius": "load.unbalance_radius_m",
+    "load.unbalance_position": "load.unbalance_position",
+    "floor.friction": "floor.mu",
+    "floor.friction_per_foot": "floor.foot_mu",
+    "cabinet.foot_height_offsets": "floor.foot_height_offsets_m",
+    "physics.timestep": "physics.timestep_s",
+    "physics.integrator": "physics.integrator",
+}
+"""Machine parameters (washsim3d.machine.params paths) a scenario sets with its own keys."""
+
+
+def scenario_keys() -> list[str]:
+    """Every ``section.key`` of a scenario that a sweep may set (``machine.set.<parameter>``
+    besides); the program's segments are not among them (``program.spin_rpm`` is)."""
+    keys = ["machine.params"]
+    for section, cls in SECTIONS.items():
+        if section in ("machine", "program"):
+            continue
+        keys += [f"{section}.{k}" for k in cls.model_fields]
+    keys.append("program.spin_rpm")
+    kinds = {k for cls in CONTROLLER_SECTIONS.values() for k in cls.model_fields}
+    keys += [f"controller.{k}" for k in ["kind", *sorted(kinds - {"kind"})]]
+    return keys
+
+
+# --- error messages ---------------------------------------------------------------------------
+
+
+def _keys_of(loc: tuple[Any, ...]) -> tuple[str, list[str]] | None:
+    """(what, allowed keys) of the table at ``loc`` (for a misspelt key)."""
+    if not loc:
+        return "the scenario's top level", list(ScenarioFile.model_fields)
+    if len(loc) == 1 and loc[0] in SECTIONS:
+        return f"[{loc[0]}]", list(SECTIONS[loc[0]].model_fields)
+    if len(loc) == 2 and loc[0] == "controller" and loc[1] in CONTROLLER_SECTIONS:
+        return f"a {loc[1]} controller", list(CONTROLLER_SECTIONS[loc[1]].model_fields)
+    return None
+
+
+def key_path(loc: tuple[Any, ...]) -> str:
+    """``("floor", "foot_mu", 2)`` -> ``floor.foot_mu[2]`` (a controller kind's tag dropped)."""
+    out = ""
+    for index, part in enumerate(loc):
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif index == 1 and loc[0] == "controller" and part in CONTROLLER_SECTIONS:
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+_TYPE_TEXT = {
+    "string_type": "a string (in quotes)",
+    "bool_type": "true or false",
+    "list_type": "a list [...]",
+    "dict_type": "a table",
+    "model_type": "a table",
+    "model_attributes_type": "a table",
+    "literal_error": None,
+    "string_pattern_mismatch": "a name of letters, digits, '_', '.' and '-' (it names the run directory)",
+}
+
+
+def pydantic_error(
+    err: ValidationError,
+    where: str,
+    *,
+    tables: Callable[[tuple[Any, ...]], tuple[str, list[str]] | None] | None = None,
+) -> InputError:
+    """The first error of a validation as an :class:`InputError` (key path, value, allowed).
+
+    ``tables(loc)`` gives (what, keys) of the table at ``loc`` for a misspelt key (default:
+    the scenario's tables)."""
+    first = err.errors()[0]
+    kind, loc, value = first["type"], tuple(first["loc"]), first.get("input")
+    field = key_path(loc)
+    message = first["msg"].removeprefix("Value error, ")
+    if kind == "extra_forbidden":
+        table = (tables or _keys_of)(loc[:-1])
+        if table is not None:
+            what, keys = table
+            message = f"a key of {what}: " + ", ".join(keys)
+            close = difflib.get_close_matches(str(loc[-1]), keys, n=1)
+            if close:
+                message += f" (did you mean {close[0]!r}?)"
+        else:
+            message = "no such key (check the spelling)"
+    elif kind == "missing":
+        message, value = "a value (the key is required)", None
+    elif kind in ("union_tag_invalid", "union_tag_not_found"):
+        kinds = ", ".join(CONTROLLER_SECTIONS)
+        if isinstance(value, dict):
+            field, value, message = f"{field}.kind", value.get("kind"), f"one of {kinds}"
+        else:
+            message = f"a table with kind = one of {kinds}"
+    elif kind in ("too_short", "too_long"):
+        ctx = first.get("ctx", {})
+        size = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
+        message = f"a list of {'at least ' if kind == 'too_short' else ''}{size} value(s)"
+        if loc[-1] in ("foot_mu", "foot_height_offsets_m"):
+            message = "a list of 4 values, one per foot (order washsim3d.machine.names.FEET)"
+    elif kind == "literal_error":
+        message = "one of " + first["msg"].removeprefix("Input should be ")
+    elif _TYPE_TEXT.get(kind):
+        message = _TYPE_TEXT[kind]
+    else:
+        message = message[:1].lower() + message[1:]
+    if isinstance(value, dict) and kind not in ("extra_forbidden",):
+        value = "{...}"
+    return InputError(field or "(top level)", value, message, where=where)

@@ -1,0 +1,348 @@
+"""Build the MuJoCo model: the MJCF topology of ``mjcf/washer`` with values from params.
+
+One function, :func:`build_model`, turns a :class:`~washsim3d.machine.params.MachineParams` and a
+:class:`Constraints` (which joints of the same machine are kept) into an ``MjModel`` whose
+``home`` keyframe is static equilibrium. The spring rest lengths are solved so that the
+tub's joints are at zero at equilibrium; the cabinet's height on its soft feet is found
+by letting it settle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from washsim3d.errors import InputError
+from washsim3d.machine import names
+from washsim3d.machine.params import MachineParams
+
+TUB_DOFS = ("x", "y", "z", "rot")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Constraints:
+    """Which joints of the machine are kept: the same MJCF, constrained towards one DOF.
+
+    ``tub_dofs`` lists the tub joints kept: ``"x"``, ``"y"``, ``"z"`` (slides) and
+    ``"rot"`` (the ball joint). ``cabinet_fixed`` welds the cabinet to the floor;
+    ``drum_locked`` welds the drum to the tub (for modal analysis).
+    """
+
+    cabinet_fixed: bool = False
+    tub_dofs: tuple[str, ...] = TUB_DOFS
+    drum_locked: bool = False
+
+    def __post_init__(self) -> None:
+        for dof in self.tub_dofs:
+            if dof not in TUB_DOFS:
+                raise InputError("constraints.tub_dofs", dof, "a subset of " + ", ".join(TUB_DOFS))
+
+
+FULL = Constraints()
+
+
+@dataclass(frozen=True)
+class Anchor:
+    """Both ends of a two-point force element, in the cabinet and the tub frame."""
+
+    cabinet: np.ndarray = field(repr=False)
+    tub: np.ndarray = field(repr=False)
+
+
+def suspension_anchors(params: MachineParams) -> dict[str, Anchor]:
+    """Anchor points of every spring, damper and bellows element, from the parameters."""
+    s, t = params.suspension, params.tub
+    center = np.array([t.center_x, 0.0, t.center_z])
+    anchors: dict[str, Anchor] = {}
+    z_top = math.sqrt(max(t.radius**2 - s.spring_y**2, 0.0))
+    for spring in names.SPRINGS:
+        x = s.spring_front_x if "front" in spring else s.spring_rear_x
+        y = s.spring_y if "left" in spring else -s.spring_y
+        tub = np.array([x, y, z_top])
+        anchors[spring] = Anchor(cabinet=center + tub + [0.0, 0.0, s.spring_length], tub=tub)
+    z_bottom = -math.sqrt(max(t.radius**2 - s.damper_y**2, 0.0))
+    for damper in names.DAMPERS:
+        side = 1.0 if "left" in damper else -1.0
+        tub = np.array([0.0, side * s.damper_y, z_bottom])
+        lean = np.array([0.0, side * math.sin(s.damper_angle), -math.cos(s.damper_angle)])
+        anchors[damper] = Anchor(cabinet=center + tub + s.damper_length * lean, tub=tub)
+    radial = {
+        "bellows_top": (0.0, 1.0),
+        "bellows_bottom": (0.0, -1.0),
+        "bellows_left": (1.0, 0.0),
+        "bellows_right": (-1.0, 0.0),
+    }
+    for element in names.BELLOWS:
+        dy, dz = radial[element]
+        tub = np.array([t.front_x, s.bellows_ring_radius * dy, s.bellows_ring_radius * dz])
+        reach = np.array(
+            [
+                s.bellows_length * math.sin(s.bellows_angle),
+                dy * s.bellows_length * math.cos(s.bellows_angle),
+                dz * s.bellows_length * math.cos(s.bellows_angle),
+            ]
+        )
+        anchors[element] = Anchor(cabinet=center + tub + reach, tub=tub)
+    return anchors
+
+
+def box_shell_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarray:
+    """Principal inertia of a thin-walled box (six faces, uniform area density), kg m^2."""
+    a, b, c = size
+    faces = (  # (area, offset along its normal axis, normal axis)
+        (b * c, a / 2, 0),
+        (a * c, b / 2, 1),
+        (a * b, c / 2, 2),
+    )
+    sigma = mass / (2.0 * sum(area for area, _, _ in faces))
+    dims = np.array([a, b, c])
+    inertia = np.zeros(3)
+    for area, offset, normal in faces:
+        m_face = 2.0 * sigma * area  # both opposite faces
+        for axis in range(3):
+            in_plane = [dims[k] for k in range(3) if k != normal and k != axis]
+            # plate about its own centre, plus the parallel-axis shift of the offset face
+            own = m_face * sum(length**2 for length in in_plane) / 12.0
+            shift = m_face * offset**2 if axis != normal else 0.0
+            inertia[axis] += own + shift
+    return inertia
+
+
+def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
+    """Write every parameter value into the spec (the MJCF keeps only the topology)."""
+    p, c, t, d, load, s = (
+        params.physics,
+        params.cabinet,
+        params.tub,
+        params.drum,
+        params.load,
+        params.suspension,
+    )
+    spec.option.timestep = p.timestep
+    if p.friction_timeconst < 2 * p.timestep:
+        raise InputError(
+            "physics.friction_timeconst",
+            p.friction_timeconst,
+            f">= 2 x physics.timestep = {2 * p.timestep:g} s (MuJoCo's stability rule)",
+        )
+    spec.option.integrator = {
+        "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+        "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+        "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    }[p.integrator]
+    spec.option.impratio = p.impratio
+    spec.option.noslip_iterations = int(p.noslip_iterations)
+    spec.option.gravity = [0.0, 0.0, -p.gravity]
+
+    cabinet = spec.body(names.CABINET)
+    cabinet.mass = c.mass
+    cabinet.ipos = [0.0, 0.0, c.height / 2 + c.foot_radius]
+    cabinet.inertia = box_shell_inertia(c.mass, (c.depth, c.width, c.height - 2 * c.foot_radius))
+    cabinet.explicitinertial = True
+    hx, hy = c.depth / 2, c.width / 2
+    zc = c.height / 2 + c.foot_radius
+    hz = c.height / 2 - c.foot_radius
+    walls = {
+        "cabinet_base": ([hx, hy, 0.01], [0, 0, 2.5 * c.foot_radius]),
+        "cabinet_top": ([hx, hy, 0.01], [0, 0, c.height]),
+        "cabinet_left": ([hx, 0.005, hz], [0, hy, zc]),
+        "cabinet_right": ([hx, 0.005, hz], [0, -hy, zc]),
+        "cabinet_back": ([0.005, hy, hz], [-hx, 0, zc]),
+    }
+    for name, (size, pos) in walls.items():
+        spec.geom(name).size = size
+        spec.geom(name).pos = pos
+    for index, foot in enumerate(names.FEET):
+        geom = spec.geom(foot)
+        sx = 1.0 if "front" in foot else -1.0
+        sy = 1.0 if "left" in foot else -1.0
+        # a positive offset lengthens the foot (its sphere sits lower)
+        geom.pos = [
+            sx * (hx - c.foot_inset),
+            sy * (hy - c.foot_inset),
+            c.foot_radius - c.foot_height_offsets[index],
+        ]
+        geom.size = [c.foot_radius, 0, 0]
+        geom.friction = [params.floor.foot_friction(index), 0.005, 0.0001]
+        geom.solref = [c.foot_timeconst, 1.0]
+
+    spec.body(names.TUB).pos = [t.center_x, 0.0, t.center_z]
+    shell = spec.geom(names.TUB_SHELL)
+    shell.size = [t.radius, 0, 0]
+    shell.fromto = [t.rear_x, 0, 0, t.front_x, 0, 0]
+    shell.mass = t.shell_mass
+    spec.geom(names.TUB_COUNTERWEIGHT_FRONT).mass = t.counterweight_front_mass
+    spec.geom(names.TUB_COUNTERWEIGHT_TOP).mass = t.counterweight_top_mass
+
+    drum = spec.geom(names.DRUM_SHELL)
+    drum.size = [d.radius, 0, 0]
+    drum.fromto = [-d.half_length, 0, 0, d.half_length, 0, 0]
+    drum_body = spec.body(names.DRUM)
+    drum_body.mass = d.mass
+    drum_body.inertia = [d.axial_inertia, d.transverse_inertia, d.transverse_inertia]
+    bearing = d.bearing_damping + d.bearing_damping_per_kg * load.balanced_mass
+    if bearing < 0:
+        raise InputError(
+            "load.balanced_mass", load.balanced_mass, "a load whose fitted bearing damping B >= 0"
+        )
+    spec.joint(names.DRUM_SPIN).damping = [bearing, 0.0, 0.0]
+    laundry = spec.geom(names.LAUNDRY_SHELL)
+    laundry.size = [load.laundry_radius, 0, 0]
+    half = params.laundry_half_length
+    laundry.fromto = [-half, 0, 0, half, 0, 0]
+    laundry.mass = load.balanced_mass
+    unbalance = spec.body(names.UNBALANCE)
+    unbalance.pos = [load.unbalance_x, 0.0, -load.unbalance_radius]
+    unbalance.mass = load.unbalance_mass
+
+    for name, anchor in suspension_anchors(params).items():
+        cab_site, tub_site = names.element_sites(name)
+        spec.site(cab_site).pos = anchor.cabinet
+        spec.site(tub_site).pos = anchor.tub
+    for spring in names.SPRINGS:
+        spec.tendon(spring).stiffness = [s.spring_stiffness, 0, 0]
+    for damper in names.DAMPERS:
+        tendon = spec.tendon(damper)
+        # mr: the whole force comes from the callback; friction: MuJoCo's frictionloss gives
+        # true stiction (a constraint, not a smoothed sign); bingham: updated at run time.
+        tendon.damping = [0.0 if s.damper_kind == "mr" else s.damper_damping, 0, 0]
+        tendon.frictionloss = s.damper_friction if s.damper_kind == "friction" else 0.0
+        tendon.solref_friction = [p.friction_timeconst, 1.0]
+    for element in names.BELLOWS:
+        tendon = spec.tendon(element)
+        # progressive law F = k_b d + k3 d^3 with k3 = k_b / d_p^2 (tendon polynomial stiffness)
+        tendon.stiffness = [s.bellows_stiffness, 0, s.bellows_stiffness / s.bellows_progression_length**2]
+        tendon.damping = [s.bellows_damping, 0, 0]
+        tendon.springlength = [s.bellows_length, s.bellows_length]
+
+    servo = spec.actuator(names.DRUM_SERVO)
+    servo.gainprm[0] = d.servo_gain
+    servo.biasprm[2] = -d.servo_gain
+
+
+def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
+    if constraints.cabinet_fixed:
+        spec.delete(spec.joint(names.CABINET_FREE))
+    for dof, joint in zip(("x", "y", "z"), names.TUB_SLIDES, strict=True):
+        if dof not in constraints.tub_dofs:
+            spec.delete(spec.joint(joint))
+    if "rot" not in constraints.tub_dofs:
+        spec.delete(spec.joint(names.TUB_ROT))
+    if constraints.drum_locked:
+        # MjSpec.delete leaves the actuators and sensors that name the joint: drop them too
+        for actuator in spec.actuators:
+            if actuator.target == names.DRUM_SPIN:
+                spec.delete(actuator)
+        for sensor in spec.sensors:
+            if sensor.objname == names.DRUM_SPIN:
+                spec.delete(sensor)
+        spec.delete(spec.joint(names.DRUM_SPIN))
+
+
+def spring_preloads(params: MachineParams, suspended_com_x: float) -> tuple[float, float]:
+    """Tension of each front and each rear spring at equilibrium, N.
+
+    Vertical springs, unloaded bellows and force-free dampers: vertical force balance
+    and pitch-moment balance about the tub frame give the two tensions.
+    """
+    s = params.suspension
+    weight = params.suspended_mass * params.physics.gravity
+    span = s.spring_front_x - s.spring_rear_x
+    front = weight * (suspended_com_x - s.spring_rear_x) / (2.0 * span)
+    rear = weight * (s.spring_front_x - suspended_com_x) / (2.0 * span)
+    if span <= 0 or front < 0 or rear < 0:
+        raise InputError(
+            "suspension.spring_front_x",
+            s.spring_front_x,
+            f"springs either side of the suspended centre of mass (x = {suspended_com_x:.4f} m, tub frame)",
+        )
+    return front, rear
+
+
+def _suspended_com_x(model: mujoco.MjModel) -> float:
+    """x of the suspended mass's centre, tub frame, with every joint at zero."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    tub = model.body(names.TUB).id
+    return float(data.subtree_com[tub][0] - data.xpos[tub][0])
+
+
+def _settle_cabinet(model: mujoco.MjModel) -> np.ndarray:
+    """qpos of static equilibrium: tub joints at zero, cabinet settled on its soft feet.
+
+    The tub is held at its equilibrium (zero) while the cabinet settles, so only the
+    feet's penetration is found here; the tub's own equilibrium is exact by construction.
+    """
+    qpos = model.qpos0.copy()
+    if not _has_joint(model, names.CABINET_FREE):
+        return qpos
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    hold_q, hold_v = [], []
+    for joint in (*names.TUB_SLIDES, names.TUB_ROT):
+        if _has_joint(model, joint):
+            j = model.joint(joint)
+            width = 1 if j.type[0] == mujoco.mjtJoint.mjJNT_SLIDE else 3
+            hold_q.extend(range(j.qposadr[0], j.qposadr[0] + (1 if width == 1 else 4)))
+            hold_v.extend(range(j.dofadr[0], j.dofadr[0] + width))
+    for _ in range(int(round(1.0 / model.opt.timestep))):
+        mujoco.mj_step(model, data)
+        data.qpos[hold_q] = model.qpos0[hold_q]
+        data.qvel[hold_v] = 0.0
+    cab = model.joint(names.CABINET_FREE).qposadr[0]
+    qpos[cab : cab + 7] = data.qpos[cab : cab + 7]  # sinks and tilts a few um on its feet
+    return qpos
+
+
+def _has_joint(model: mujoco.MjModel, name: str) -> bool:
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0
+
+
+def build_spec(params: MachineParams, *, constraints: Constraints = FULL) -> mujoco.MjSpec:
+    """The MjSpec of the machine with these values and constraints (not yet equilibrated)."""
+    spec = mujoco.MjSpec.from_file(str(names.SCENE_XML))
+    _apply_values(spec, params)
+    _apply_constraints(spec, constraints)
+    return spec
+
+
+def build_model(params: MachineParams, *, constraints: Constraints = FULL) -> mujoco.MjModel:
+    """Compile the machine; home (keyframe 0) is static equilibrium."""
+    spec = _sprung_spec(params, constraints)
+    model = spec.compile()
+    home = spec.add_key(name=names.HOME_KEY, qpos=_settle_cabinet(model))
+    del home
+    return spec.compile()
+
+
+def check_buildable(params: MachineParams) -> None:
+    """Raise the :class:`InputError` that :func:`build_model` would raise for these values,
+    at the cost of one compile (no equilibrium compile, no settling)."""
+    _sprung_spec(params, FULL)
+
+
+def _sprung_spec(params: MachineParams, constraints: Constraints) -> mujoco.MjSpec:
+    """The spec with its springs' rest lengths set for equilibrium (no keyframe yet)."""
+    spec = build_spec(params, constraints=constraints)
+    for key in list(spec.keys):
+        spec.delete(key)
+    model = spec.compile()
+    front, rear = spring_preloads(params, _suspended_com_x(model))
+    k = params.suspension.spring_stiffness
+    for spring in names.SPRINGS:
+        tension = front if "front" in spring else rear
+        rest = params.suspension.spring_length - tension / k
+        if rest <= 0:
+            raise InputError(
+                "suspension.spring_stiffness",
+                k,
+                f"> {tension / params.suspension.spring_length:.1f} N/m "
+                "(a softer spring would need a negative rest length)",
+            )
+        spec.tendon(spring).springlength = [rest, rest]
+    return spec

@@ -1,0 +1,75 @@
+"""Every MJCF element name the code uses, in one place (names follow ``<part>_<role>``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from washsim3d.errors import InputError
+
+MJCF_DIR = Path(__file__).resolve().parents[2] / "mjcf" / "washer"
+SCENE_XML = MJCF_DIR / "scene.xml"
+
+# Bodies
+CABINET = "cabinet"
+TUB = "tub"
+DRUM = "drum"
+LAUNDRY = "laundry"
+UNBALANCE = "unbalance"
+POSE_BODIES = ("cabinet", "tub", "drum", "unbalance")
+"""Bodies whose world poses a trajectory records (for the 3D view)."""
+
+# Joints
+CABINET_FREE = "cabinet_free"
+TUB_SLIDES = ("tub_x", "tub_y", "tub_z")
+TUB_ROT = "tub_rot"
+DRUM_SPIN = "drum_spin"
+
+# Geoms
+FLOOR = "floor"
+FEET = ("foot_front_left", "foot_front_right", "foot_rear_left", "foot_rear_right")
+TUB_SHELL = "tub_shell"
+TUB_COUNTERWEIGHT_FRONT = "tub_counterweight_front"
+TUB_COUNTERWEIGHT_TOP = "tub_counterweight_top"
+DRUM_SHELL = "drum_shell"
+LAUNDRY_SHELL = "laundry_shell"
+
+# Tendons (force elements) and their anchor sites: (cabinet side, tub side)
+SPRINGS = ("spring_front_left", "spring_front_right", "spring_rear_left", "spring_rear_right")
+DAMPERS = ("damper_left", "damper_right")
+BELLOWS = ("bellows_top", "bellows_bottom", "bellows_left", "bellows_right")
+
+
+def spring_sites(spring: str) -> tuple[str, str]:
+    return f"{spring}_top", f"{spring}_tub"
+
+
+def damper_sites(damper: str) -> tuple[str, str]:
+    return f"{damper}_base", f"{damper}_tub"
+
+
+def bellows_sites(element: str) -> tuple[str, str]:
+    return f"{element}_panel", f"{element}_tub"
+
+
+def element_sites(element: str) -> tuple[str, str]:
+    """(cabinet site, tub site) of any suspension element of SPRINGS, DAMPERS or BELLOWS."""
+    if element in SPRINGS:
+        return spring_sites(element)
+    if element in DAMPERS:
+        return damper_sites(element)
+    if element in BELLOWS:
+        return bellows_sites(element)
+    raise InputError("element", element, "a name of names.SPRINGS, DAMPERS or BELLOWS")
+
+
+# Actuators
+DRUM_MOTOR = "drum_motor"
+DRUM_SERVO = "drum_servo"
+DAMPER_FORCES = ("damper_left_force", "damper_right_force")
+
+# Sensors
+TUB_ACCEL = "tub_accel"
+DRUM_SPEED = "drum_speed"
+FOOT_FORCES = tuple(f"{foot}_force" for foot in FEET)
+
+HOME_KEY = "home"

@@ -1,0 +1,478 @@
+"""Machine parameters: frozen dataclasses in SI units, each field with its unit and source.
+
+The MJCF (``mjcf/washer``) holds the topology; these dataclasses hold the values, applied
+through ``mujoco.MjSpec`` by :mod:`washsim3d.machine.model`. Parameter sets are named after their
+source: :func:`thesis_2002` reduces to the thesis SDOF model (Table 2.1).
+
+Frames: x along the drum axis towards the door, y lateral, z up. "Tub frame" positions
+are relative to the tub's body origin (the tub axis centre); "cabinet frame" positions
+are relative to the cabinet's origin on the floor under its centre.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from washsim3d.errors import InputError
+
+_THESIS = "thesis (ITU 2002)"
+_OURS = "washsim3d choice, see mjcf/washer/README.md"
+
+
+def quantity(
+    default: Any,
+    *,
+    unit: str,
+    source: str,
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    choices: tuple[str, ...] | None = None,
+    length: tuple[int, ...] | None = None,
+) -> Any:
+    """A dataclass field that carries its unit, its source and its allowed range.
+
+    ``length``: the field is a tuple of numbers with one of these lengths, each in range.
+    """
+    meta = {
+        "unit": unit,
+        "source": source,
+        "ge": ge,
+        "gt": gt,
+        "le": le,
+        "lt": lt,
+        "choices": choices,
+        "length": length,
+    }
+    return field(default=default, metadata=meta)
+
+
+def _allowed_text(meta: dict[str, Any]) -> str:
+    if meta["choices"] is not None:
+        return "one of " + ", ".join(repr(c) for c in meta["choices"])
+    parts = []
+    if meta["gt"] is not None:
+        parts.append(f"> {meta['gt']:g}")
+    if meta["ge"] is not None:
+        parts.append(f">= {meta['ge']:g}")
+    if meta["lt"] is not None:
+        parts.append(f"< {meta['lt']:g}")
+    if meta["le"] is not None:
+        parts.append(f"<= {meta['le']:g}")
+    unit = f" {meta['unit']}" if meta["unit"] not in ("", "1") else ""
+    return ("a finite number " + " and ".join(parts) + unit).strip()
+
+
+def check_value(name: str, value: Any, meta: dict[str, Any]) -> None:
+    """Raise :class:`InputError` unless ``value`` satisfies the field metadata ``meta``."""
+    if meta.get("length") is not None:
+        lengths = meta["length"]
+        if not isinstance(value, (tuple, list)) or len(value) not in lengths:
+            raise InputError(
+                name,
+                value,
+                "a list of "
+                + " or ".join(str(n) for n in lengths)
+                + " numbers, "
+                + _allowed_text(meta).removeprefix("a finite number ")
+                + " each",
+            )
+        for item in value:
+            check_value(name, item, {**meta, "length": None})
+        return
+    if meta["choices"] is not None:
+        if value not in meta["choices"]:
+            raise InputError(name, value, _allowed_text(meta))
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(name, value, _allowed_text(meta))
+    bad = (
+        (meta["gt"] is not None and not value > meta["gt"])
+        or (meta["ge"] is not None and not value >= meta["ge"])
+        or (meta["lt"] is not None and not value < meta["lt"])
+        or (meta["le"] is not None and not value <= meta["le"])
+    )
+    if bad:
+        raise InputError(name, value, _allowed_text(meta))
+
+
+class Checked:
+    """Validates every field against its metadata when the dataclass is created."""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            if "unit" in f.metadata:
+                check_value(f.name, getattr(self, f.name), dict(f.metadata))
+
+
+@dataclass(frozen=True, kw_only=True)
+class SdofParams(Checked):
+    """The thesis's single-degree-of-freedom model, eq. 2.2, with its walk quantities."""
+
+    mass: float = quantity(61.0, unit="kg", source=_THESIS + " Table 2.1", gt=0)
+    stiffness: float = quantity(16000.0, unit="N/m", source=_THESIS + " Table 2.1", gt=0)
+    damping: float = quantity(515.0, unit="N s/m", source=_THESIS + " Table 2.1", ge=0)
+    unbalance: float = quantity(0.7, unit="kg m", source=_THESIS + " Table 2.1", ge=0)
+    machine_mass: float = quantity(77.0, unit="kg", source=_THESIS + " eq. 2.11", gt=0)
+    friction: float = quantity(0.4, unit="1", source=_THESIS + " section 2.5", ge=0)
+    horizontal_ratio: float = quantity(0.25, unit="1", source=_THESIS + " eq. 2.13 (F_hor = F_ver / 4)", ge=0)
+    gravity: float = quantity(9.81, unit="m/s^2", source=_THESIS + " eq. 2.11", gt=0)
+
+    @property
+    def natural_frequency(self) -> float:
+        """Undamped natural frequency omega_n = sqrt(k/M) in rad/s."""
+        return math.sqrt(self.stiffness / self.mass)
+
+    @property
+    def damping_ratio(self) -> float:
+        """zeta = c / (2 sqrt(k M)) (Table 2.1)."""
+        return self.damping / (2.0 * math.sqrt(self.stiffness * self.mass))
+
+
+@dataclass(frozen=True, kw_only=True)
+class CabinetParams(Checked):
+    """The free cabinet on four feet."""
+
+    mass: float = quantity(16.0, unit="kg", source="77 kg machine (eq. 2.11) - 61 kg suspended", gt=0)
+    depth: float = quantity(0.60, unit="m", source=_OURS + " (x, typical 60 cm)", gt=0)
+    width: float = quantity(0.60, unit="m", source=_OURS + " (y, typical 60 cm)", gt=0)
+    height: float = quantity(0.85, unit="m", source=_OURS + " (typical 85 cm)", gt=0)
+    foot_radius: float = quantity(
+        0.02, unit="m", source=_OURS + " (sphere feet slide closest to Coulomb)", gt=0
+    )
+    foot_inset: float = quantity(0.04, unit="m", source=_OURS, ge=0)
+    foot_height_offsets: tuple[float, ...] = quantity(
+        (0.0, 0.0, 0.0, 0.0),
+        unit="m",
+        source="a machine that is not level: each foot's height change (order names.FEET)",
+        ge=-0.01,
+        le=0.01,
+        length=(4,),
+    )
+    foot_timeconst: float = quantity(
+        0.005, unit="s", source=_OURS + " (contact solref time constant, >= 2 sim steps)", gt=0
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class FloorParams(Checked):
+    """Floor friction at the feet (thesis: wet 0.3, dry 0.5, nominal 0.4)."""
+
+    friction: float = quantity(0.4, unit="1", source=_THESIS + " eqs. 2.11-2.12", ge=0, le=5)
+    friction_per_foot: tuple[float, ...] = quantity(
+        (),
+        unit="1",
+        source="per-foot mu (order names.FEET); empty: every foot has `friction`",
+        ge=0,
+        le=5,
+        length=(0, 4),
+    )
+
+    def foot_friction(self, index: int) -> float:
+        return self.friction_per_foot[index] if self.friction_per_foot else self.friction
+
+
+@dataclass(frozen=True, kw_only=True)
+class TubParams(Checked):
+    """Tub shell with counterweights; the tub frame is the tub axis centre."""
+
+    shell_mass: float = quantity(24.0, unit="kg", source=_OURS + " (M = 61 kg split)", gt=0)
+    counterweight_front_mass: float = quantity(8.0, unit="kg", source=_OURS + " (concrete, front)", ge=0)
+    counterweight_top_mass: float = quantity(10.0, unit="kg", source=_OURS + " (concrete, top)", ge=0)
+    radius: float = quantity(0.26, unit="m", source=_OURS, gt=0)
+    rear_x: float = quantity(-0.25, unit="m", source=_OURS + " (tub frame)", lt=0)
+    front_x: float = quantity(0.22, unit="m", source=_OURS + " (tub frame)", gt=0)
+    center_x: float = quantity(-0.03, unit="m", source=_OURS + " (cabinet frame)")
+    center_z: float = quantity(0.50, unit="m", source=_OURS + " (cabinet frame)", gt=0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class DrumParams(Checked):
+    """Drum (with the motor rotor and shaft) on a hinge along the tub axis.
+
+    J_dsm and the bearing/air damping B = B0 + B1 m_balanced are a least-squares fit of the
+    thesis's coast-down time constants 3.2, 5.3, 7.6, 10.5 s at 0, 3, 6, 9 kg (section
+    3.3.2, eq. 3.27) with this laundry shell (``washsim3d.machine.drive.fit_coast_down``).
+    """
+
+    mass: float = quantity(11.0, unit="kg", source=_OURS + " (M = 61 kg split)", gt=0)
+    axial_inertia: float = quantity(0.22594, unit="kg m^2", source="coast-down fit (J_dsm, eq. 3.24)", gt=0)
+    transverse_inertia: float = quantity(0.45, unit="kg m^2", source=_OURS + " (shell estimate)", gt=0)
+    bearing_damping: float = quantity(0.070321, unit="N m s/rad", source="coast-down fit (B0)", ge=0)
+    bearing_damping_per_kg: float = quantity(
+        -0.0017059, unit="N m s/(rad kg)", source="coast-down fit (B1: losses fall slightly with load)"
+    )
+    radius: float = quantity(0.24, unit="m", source=_OURS, gt=0)
+    half_length: float = quantity(0.19, unit="m", source=_OURS, gt=0)
+    servo_gain: float = quantity(
+        1.0e4, unit="N m s/rad", source=_OURS + " (speed hold: ripple < 1e-4 relative)", ge=0
+    )
+
+
+UNBALANCE_POSITIONS = ("front", "middle", "rear")
+DAMPER_KINDS = ("viscous", "friction", "mr", "bingham")
+MR_SETS = ("washer_mr", "spencer_1997")
+
+
+@dataclass(frozen=True, kw_only=True)
+class LoadParams(Checked):
+    """Laundry: a balanced shell on the drum wall and a point unbalance."""
+
+    balanced_mass: float = quantity(4.5, unit="kg", source=_OURS + " (M = 61 kg split)", ge=0)
+    laundry_radius: float = quantity(0.22, unit="m", source=_OURS, gt=0)
+    unbalance_mass: float = quantity(3.5, unit="kg", source=_THESIS + " Table 2.1 (0.7 kg m at 0.2 m)", ge=0)
+    unbalance_radius: float = quantity(0.20, unit="m", source=_THESIS + " Table 2.1", ge=0)
+    unbalance_position: str = quantity("middle", unit="", source=_OURS, choices=UNBALANCE_POSITIONS)
+    unbalance_axial_offset: float = quantity(
+        0.12, unit="m", source=_OURS + " (front/rear distance from drum centre)", ge=0
+    )
+
+    @property
+    def unbalance_moment(self) -> float:
+        """m_u of the thesis: unbalance mass times radius, kg m."""
+        return self.unbalance_mass * self.unbalance_radius
+
+    @property
+    def unbalance_x(self) -> float:
+        """Axial position of the unbalance in the drum frame, m."""
+        sign = {"front": 1.0, "middle": 0.0, "rear": -1.0}[self.unbalance_position]
+        return sign * self.unbalance_axial_offset
+
+
+@dataclass(frozen=True, kw_only=True)
+class SuspensionParams(Checked):
+    """Four top springs, two bottom dampers and the front bellows.
+
+    Springs hang vertically from the cabinet top; dampers lean by ``damper_angle`` from
+    vertical (negative: inwards, a V under the tub); the bellows is four elements around the door ring,
+    each leaning ``bellows_angle`` forward from radial (radially stiffer than axially).
+    """
+
+    spring_stiffness: float = quantity(3625.0, unit="N/m", source="thesis_2002 reduction", gt=0)
+    spring_front_x: float = quantity(0.12, unit="m", source=_OURS + " (tub frame)")
+    spring_rear_x: float = quantity(-0.12, unit="m", source=_OURS + " (tub frame)")
+    spring_y: float = quantity(0.15, unit="m", source=_OURS + " (tub frame, +/-)", gt=0)
+    spring_length: float = quantity(0.13, unit="m", source=_OURS + " (at equilibrium)", gt=0)
+    damper_kind: str = quantity(
+        "viscous",
+        unit="",
+        source="viscous (thesis eq. 2.2), friction (eq. 2.1), mr (Spencer 1997), bingham (eq. 4.3)",
+        choices=DAMPER_KINDS,
+    )
+    damper_damping: float = quantity(
+        343.33, unit="N s/m", source="thesis_2002 reduction (viscous part of every kind but mr)", ge=0
+    )
+    damper_friction: float = quantity(
+        0.0, unit="N", source="Coulomb level F_C of eq. 2.1 per damper (Tuerkay et al. 1995: 44 N)", ge=0
+    )
+    damper_mr_set: str = quantity("washer_mr", unit="", source="washsim3d.machine.dampers", choices=MR_SETS)
+    damper_angle: float = quantity(
+        math.radians(-25.0),
+        unit="rad",
+        source=_OURS + " (from vertical, > 0 leans outwards; -25 deg: a V that damps sway and roll)",
+        gt=-1.5,
+        lt=1.5,
+    )
+    damper_y: float = quantity(0.13, unit="m", source=_OURS + " (tub frame, +/-)", gt=0)
+    damper_length: float = quantity(0.26, unit="m", source=_OURS, gt=0)
+    bellows_stiffness: float = quantity(1000.0, unit="N/m", source=_OURS + " (per element)", ge=0)
+    bellows_damping: float = quantity(
+        20.0, unit="N s/m", source=_OURS + " (per element; rubber loss factor ~0.25 at 2 Hz)", ge=0
+    )
+    bellows_progression_length: float = quantity(
+        0.12,
+        unit="m",
+        source=_OURS + " (k3 = k_b / d^2: tangent stiffness +8 % at 20 mm, x4 at d; static sag within 1 %)",
+        gt=0,
+    )
+    bellows_ring_radius: float = quantity(0.15, unit="m", source=_OURS + " (door opening)", gt=0)
+    bellows_length: float = quantity(0.15, unit="m", source=_OURS, gt=0)
+    bellows_angle: float = quantity(math.radians(30.0), unit="rad", source=_OURS, ge=0, lt=1.5)
+
+    @property
+    def vertical_stiffness(self) -> float:
+        """Linear vertical stiffness at equilibrium: 4 k_s + 2 k_b cos^2(alpha), N/m.
+
+        The springs are vertical (no geometric term in z) and the bellows are unloaded at
+        equilibrium, so this is exact for small vertical motion.
+        """
+        return 4.0 * self.spring_stiffness + 2.0 * self.bellows_stiffness * math.cos(self.bellows_angle) ** 2
+
+    @property
+    def vertical_damping(self) -> float:
+        """Linear vertical damping 2 c cos^2(theta) + 2 c_b cos^2(alpha), N s/m."""
+        return 2.0 * self.damper_damping * math.cos(self.damper_angle) ** 2 + (
+            2.0 * self.bellows_damping * math.cos(self.bellows_angle) ** 2
+        )
+
+
+INTEGRATORS = ("implicitfast", "implicit", "RK4", "Euler")
+
+
+@dataclass(frozen=True, kw_only=True)
+class PhysicsParams(Checked):
+    """MuJoCo options (contact settings: REFERENCES.md, mujoco issue #3328)."""
+
+    timestep: float = quantity(0.0005, unit="s", source=_OURS + " (see README, step study)", gt=0, le=0.01)
+    integrator: str = quantity("implicitfast", unit="", source=_OURS, choices=INTEGRATORS)
+    impratio: float = quantity(10.0, unit="1", source="REFERENCES.md (creep 0.42 -> 0.02 mm/s)", ge=1)
+    noslip_iterations: int = quantity(4, unit="1", source="REFERENCES.md (removes residual creep)", ge=0)
+    friction_timeconst: float = quantity(
+        0.002,
+        unit="s",
+        source=_OURS
+        + " (dry-friction dampers: 4 % of the Coulomb energy lost at MuJoCo's 0.02 s, 0.1 % here)",
+        gt=0,
+    )
+    gravity: float = quantity(9.81, unit="m/s^2", source=_THESIS + " eq. 2.11", ge=0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MachineParams:
+    """Every value of the 3D machine."""
+
+    name: str = "custom"
+    cabinet: CabinetParams = field(default_factory=CabinetParams)
+    floor: FloorParams = field(default_factory=FloorParams)
+    tub: TubParams = field(default_factory=TubParams)
+    drum: DrumParams = field(default_factory=DrumParams)
+    load: LoadParams = field(default_factory=LoadParams)
+    suspension: SuspensionParams = field(default_factory=SuspensionParams)
+    physics: PhysicsParams = field(default_factory=PhysicsParams)
+
+    @property
+    def suspended_mass(self) -> float:
+        """M: tub, counterweights, drum and all laundry, kg."""
+        return (
+            self.tub.shell_mass
+            + self.tub.counterweight_front_mass
+            + self.tub.counterweight_top_mass
+            + self.drum.mass
+            + self.load.balanced_mass
+            + self.load.unbalance_mass
+        )
+
+    @property
+    def machine_mass(self) -> float:
+        """Whole machine: cabinet plus suspended mass, kg."""
+        return self.cabinet.mass + self.suspended_mass
+
+    @property
+    def laundry_half_length(self) -> float:
+        """The balanced laundry's shell (radius load.laundry_radius) spans 90 % of the drum's
+        length: half of its axial length, m (the model's geom and the drive's inertia)."""
+        return 0.9 * self.drum.half_length
+
+    def to_sdof(self) -> SdofParams:
+        """The SDOF reduction of this parameter set (thesis eq. 2.2): M, k_eq, c_eq, m_u."""
+        return SdofParams(
+            mass=self.suspended_mass,
+            stiffness=self.suspension.vertical_stiffness,
+            damping=self.suspension.vertical_damping,
+            unbalance=self.load.unbalance_moment,
+            machine_mass=self.machine_mass,
+            friction=self.floor.friction,
+            gravity=self.physics.gravity if self.physics.gravity > 0 else 9.81,
+        )
+
+
+def thesis_2002() -> MachineParams:
+    """The machine whose reduction is the thesis SDOF (Table 2.1, eq. 2.11, section 2.5).
+
+    M = 61 kg (24 shell + 8 + 10 counterweights + 11 drum + 4.5 balanced + 3.5 unbalance),
+    machine 77 kg, m_u = 3.5 kg x 0.2 m = 0.7 kg m, mu = 0.4. The spring rate and damper
+    coefficient are derived so that the vertical reduction is k_eq = 16000 N/m and
+    c_eq = 515 N s/m exactly: k_s = (k_eq - 2 k_b cos^2 a) / 4 and
+    c = (c_eq - 2 c_b cos^2 a) / (2 cos^2 theta).
+    """
+    target = SdofParams()
+    base = SuspensionParams()
+    bellows_z = 2.0 * math.cos(base.bellows_angle) ** 2  # vertical share of one bellows element
+    suspension = dataclasses.replace(
+        base,
+        spring_stiffness=(target.stiffness - bellows_z * base.bellows_stiffness) / 4.0,
+        damper_damping=(target.damping - bellows_z * base.bellows_damping)
+        / (2.0 * math.cos(base.damper_angle) ** 2),
+    )
+    return MachineParams(name="thesis_2002", suspension=suspension)
+
+
+PARAMETER_SETS = {"thesis_2002": thesis_2002}
+
+
+def parameter_set(name: str) -> MachineParams:
+    """A named parameter set; unknown names get an :class:`InputError`."""
+    if name not in PARAMETER_SETS:
+        raise InputError("params", name, "one of " + ", ".join(sorted(PARAMETER_SETS)))
+    return PARAMETER_SETS[name]()
+
+
+def quantity_meta(path: str) -> dict[str, Any]:
+    """The :func:`quantity` metadata (unit, source, range) of machine parameter ``path``
+    (dotted, e.g. ``floor.friction``): the one source of its allowed values."""
+    obj: Any = MachineParams()
+    parts = path.split(".")
+    for part in parts[:-1]:
+        obj = getattr(obj, part)
+    names = {f.name: f for f in dataclasses.fields(obj)}
+    return dict(names[parts[-1]].metadata)
+
+
+def override(params: Any, changes: dict[str, Any]) -> Any:
+    """A copy of ``params`` with dotted-path fields replaced, e.g. ``{"load.unbalance_mass": 1}``.
+
+    Unknown paths and values outside a field's range raise :class:`InputError` naming the
+    full path.
+    """
+    for path, value in changes.items():
+        params = _replace_path(params, path.split("."), value, path)
+    return params
+
+
+def _replace_path(obj: Any, parts: list[str], value: Any, path: str) -> Any:
+    names = {f.name: f for f in dataclasses.fields(obj)}
+    head = parts[0]
+    if head not in names or head == "name":
+        allowed = ", ".join(n for n in names if n != "name")
+        raise InputError(path, value, f"a known parameter (here: {allowed})")
+    current = getattr(obj, head)
+    if len(parts) == 1:
+        if dataclasses.is_dataclass(current):
+            raise InputError(
+                path, value, "a leaf parameter, e.g. " + f"{path}.{dataclasses.fields(current)[0].name}"
+            )
+        meta = dict(names[head].metadata)
+        if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if isinstance(current, tuple) and isinstance(value, list):
+            value = tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value)
+        try:
+            check_value(head, value, meta)
+        except InputError as err:
+            raise InputError(path, value, err.allowed) from None
+        return dataclasses.replace(obj, **{head: value})
+    if not dataclasses.is_dataclass(current):
+        raise InputError(path, value, f"a known parameter ({'.'.join(parts[:1])} has no fields)")
+    return dataclasses.replace(obj, **{head: _replace_path(current, parts[1:], value, path)})
+
+
+def describe(params: Any, prefix: str = "") -> list[tuple[str, Any, str, str]]:
+    """Flat (path, value, unit, source) rows of a parameter tree, for docs and summaries."""
+    rows = []
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        path = prefix + f.name
+        if dataclasses.is_dataclass(value):
+            rows.extend(describe(value, path + "."))
+        elif "unit" in f.metadata:
+            rows.append((path, value, f.metadata["unit"], f.metadata["source"]))
+    return rows
+
+
+def to_dict(params: Any) -> dict[str, Any]:
+    """Nested plain dict of a parameter tree (JSON/TOML friendly)."""
+    return dataclasses.asdict(params)

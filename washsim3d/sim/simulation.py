@@ -1,0 +1,363 @@
+"""Time-domain simulation of the 3D washer with its callback elements.
+
+Elements with state or laws MuJoCo lacks (the MR dampers, the motor electrics and its PI
+speed control) and the controller run in MuJoCo's control callback
+(``mujoco.set_mjcb_control``), installed after compiling and removed after the run
+(callbacks are process-global: one simulation per process at a time). Their forces
+enter through actuators (damper tendons, drum hinge). Linear springs, viscous damping
+and dry friction stay native in the model.
+
+One element step (:mod:`washsim3d.sim.element_step`) does that work; :mod:`washsim3d.sim.callback`
+binds it natively (default: MuJoCo steps from sample to sample without Python) or in
+Python (the reference, and the only path for a controller without a compiled law, e.g.
+repetitive control), and installs it for the run. Samples copy raw MjData arrays
+(:class:`~washsim3d.machine.physics.Frames`); the named signals are derived after the run.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+
+from washsim3d.control.controllers import Controller, Measurements, compiled_law
+from washsim3d.errors import InputError, SimulationInterrupted
+from washsim3d.inputs.programs import Program
+from washsim3d.machine import names
+from washsim3d.machine.dampers import BinghamParams, check_voltage, mr_parameter_set, substep_coefficients
+from washsim3d.machine.drive import MotorParams, PIParams, kernel_args
+from washsim3d.machine.model import FULL, Constraints, build_model
+from washsim3d.machine.params import MachineParams
+from washsim3d.machine.physics import Frames, Washer
+from washsim3d.sdof import RPM
+from washsim3d.sim import callback
+from washsim3d.sim.element_step import (
+    EXTERNAL_LAW,
+    KIND_BINGHAM,
+    KIND_MR,
+    KIND_NATIVE,
+    SPENCER_COEFFICIENTS,
+    Slot,
+    State,
+)
+from washsim3d.sim.watchdog import Watchdog
+from washsim3d.trajectory import SIGNAL_UNITS, Trajectory
+
+
+class Simulation:
+    """The washer in time: a drive (program + PI motor, or an ideal speed hold) and dampers.
+
+    ``program`` runs the motor model under PI control; without it the drum is held at
+    ``hold_rpm`` by the ideal speed servo. ``volts`` is the constant MR command (0-2.25 V);
+    a ``controller`` (washsim3d.control.controllers) instead sets the voltage and an active vertical
+    force on the tub (applied along the damper tendons) every ``controller.ctrl_dt``.
+    ``compiled``: run the native binding of the element step (None: whenever the controller
+    has a compiled law) or the Python binding (False).
+
+    The element states (drive, MR dampers, controller filter) live in one place, the
+    element tables (``self.tables``); ``volts``, ``active_force`` and ``steps`` read them.
+    """
+
+    def __init__(
+        self,
+        params: MachineParams,
+        *,
+        constraints: Constraints = FULL,
+        program: Program | None = None,
+        hold_rpm: float | None = None,
+        volts: float = 0.0,
+        motor: MotorParams | None = None,
+        pi: PIParams | None = None,
+        bingham: BinghamParams | None = None,
+        controller: Controller | None = None,
+        sample_dt: float = 0.01,
+        compiled: bool | None = None,
+    ) -> None:
+        if (program is None) == (hold_rpm is None):
+            raise InputError("program", program, "either a program or a hold speed, not both or neither")
+        callback.refuse_if_busy()
+        if params.physics.integrator == "RK4":
+            raise InputError(
+                "physics.integrator",
+                "RK4",
+                "implicitfast, implicit or Euler (RK4 calls the element step 4 times a step)",
+            )
+        if program is not None:
+            params = replace(params, drum=replace(params.drum, servo_gain=0.0))
+        self.params = params
+        self.program = program
+        self.hold_rpm = hold_rpm
+        self.model = build_model(params, constraints=constraints)
+        self.washer = Washer(self.model)
+        self.washer.reset_home()
+        self.controller = controller
+        ctrl_every = 1
+        if controller is not None:
+            controller.reset()
+            if controller.ctrl_dt is not None:
+                ratio = controller.ctrl_dt / self.model.opt.timestep
+                if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+                    raise InputError(
+                        f"{controller.name}.ctrl_dt",
+                        controller.ctrl_dt,
+                        f"an integer multiple of physics.timestep = {self.model.opt.timestep:g} s",
+                    )
+                ctrl_every = int(round(ratio))
+        self.sample_every = max(1, int(round(sample_dt / self.model.opt.timestep)))
+        self._damper_tendons = [self.model.tendon(t).id for t in names.DAMPERS]
+        self._damper_actuators = [self.model.actuator(a).id for a in names.DAMPER_FORCES]
+        self._home_lengths = self.washer.tendon_lengths(names.DAMPERS)
+        if hold_rpm is not None:
+            omega = hold_rpm * RPM
+            self.washer.set_drum_speed(omega)
+            self.washer.hold_drum_speed(omega)
+        law = compiled_law(controller) if controller is not None else None
+        if compiled and controller is not None and law is None:
+            raise InputError(
+                "compiled", True, f"False for the {controller.name} controller (its law runs only in Python)"
+            )
+        self.compiled = (controller is None or law is not None) if compiled is None else compiled
+        self.tables = self._element_tables(
+            volts=check_voltage(volts, field="volts"),
+            drive=(motor or MotorParams(), pi or PIParams()) if program is not None else None,
+            bingham=bingham or BinghamParams(),
+        )
+        if law is not None:
+            self.tables.set_law(*law, every=ctrl_every)
+        elif controller is not None:  # its law exists only in Python: the binding calls it
+            self.tables.set_law(EXTERNAL_LAW, np.zeros(0), every=ctrl_every)
+        self._callback = None
+        if self.compiled:
+            callback.native_callback()  # compiled now (once per process), not as the run starts
+        else:
+            self._callback = callback.python_callback(
+                self.tables, controller=controller if law is None else None, measure=self.measurements
+            )
+
+    def _element_tables(
+        self, *, volts: float, drive: tuple[MotorParams, PIParams] | None, bingham: BinghamParams
+    ) -> callback.ElementTables:
+        """The element step's slots and state: indices, constants and initial states."""
+        m, w = self.model, self.washer
+        tables = callback.ElementTables(m, w.data)
+        kind = self.params.suspension.damper_kind
+        tables.set_slots(
+            **w.vertical_addresses(),
+            accel_z=m.sensor(names.TUB_ACCEL).adr[0] + 2,
+            tendon0=self._damper_tendons[0],
+            tendon1=self._damper_tendons[1],
+            actuator0=self._damper_actuators[0],
+            actuator1=self._damper_actuators[1],
+            damper_kind={"mr": KIND_MR, "bingham": KIND_BINGHAM}.get(kind, KIND_NATIVE),
+        )
+        tables.set(lean=math.cos(self.params.suspension.damper_angle), gravity=-m.opt.gravity[2], volts=volts)
+        if drive is not None:
+            constants = ("r", "ell", "k_m", "k_t", "i_max", "kp", "ki")
+            tables.set(**dict(zip(constants, kernel_args(*drive), strict=True)))
+            tables.set_program(self.program.table)
+        if kind == "mr":
+            p = mr_parameter_set(self.params.suspension.damper_mr_set)
+            tables.set(**dict(zip(SPENCER_COEFFICIENTS, p.kernel_args(), strict=True)))
+            # the accumulator's static force k1 (0 - x0) is carried by the springs: the
+            # applied force is taken relative to it, so home stays the equilibrium
+            tables.set(static=-p.k1 * p.x0, k1=p.k1, x0=p.x0)
+            tables.set(**dict(zip(("sub_rate", "sub_z", "sub_rest"), substep_coefficients(p), strict=True)))
+            tables.set(home0=self._home_lengths[0], home1=self._home_lengths[1])
+        b = bingham
+        tables.set(fc_a=b.fc_a, fc_b=b.fc_b, c0_a=b.c0_a, c0_b=b.c0_b, f0=b.f0, b_eta=b.eta)
+        return tables
+
+    @property
+    def volts(self) -> float:
+        """The MR command now (V)."""
+        return self.tables.get("volts")
+
+    @property
+    def active_force(self) -> float:
+        """The active vertical force on the tub now (N)."""
+        return self.tables.get("active_force")
+
+    @property
+    def steps(self) -> int:
+        """Physics steps taken (element step calls)."""
+        return int(self.tables.slots[Slot.steps])
+
+    def log_controls(self, steps: int) -> np.ndarray:
+        """The controls the native callback sets at each of the next ``steps`` steps, filled
+        as the next run goes (for ``washsim3d bench``: replayed without callbacks)."""
+        if not self.compiled:
+            raise InputError("compiled", False, "the native callback (controls are logged there)")
+        return self.tables.log_controls(steps)
+
+    def measurements(self) -> Measurements:
+        """What a real machine's sensors give now (vertical components; see controllers)."""
+        w, d, t = self.washer, self.washer.data, self.tables
+        return Measurements(
+            time=d.time,
+            drum_speed=w.drum_speed(),
+            tub_acceleration=float(d.sensordata[t.slots[Slot.accel_z]] - t.get("gravity")),
+            tub_displacement=float(w.tub_displacement()[2]),
+            tub_velocity=float(w.tub_velocity()[2]),
+            cabinet_velocity=w.cabinet_vertical_velocity(),
+            vertical_damper_force=(t.get("last_force0") + t.get("last_force1")) * t.get("lean"),
+        )
+
+    # element outputs recorded with each sample (the drive, the dampers' callback part)
+    OUTPUTS = ("volts", "active_force", "active_per_damper", "current", "voltage")
+    OUTPUTS += ("mr_force0", "mr_force1", "filtered0", "filtered1")
+
+    def _output_index(self) -> np.ndarray:
+        """Where OUTPUTS lie in the element state."""
+        bingham = self.params.suspension.damper_kind == "bingham"
+        filtered = ("bingham_u0", "bingham_u1") if bingham else ("u0", "u1")
+        keys = ("volts", "active_force", "active_per_damper", "current", "voltage", "force0", "force1")
+        return np.array([State[k] for k in (*keys, *filtered)])
+
+    def _signals(self, frames: Frames, outputs: np.ndarray) -> dict[str, np.ndarray]:
+        """The named signals (SIGNAL_UNITS) of recorded frames and element outputs."""
+        w, m = self.washer, self.model
+        out = dict(zip(self.OUTPUTS, outputs.T, strict=True))
+        if self.params.suspension.damper_kind != "mr":
+            out["mr_force0"] = out["mr_force1"] = np.zeros(len(frames.time))
+        if self.params.suspension.damper_kind not in ("mr", "bingham"):
+            out["filtered0"] = out["filtered1"] = np.zeros(len(frames.time))
+        tendons, actuators = self._damper_tendons, self._damper_actuators
+        velocity = frames.ten_velocity[:, tendons]
+        damper_force = (
+            frames.tendon_damping[:, tendons] * velocity
+            - (frames.actuator_force[:, actuators] - out["active_per_damper"][:, None])
+            - frames.tendon_friction[:, tendons]
+        )  # viscous + dry friction + callback, resisting extension
+        torque = frames.actuator_force[:, w.motor]
+        if w.servo >= 0:
+            torque = torque + frames.actuator_force[:, w.servo]
+        if self.program is not None:
+            reference = np.array([self.program.reference(t) for t in frames.time], dtype=float)
+        else:
+            reference = np.full(len(frames.time), self.hold_rpm, dtype=float)
+        pos, quat = w.body_poses(frames)
+        accel = m.sensor(names.TUB_ACCEL).adr[0]
+        signals = {
+            "time": frames.time,
+            "reference_rpm": reference,
+            "drum_speed_rpm": w.drum_speed(frames.qvel) / RPM,
+            "drum_angle_rad": w.drum_angle(frames.qpos),
+            "motor_current_a": out["current"],
+            "motor_voltage_v": out["voltage"],
+            "motor_torque_nm": torque,
+            "tub_displacement_m": w.tub_displacement(frames.qpos),
+            "tub_rotation_rad": w.tub_rotation(frames.qpos),
+            "tub_acceleration_m_s2": frames.sensordata[:, accel : accel + 3],
+            "cabinet_position_m": w.cabinet_position(frames.qpos),
+            "cabinet_yaw_rad": w.cabinet_yaw(frames.qpos),
+            "damper_stroke_m": w.damper_strokes(frames.ten_length) - self._home_lengths,
+            "damper_velocity_m_s": velocity,
+            "damper_force_n": damper_force,
+            "mr_filtered_volts": np.stack([out["filtered0"], out["filtered1"]], axis=1),
+            "command_volts": out["volts"],
+            "active_force_n": out["active_force"],
+            "foot_force_n": w.foot_forces(frames.sensordata),
+            "foot_pos_m": w.foot_positions(frames),
+            "suspension_force_n": w.suspension_force_on_cabinet(frames),
+            "body_pos_m": pos,
+            "body_quat_wxyz": quat,
+        }
+        return {k: np.ascontiguousarray(signals[k]) for k in SIGNAL_UNITS}
+
+    def run(
+        self,
+        duration_s: float | None = None,
+        *,
+        progress: Callable[[float], None] | None = None,
+        progress_every_s: float = 1.0,
+    ) -> Trajectory:
+        """Step to ``duration_s`` (default: the program's length), sampling every sample_dt.
+
+        ``progress(t)`` is called about every ``progress_every_s`` simulated seconds.
+
+        Raises :class:`~washsim3d.errors.SimulationDiverged` on a physics fault
+        (washsim3d.sim.watchdog) and :class:`~washsim3d.errors.SimulationInterrupted`, with the
+        trajectory so far, on Ctrl-C.
+        """
+        if duration_s is None:
+            if self.program is None:
+                raise InputError("duration_s", None, "a duration when the drum is held at a speed")
+            duration_s = self.program.duration_s
+        if not duration_s > 0:
+            raise InputError("duration_s", duration_s, "a duration > 0 s")
+        m, d = self.model, self.washer.data
+        steps = int(round(duration_s / m.opt.timestep))
+        every = self.sample_every
+        report_every = max(1, int(round(progress_every_s / m.opt.timestep)))
+        health_every = max(1, int(round(0.1 / (every * m.opt.timestep))))  # samples: ~0.1 s
+        n_samples = steps // every + 1  # a sample every sample_dt, from t = 0
+        recorder = _Recorder(self, n_samples)
+        mujoco.mj_forward(m, d)  # before installing: a callback call advances element states
+        watchdog = Watchdog(self.washer, self.params)
+        done, checks = 0, 0
+        with callback.installed(self.tables, self._callback):
+            recorder.capture()
+            try:
+                while done < steps:
+                    chunk = min(every, steps - done)
+                    mujoco.mj_step(m, d, chunk)  # the callback runs at every step
+                    done += chunk
+                    watchdog.on_sample()
+                    if recorder.count % health_every == 0 or done == steps:
+                        checks += 1
+                        watchdog.check(geometry=checks % 10 == 0 or done == steps)
+                        self.tables.check_clock()
+                    if chunk == every:
+                        recorder.capture()
+                    if progress is not None and done % report_every < chunk:
+                        progress(d.time)
+            except KeyboardInterrupt:  # Ctrl-C, or SIGTERM turned into it by the CLI
+                partial = recorder.trajectory()
+                raise SimulationInterrupted(float(partial["time"][-1]), partial) from None
+        return recorder.trajectory()
+
+
+class _Recorder:
+    """Samples of a run: raw frames (cheap to copy) in blocks of ``BLOCK`` samples, each
+    block turned into the named signals when full, so raw data never piles up (a 30-minute
+    run keeps 105 MB of signals, not 400 MB of frames)."""
+
+    BLOCK = 2048
+
+    def __init__(self, sim: Simulation, n_samples: int) -> None:
+        self.sim, self.n = sim, n_samples
+        block = min(n_samples, self.BLOCK)
+        self.frames = sim.washer.new_frames(block)
+        self.outputs = np.empty((block, len(sim.OUTPUTS)))
+        self._output_index = sim._output_index()
+        self.signals: dict[str, np.ndarray] | None = None
+        self.count = 0  # samples taken
+        self._pending = 0  # of them, still raw in the block
+
+    def capture(self) -> None:
+        self.sim.washer.capture(self.frames, self._pending)
+        self.outputs[self._pending] = self.sim.tables.state[self._output_index]
+        self._pending += 1
+        self.count += 1
+        if self._pending == len(self.frames.time):
+            self._flush()
+
+    def _flush(self) -> None:
+        k = self._pending
+        if k == 0:
+            return
+        part = self.sim._signals(self.frames.trimmed(k), self.outputs[:k])
+        if self.signals is None:
+            self.signals = {name: np.empty((self.n, *v.shape[1:]), v.dtype) for name, v in part.items()}
+        start = self.count - k
+        for name, values in part.items():
+            self.signals[name][start : start + k] = values
+        self._pending = 0
+
+    def trajectory(self) -> Trajectory:
+        """The signals of every sample taken so far."""
+        self._flush()
+        return Trajectory(signals={k: v[: self.count] for k, v in self.signals.items()})

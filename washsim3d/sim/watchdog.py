@@ -1,0 +1,115 @@
+"""Divergence and physics faults: a run that leaves the meaningful range stops, and says
+when and why (:class:`~washsim3d.errors.SimulationDiverged`), never passing as a result.
+
+Faults detected:
+- non-finite state (qpos, qvel) and every MuJoCo warning (bad qacc, contact or
+  constraint buffer overflow, ...): :func:`check_health`;
+- energy created without input: the machine's mechanical energy E = kinetic + potential
+  may only grow by the work W the actuators (motor, servo, damper callbacks, active
+  force) put in, since everything else (dampers, friction, contacts) dissipates. A
+  numerical instability creates energy long before it produces NaN;
+- the tub passing through the cabinet: its rim more than ``PASS_THROUGH_M`` beyond an
+  inner wall (strikes up to that depth are reported as strikes: tub-cabinet contact is
+  not modelled, see the README).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from washsim3d.errors import SimulationDiverged
+from washsim3d.machine.geometry import tub_clearance
+from washsim3d.machine.params import MachineParams
+from washsim3d.machine.physics import Washer
+
+ENERGY_SLACK_J = 50.0
+ENERGY_SLACK_OF_WORK = 0.05
+"""E - E0 - W may exceed 0 by 50 J + 5 % of the actuators' gross work: the work is
+integrated from 100 Hz samples (trapezoid; a 16.7 Hz spin ripple gives a few % error)
+and E leaves out contact-penetration and polynomial-bellows energy (< 1 J). A blow-up
+grows exponentially and crosses any such margin within a few steps of starting."""
+PASS_THROUGH_M = 0.05
+"""m: a rim point 5 cm beyond a cabinet wall is outside the machine, not a strike."""
+
+
+def check_health(model: mujoco.MjModel, data: mujoco.MjData, *, last_good: float | None = None) -> None:
+    """Stop a run whose state is not finite or that MuJoCo warned about.
+
+    MuJoCo resets the state (and its clock) after a bad acceleration, so the caller passes
+    ``last_good``, the time of its last healthy check: the fault lies after it.
+    """
+    when = last_good if last_good is not None else data.time
+    if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+        raise SimulationDiverged(when, "non-finite state (qpos or qvel)")
+    for index, warning in enumerate(data.warning):
+        if warning.number > 0:
+            raise SimulationDiverged(when, f"MuJoCo warning {mujoco.mjtWarning(index).name} after this time")
+
+
+class Watchdog:
+    """Every fault above, checked as a run goes; keeps the last good state for the report."""
+
+    def __init__(self, washer: Washer, params: MachineParams) -> None:
+        self.washer, self.params = washer, params
+        self.model, self.data = washer.model, washer.data
+        self.work = 0.0  # J, actuators' net work since start
+        self.gross_work = 0.0  # J, the integral of |P|
+        self._power = 0.0
+        self._time = self.data.time
+        self.energy0 = self.energy()
+        self.last_good = self._state()
+
+    def energy(self) -> float:
+        """Kinetic + potential (gravity, springs) energy of the present state, J."""
+        m, d = self.model, self.data
+        mujoco.mj_energyPos(m, d)
+        mujoco.mj_energyVel(m, d)
+        return float(d.energy[0] + d.energy[1])
+
+    def on_sample(self) -> None:
+        """Integrate the actuators' power from the previous sample to this one."""
+        d = self.data
+        power = float(d.actuator_force @ d.actuator_velocity)
+        dt = d.time - self._time
+        self.work += 0.5 * (power + self._power) * dt
+        self.gross_work += 0.5 * (abs(power) + abs(self._power)) * dt
+        self._power, self._time = power, d.time
+
+    def check(self, *, geometry: bool = True) -> None:
+        """Raise SimulationDiverged (at the last good time, with its state) on any fault."""
+        last = self.last_good["time_s"]
+        try:
+            check_health(self.model, self.data, last_good=last)
+            excess = self.energy() - self.energy0 - self.work
+            if excess > ENERGY_SLACK_J + ENERGY_SLACK_OF_WORK * self.gross_work:
+                raise SimulationDiverged(
+                    last,
+                    f"energy grew by {excess:.0f} J more than the actuators put in "
+                    f"({self.work:.0f} J): a numerical instability",
+                )
+            if geometry:
+                self._check_tub_inside()
+        except SimulationDiverged as err:
+            err.last_good_state = self.last_good
+            raise
+        self.last_good = self._state()
+
+    def _check_tub_inside(self) -> None:
+        w = self.washer
+        sample = {
+            "tub_displacement_m": w.tub_displacement()[None],
+            "tub_rotation_rad": w.tub_rotation()[None],
+        }
+        clearance = float(tub_clearance(sample, self.params)[0])
+        if clearance < -PASS_THROUGH_M:
+            raise SimulationDiverged(
+                self.last_good["time_s"],
+                f"the tub passed through the cabinet ({-clearance * 1e3:.0f} mm beyond a wall)",
+            )
+
+    def _state(self) -> dict[str, Any]:
+        d = self.data
+        return {"time_s": float(d.time), "qpos": d.qpos.tolist(), "qvel": d.qvel.tolist()}

@@ -1,0 +1,285 @@
+"""Run a scenario headless: the machine, its baseline (no unbalance), metrics, run directory.
+
+The run directory's files and how a new run replaces an old one: :mod:`washsim3d.studies.rundir`.
+A directory holding an "ok" run is only replaced with ``force``; any other is simply run
+again (this is how an interrupted run resumes; a diverged one diverges again unless its
+scenario changed). Bad input never touches the directory: the simulations (model,
+controller design) are built before anything is written, and nothing is written while they
+run. ``"interrupted"`` (Ctrl-C or SIGTERM) records the stage ("machine", "baseline", or
+"outputs" while the results were being written), the time reached and the partial
+trajectories; ``"diverged"`` the stage, the time, the cause and the last good state. With
+``force`` on an "ok" directory the old run is kept until the new one is finished ("ok" or
+"diverged": both replace it); an interruption keeps it and writes nothing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from washsim3d import __version__
+from washsim3d.errors import SimulationDiverged, SimulationInterrupted
+from washsim3d.inputs.scenario import Scenario
+from washsim3d.machine.params import to_dict
+from washsim3d.sim.simulation import Simulation
+from washsim3d.studies import metrics, rundir
+from washsim3d.studies.interrupts import interrupt
+from washsim3d.studies.rundir import DirLock, Writer, prepare_run_dir
+from washsim3d.trajectory import Trajectory
+
+
+class RunInterrupted(SimulationInterrupted):
+    """Ctrl-C or SIGTERM stopped :func:`run_scenario`.
+
+    ``stage``: "setup" (before the simulation started), "machine", "baseline" or "outputs";
+    ``marked``: whether ``run_dir`` now says status "interrupted" (False: it was left as it
+    was: before the start, or the finished run a ``force`` re-run would have replaced).
+    """
+
+    def __init__(
+        self, time_s: float, partial: object, *, stage: str, run_dir: Path, marked: bool, kept: bool
+    ) -> None:
+        super().__init__(time_s, partial)
+        self.stage = stage
+        self.run_dir = run_dir
+        self.marked = marked
+        if marked:
+            outcome = f"{run_dir} marked interrupted; run the same command again to redo the run"
+        elif kept:
+            outcome = f"{run_dir} still holds its finished run (--force replaces it when a new run completes)"
+        else:
+            outcome = f"{run_dir} unchanged"
+        self.args = (f"interrupted at t = {time_s:.2f} s ({stage} stage): {outcome}",)
+
+
+def make_simulation(scenario: Scenario, *, unbalance: bool = True) -> Simulation:
+    """The scenario's machine (or its baseline, ``unbalance=False``) ready to run its program.
+
+    The controller is the scenario's ``[controller]`` (:meth:`Scenario.controller`: designed
+    on the machine's SDOF reduction, the same design for the baseline); a passive one is
+    no controller at all (the same physics, without a call every step).
+    """
+    params = scenario.params
+    if not unbalance:
+        params = replace(params, load=replace(params.load, unbalance_mass=0.0))
+    kind, controller = scenario.kind, scenario.controller()
+    return Simulation(
+        params,
+        program=scenario.program,
+        controller=None if kind.passive else controller,
+        volts=controller.volts if kind.constant_voltage else 0.0,  # type: ignore[attr-defined]
+        sample_dt=scenario.data.run.sample_dt_s,
+    )
+
+
+def simulate_scenario(
+    scenario: Scenario, *, unbalance: bool = True, progress: Callable[[float], None] | None = None
+) -> tuple[Simulation, Trajectory]:
+    """Run the scenario's machine (or its baseline) through its program (:func:`make_simulation`)."""
+    sim = make_simulation(scenario, unbalance=unbalance)
+    return sim, sim.run(scenario.duration_s, progress=progress)
+
+
+def summarise(
+    scenario: Scenario, sim: Simulation, trajectory: Trajectory, baseline: Trajectory | None
+) -> dict[str, Any]:
+    params = scenario.params
+    summary: dict[str, Any] = {
+        "status": "ok",
+        "scenario": scenario.name,
+        "washsim3d_version": __version__,
+        "duration_s": float(trajectory["time"][-1]),
+    }
+    summary.update(metrics.walk_metrics(trajectory))
+    summary.update(metrics.force_metrics(trajectory, params))
+    summary.update(metrics.vibration_metrics(trajectory, params))
+    summary.update(metrics.sdof_comparison(trajectory, params))
+    if baseline is not None:
+        base = metrics.walk_metrics(baseline)
+        summary["baseline_walk_m"] = base["walk_m"]
+        summary["baseline_walk_yaw_rad"] = base["walk_yaw_rad"]
+    else:
+        summary["baseline_walk_m"] = None
+    summary["walk_by_segment"] = metrics.by_segment(trajectory, scenario.program)
+    moving = max(summary["walk_by_segment"], key=lambda r: r["path_m"], default=None)
+    summary["walked_most_in"] = moving
+    summary["sdof_vs_3d"] = metrics.explain(summary)
+    summary["sdof_params"] = to_dict(params.to_sdof())
+    return summary
+
+
+def run_scenario(
+    scenario: Scenario,
+    out: Path,
+    *,
+    force: bool = False,
+    progress: Callable[[str, float], None] | None = None,
+) -> dict[str, Any]:
+    """Run the scenario (and its baseline) and write the run directory; returns the summary.
+
+    ``force`` is needed only to replace an "ok" run; a directory whose run diverged or was
+    interrupted, or that has no summary, is run again. A diverging simulation writes status
+    "diverged" (time, cause, last good state, no metrics) and re-raises
+    :class:`SimulationDiverged`; Ctrl-C or SIGTERM (a KeyboardInterrupt) writes status
+    "interrupted" with the partial trajectory and raises :class:`RunInterrupted`. See the
+    module docstring for the files and the order in which they are written.
+    """
+    prepare_run_dir(out, force=force)  # a finished run refused before any work
+    head = {"scenario": scenario.name, "washsim3d_version": __version__}
+    try:  # bad input fails here, before the directory is touched
+        interrupt.check()
+        scenario_text = tomli_w.dumps(scenario.as_run())
+        sim = make_simulation(scenario)
+        base_sim = make_simulation(scenario, unbalance=False) if scenario.data.run.baseline else None
+    except KeyboardInterrupt:
+        interrupt.clear()
+        raise RunInterrupted(0.0, None, stage="setup", run_dir=out, marked=False, kept=False) from None
+    with DirLock(out):  # held from before the first write to after the last rename
+        previous = prepare_run_dir(out, force=force)  # again: another process may have finished it
+        return _run(scenario, out, sim, base_sim, scenario_text, head, previous, progress)
+
+
+def _run(
+    scenario: Scenario,
+    out: Path,
+    sim: Simulation,
+    base_sim: Simulation | None,
+    scenario_text: str,
+    head: dict[str, Any],
+    previous: str | None,
+    progress: Callable[[str, float], None] | None,
+) -> dict[str, Any]:
+    """The simulations of :func:`run_scenario`, in ``out`` (locked), and the commit."""
+    files: dict[str, Writer] = {"scenario.toml": lambda tmp: tmp.write_text(scenario_text)}
+
+    def report(stage: str) -> Callable[[float], None]:
+        def tick(t: float) -> None:
+            interrupt.check()
+            if progress is not None:
+                progress(stage, t)
+
+        return tick
+
+    stage, trajectory, baseline = "machine", None, None
+    try:
+        trajectory = sim.run(scenario.duration_s, progress=report("machine"))
+        if base_sim is not None:
+            stage = "baseline"
+            baseline = base_sim.run(scenario.duration_s, progress=report("baseline"))
+        stage = "outputs"
+        summary = summarise(scenario, sim, trajectory, baseline)
+        outputs = scenario.data.outputs
+        if outputs.trajectory:
+            files["trajectory.npz"] = trajectory.save
+            if baseline is not None:
+                files["baseline_trajectory.npz"] = baseline.save
+        if outputs.recording:
+            writer = recording_writer(scenario, sim, trajectory)
+            summary["recording"] = None if writer is None else str(out / "recording.rrd")
+            if writer is not None:
+                files["recording.rrd"] = writer
+        summary = rundir.finite(summary)
+        staged = rundir.stage(out, files, summary)
+    except SimulationDiverged as err:
+        summary = {
+            "status": "diverged",
+            **head,
+            "stage": stage,
+            "time_s": err.time_s,
+            "cause": err.cause,
+            "last_good_state": err.last_good_state,
+        }
+        rundir.commit(out, files, rundir.finite(summary))
+        raise
+    except (SimulationInterrupted, KeyboardInterrupt) as err:
+        interrupt.clear()
+        if isinstance(err, SimulationInterrupted):
+            time_s, partial = err.time_s, err.partial
+        else:  # outside the stepping loop: between the stages, or writing the results
+            partial = None
+            running = sim if stage == "machine" else base_sim if stage == "baseline" else None
+            time_s = float(running.washer.data.time) if running is not None else scenario.duration_s
+        raise _interrupted(out, files, head, previous, stage, time_s, partial, trajectory, baseline) from None
+    rundir.swap(out, staged)
+    return summary
+
+
+def _interrupted(
+    out: Path,
+    files: dict[str, Writer],
+    head: dict[str, Any],
+    previous: str | None,
+    stage: str,
+    time_s: float,
+    partial: Trajectory | None,
+    trajectory: Trajectory | None,
+    baseline: Trajectory | None,
+) -> RunInterrupted:
+    """Mark ``out`` interrupted with what was recorded (not a finished run ``force`` would
+    have replaced: that stays); returns the exception to raise."""
+    if previous == "ok":
+        return RunInterrupted(time_s, partial, stage=stage, run_dir=out, marked=False, kept=True)
+    machine, base = (partial, None) if stage == "machine" else (trajectory, partial)
+    if stage == "outputs":
+        base = baseline
+    files = {"scenario.toml": files["scenario.toml"]}
+    if machine is not None:
+        files["partial_trajectory.npz"] = machine.save
+    if base is not None:
+        files["partial_baseline_trajectory.npz"] = base.save
+    summary = {
+        "status": "interrupted",
+        **head,
+        "stage": stage,
+        "time_s": time_s,
+        "partial": [name for name in files if name.startswith("partial_")],
+    }
+    rundir.commit(out, files, rundir.finite(summary))
+    return RunInterrupted(time_s, partial, stage=stage, run_dir=out, marked=True, kept=False)
+
+
+def recording_writer(scenario: Scenario, sim: Simulation, trajectory: Trajectory) -> Writer | None:
+    try:
+        from viz.recording import write_recording
+    except ImportError:  # the viz package is part of this repository; absent only in odd installs
+        return None
+    return lambda tmp: write_recording(
+        tmp,
+        trajectory,
+        sim.model,
+        application_id=f"washsim3d_{scenario.name}",
+        params=scenario.params,
+    )
+
+
+def table(summary: dict[str, Any], *, scenario: Scenario, out: Path) -> list[str]:
+    """The lines ``washsim3d run`` prints for a finished run's summary (mm, mrad, N, rpm, s)."""
+    mm = 1e3
+    most = summary.get("walked_most_in") or {}
+    return [
+        f"{scenario.name}: {scenario.duration_s:g} s program, run directory {out}",
+        f"walk [mm]               {summary['walk_m'] * mm:9.3f}   (baseline without unbalance: "
+        + (
+            f"{summary['baseline_walk_m'] * mm:.3f})"
+            if summary["baseline_walk_m"] is not None
+            else "not run)"
+        ),
+        f"walk yaw [mrad]         {summary['walk_yaw_rad'] * mm:9.3f}",
+        f"max tub amplitude [mm]  {summary['max_tub_amplitude_m'] * mm:9.3f}   "
+        f"min clearance [mm] {summary['min_clearance_m'] * mm:.1f}, strikes {len(summary['strikes'])}",
+        f"max F_ver, F_hor [N]    {summary['max_f_ver_n']:9.1f} {summary['max_f_hor_n']:9.1f}   "
+        f"ratio {summary['f_hor_over_f_ver']:.2f} (thesis: 0.25)",
+        "first slide [rpm]       "
+        + ("none" if summary["first_slide_rpm"] is None else f"{summary['first_slide_rpm']:.0f}")
+        + "   SDOF (eq. 2.14): "
+        + ("none" if summary["sdof_first_slide_rpm"] is None else f"{summary['sdof_first_slide_rpm']:.0f}"),
+        f"lift-off [s]            {summary['lift_off_s']:9.3f}",
+        f"walked most in          segment {most.get('segment')} ({most.get('kind')}, "
+        f"{most.get('speed_rpm_min', 0):.0f}-{most.get('speed_rpm_max', 0):.0f} rpm): "
+        f"{most.get('path_m', 0) * mm:.2f} mm of path",
+        f"SDOF vs 3D              {summary['sdof_vs_3d']}",
+    ]

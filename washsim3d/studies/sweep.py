@@ -1,0 +1,495 @@
+"""Sweeps: a grid of scenarios, run in processes (or on a Dask cluster), one results table.
+
+Sweep file (TOML)::
+
+    name = "walk_map"
+    scenario = "walk_nominal.toml"          # relative to the sweep file
+    [grid]                                  # scenario keys -> lists of values
+    "load.unbalance_kg" = [0.5, 1.5, 3.5]
+    "program.spin_rpm" = [600.0, 1000.0]
+    [set]                                   # applied to every run
+    "run.baseline" = false
+
+Grid and set keys are scenario keys (``section.key``, ``machine.set.<parameter path>``;
+:func:`washsim3d.inputs.scenario.scenario_keys`); a key may be written quoted or as a TOML dotted
+key. The file (strict types, no unknown keys) and every grid point, as a whole scenario,
+are validated before any run starts; an error names the sweep file, the key path
+(``grid."load.unbalance_kg"``), the run, the value and what is allowed.
+
+Each run is a run directory ``<out>/<run id>`` (washsim3d.studies.experiment); ``results.csv`` has
+one row per run directory with a summary (its status; metrics only for "ok") and is
+rewritten atomically after every finished run. A sweep started again keeps the runs whose
+status is "ok" or "diverged" and redoes the others (interrupted, or no summary), so an
+interrupted sweep resumes without redoing or losing finished runs.
+
+Ctrl-C or SIGTERM: no further run starts, the runs in progress are sent SIGTERM and mark
+themselves "interrupted" (with their partial trajectories), results.csv is rewritten and
+:class:`SweepInterrupted` raised (the CLI exits with 130). A worker whose sweep process was
+killed outright (SIGKILL) gets SIGTERM from the kernel (Linux), marks its run and exits.
+"""
+
+from __future__ import annotations
+
+import csv
+import difflib
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import signal
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from washsim3d.errors import InputError, SimulationDiverged
+from washsim3d.files import read_toml, write_text
+from washsim3d.inputs.scenario import Scenario, flatten_tables, load_scenario, pydantic_error, scenario_keys
+from washsim3d.studies import interrupts
+from washsim3d.studies.rundir import DirLock
+
+RESULT_KEYS = (
+    "walk_m",
+    "walk_yaw_rad",
+    "baseline_walk_m",
+    "max_tub_amplitude_m",
+    "max_f_ver_n",
+    "max_f_hor_n",
+    "f_hor_over_f_ver",
+    "first_slide_rpm",
+    "sdof_first_slide_rpm",
+    "lift_off_s",
+    "min_clearance_m",
+    "min_f_rsf_measured_n",
+)
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    run_id: str
+    changes: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    name: str
+    base: Scenario
+    runs: tuple[SweepRun, ...]
+    grid_keys: tuple[str, ...]
+
+
+MAX_RUNS = 10_000
+"""The most grid points a sweep may have (each is validated before any run starts)."""
+
+
+class SweepFile(BaseModel):
+    """The sweep file's keys and types (strict: unknown keys and wrong types are refused)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")] | None = None
+    description: str = ""
+    scenario: str
+    grid: Annotated[dict[str, Annotated[list[Any], Field(min_length=1)]], Field(min_length=1)]
+    set: dict[str, Any] = {}
+
+    @field_validator("grid", "set", mode="before")
+    @classmethod
+    def _flatten(cls, value: Any) -> Any:
+        return flatten_tables(value)
+
+
+def _sweep_tables(loc: tuple[Any, ...]) -> tuple[str, list[str]] | None:
+    return ("the sweep file's top level", list(SweepFile.model_fields)) if not loc else None
+
+
+def _check_key(key: str, values: Any, table: str, *, where: str) -> None:
+    """A grid or set key must be a scenario key (``section.key`` or ``machine.set.<parameter>``)."""
+    keys = scenario_keys()
+    if key in keys or (key.startswith("machine.set.") and len(key) > len("machine.set.")):
+        return
+    allowed = "a scenario key: " + ", ".join(keys) + " or machine.set.<parameter path>"
+    close = difflib.get_close_matches(key, keys, n=1)
+    if close:
+        allowed += f" (did you mean {close[0]!r}?)"
+    raise InputError(f'{table}."{key}"', values, allowed, where=where)
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep file; every grid point is validated as a scenario up front.
+
+    Errors name the sweep file, the key path (``grid."load.unbalance_kg"``; a grid point's
+    error also names the run and its values), the value and what is allowed.
+    """
+    path = Path(path)
+    where = str(path)
+    raw = read_toml(path, what="sweep")
+    try:
+        data = SweepFile.model_validate(raw)
+    except ValidationError as err:
+        error = pydantic_error(err, where, tables=_sweep_tables)
+        if error.field.startswith(("grid.", "set.")):  # quote the scenario key: grid."load.x"
+            table, _, rest = error.field.partition(".")
+            key, bracket, index = rest.partition("[")
+            error = InputError(f'{table}."{key}"{bracket}{index}', error.value, error.allowed, where=where)
+        raise error from None
+    base_path = Path(data.scenario)
+    if not base_path.is_absolute():
+        base_path = path.parent / base_path
+    if not base_path.is_file():
+        raise InputError(
+            "scenario", data.scenario, "an existing scenario file (relative to the sweep file)", where=where
+        )
+    try:
+        base = load_scenario(base_path)
+    except InputError as err:
+        raise InputError(
+            err.field, err.value, err.allowed, where=f"{err.where or base_path} (the scenario of {path})"
+        ) from None
+    for key, values in data.grid.items():
+        _check_key(key, values, "grid", where=where)
+        for i, value in enumerate(values):
+            for j in range(i):
+                if values[j] == value:
+                    raise InputError(
+                        f'grid."{key}"[{i}]', value, f"distinct values (the same as [{j}])", where=where
+                    )
+    for key, value in data.set.items():
+        _check_key(key, value, "set", where=where)
+        if key in data.grid:
+            raise InputError(f'set."{key}"', value, "a key that [grid] does not sweep", where=where)
+    keys = tuple(data.grid)
+    count = math.prod(len(v) for v in data.grid.values())
+    if count > MAX_RUNS:
+        raise InputError("grid", f"{count} runs", f"at most {MAX_RUNS} grid points", where=where)
+    runs = []
+    for index, combo in enumerate(itertools.product(*(data.grid[k] for k in keys))):
+        point = dict(zip(keys, combo, strict=True))
+        changes = {**data.set, **point}
+        digest = hashlib.sha1(json.dumps(changes, sort_keys=True).encode()).hexdigest()[:8]
+        try:
+            base.with_changes(changes)  # validate every run before any starts
+        except InputError as err:
+            raise _point_error(
+                err, point, data.set, where=f"{path}, run {index:04d} of {count} ({point})"
+            ) from None
+        runs.append(SweepRun(run_id=f"{index:04d}_{digest}", changes=changes))
+    return Sweep(name=data.name or path.stem, base=base, runs=tuple(runs), grid_keys=keys)
+
+
+def _point_error(err: InputError, point: dict[str, Any], fixed: dict[str, Any], *, where: str) -> InputError:
+    """A grid point's scenario error, named on the sweep key that set the bad value if one did."""
+    for table, keys in (("grid", point), ("set", fixed)):
+        for key in keys:
+            if err.field == key or err.field.startswith((key + "[", key + ".", key + " ")):
+                return InputError(f'{table}."{key}"', err.value, err.allowed, where=where)
+    return InputError(err.field, err.value, err.allowed, where=where)
+
+
+DONE = ("ok", "diverged")
+"""Statuses of finished runs: a resumed sweep keeps these and redoes every other run."""
+
+class SweepInterrupted(RuntimeError):
+    """Ctrl-C or SIGTERM stopped a sweep: finished runs kept, the running ones marked interrupted."""
+
+    def __init__(
+        self, results: Path, *, finished: int, interrupted: int, total: int, cause: str = ""
+    ) -> None:
+        self.results = results
+        self.finished = finished
+        self.interrupted = interrupted
+        self.total = total
+        super().__init__(
+            f"sweep {cause or 'interrupted'}: {finished} of {total} runs finished, {interrupted} marked "
+            f"interrupted, {results} rewritten; run the same command again to resume"
+        )
+
+
+def _run_one(base_path: str, changes: dict[str, Any], out: str) -> dict[str, Any]:
+    """One run (in a worker process: MuJoCo callbacks are process-global); its summary, or
+    ``{"status": "not_run"}`` in a worker told to stop before it started."""
+    from washsim3d.studies.experiment import RunInterrupted, run_scenario
+
+    if interrupts.worker.stopping:
+        return {"status": "not_run"}
+    try:
+        with interrupts.worker.running():
+            scenario = load_scenario(base_path).with_changes(changes)
+            return run_scenario(scenario, Path(out), force=True)
+    except SimulationDiverged as err:
+        return {"status": "diverged", "time_s": err.time_s, "cause": err.cause}
+    except RunInterrupted as err:
+        return {"status": "interrupted", "time_s": err.time_s, "stage": err.stage}
+    except KeyboardInterrupt:  # before the run started (or just after it finished)
+        interrupts.interrupt.clear()
+        return {"status": "interrupted"}
+
+
+def finished_summary(run_dir: Path) -> dict[str, Any] | None:
+    path = run_dir / "summary.json"
+    if not path.exists():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError:  # never half-written (atomic), but be safe
+        return None
+
+
+def finished_run(run_dir: Path) -> dict[str, Any] | None:
+    """The summary of a run that finished ("ok" or "diverged"), or None."""
+    summary = finished_summary(run_dir)
+    return summary if summary is not None and summary.get("status", "ok") in DONE else None
+
+
+def write_results(out: Path, sweep: Sweep, summaries: dict[str, dict[str, Any]]) -> Path:
+    """results.csv: one row per run with a summary (grid values, status, and the metrics of
+    "ok" runs only: a diverged or interrupted row has none), atomically replaced."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    writer.writerow(["run_id", *sweep.grid_keys, "status", *RESULT_KEYS])
+    for run in sweep.runs:
+        summary = summaries.get(run.run_id)
+        if summary is None:
+            continue
+        status = summary.get("status", "ok")
+        metrics = [summary.get(k) if status == "ok" else None for k in RESULT_KEYS]
+        writer.writerow(
+            [
+                run.run_id,
+                *(run.changes[k] for k in sweep.grid_keys),
+                status,
+                *("" if m is None else m for m in metrics),
+            ]
+        )
+    path = out / "results.csv"
+    write_text(path, buffer.getvalue())
+    return path
+
+
+def run_sweep(
+    sweep_path: str | Path,
+    out: Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    on_done: Callable[[str, dict[str, Any]], None] | None = None,
+) -> Path:
+    """Run every grid point without a finished ("ok" or "diverged") run; returns results.csv.
+
+    SIGINT or SIGTERM (main thread): no further run starts, the running ones are sent
+    SIGTERM and mark themselves interrupted, results.csv is rewritten from the run
+    directories, and :class:`SweepInterrupted` is raised. With Dask, the runs on the cluster
+    are cancelled, not marked.
+    """
+    sweep = load_sweep(sweep_path)
+    base_path = str(sweep.base.path)
+    with DirLock(out):  # this sweep's; each run directory is locked by the process running it
+        return _sweep(sweep, base_path, out, workers=workers, scheduler=scheduler, on_done=on_done)
+
+
+def _sweep(
+    sweep: Sweep,
+    base_path: str,
+    out: Path,
+    *,
+    workers: int | None,
+    scheduler: str | None,
+    on_done: Callable[[str, dict[str, Any]], None] | None,
+) -> Path:
+    summaries: dict[str, dict[str, Any]] = {}
+    todo = []
+    for run in sweep.runs:
+        summary = finished_summary(out / run.run_id)
+        if summary is not None:  # the table shows every run directory, interrupted ones too
+            summaries[run.run_id] = summary
+        if summary is None or summary.get("status", "ok") not in DONE:
+            todo.append(run)
+    write_results(out, sweep, summaries)
+    stop = interrupts.Stop()
+    try:
+        with stop.installed():
+            for run_id, summary in _execute(
+                todo, base_path, out, workers=workers, scheduler=scheduler, stop=stop
+            ):
+                if summary.get("status") in ("interrupted", "not_run"):
+                    stop.requested = True  # a run (or a worker) was stopped: the sweep stops
+                    if summary["status"] == "not_run":
+                        continue
+                    written = finished_summary(out / run_id)  # the table shows what the run wrote
+                    if written is not None:  # marked interrupted, or finished after all
+                        summaries[run_id] = summary = written
+                else:
+                    summaries[run_id] = summary
+                write_results(out, sweep, summaries)
+                if on_done is not None:
+                    on_done(run_id, summary)
+    except BaseException:
+        _reread(out, todo, summaries)
+        write_results(out, sweep, summaries)
+        raise
+    if stop.requested:
+        _reread(out, todo, summaries)
+        write_results(out, sweep, summaries)
+    statuses = [s.get("status", "ok") for s in summaries.values()]
+    if any(r.run_id not in summaries or summaries[r.run_id].get("status", "ok") not in DONE for r in todo):
+        raise SweepInterrupted(
+            out / "results.csv",
+            finished=sum(s in DONE for s in statuses),
+            interrupted=statuses.count("interrupted"),
+            total=len(sweep.runs),
+            cause=stop.cause,
+        )
+    return out / "results.csv"
+
+
+def progress_line(count: int, run_id: str, summary: dict[str, Any]) -> str:
+    """The line ``washsim3d sweep`` prints as the ``count``-th run finishes: its status and
+    walk (mm), or where it stopped."""
+    status = summary.get("status", "ok")
+    walk = summary.get("walk_m")
+    if walk is not None:
+        detail = f"walk {walk * 1e3:.2f} mm"
+    elif status == "interrupted" and summary.get("time_s") is not None:
+        detail = f"at t = {summary['time_s']:.2f} s ({summary.get('stage')} stage)"
+    else:
+        detail = summary.get("cause", "")
+    return f"[{count}] {run_id}: {status} {detail}"
+
+
+def _reread(out: Path, todo: list[SweepRun], summaries: dict[str, dict[str, Any]]) -> None:
+    """The run directories are the record: read back the summaries of the runs of this invocation."""
+    for run in todo:
+        summary = finished_summary(out / run.run_id)
+        if summary is not None:
+            summaries[run.run_id] = summary
+
+
+def _execute(
+    todo: list[SweepRun],
+    base_path: str,
+    out: Path,
+    *,
+    workers: int | None,
+    scheduler: str | None,
+    stop: interrupts.Stop,
+) -> Iterable[tuple[str, dict[str, Any]]]:
+    if not todo:
+        return
+    if scheduler is not None:
+        yield from _execute_dask(todo, base_path, out, scheduler, stop)
+        return
+    workers = workers or os.cpu_count() or 1
+    if workers == 1:
+        for run in todo:
+            if stop.requested:
+                return
+            try:
+                stop.in_run = True
+                result = _run_one(base_path, run.changes, str(out / run.run_id))
+            except KeyboardInterrupt:
+                result = {"status": "interrupted"}
+            finally:
+                stop.in_run = False
+            yield run.run_id, result
+        return
+    waiting = iter(todo)
+    running: dict[Future, str] = {}
+    signalled = False
+    with ProcessPoolExecutor(max_workers=workers, initializer=interrupts.worker_init) as pool:
+        try:
+            while True:
+                while not stop.requested and len(running) < workers:  # no queue: a stop starts nothing
+                    run = next(waiting, None)
+                    if run is None:
+                        break
+                    running[pool.submit(_run_one, base_path, run.changes, str(out / run.run_id))] = run.run_id
+                if not running:
+                    return
+                done, _ = wait(running, timeout=0.2, return_when=FIRST_COMPLETED)
+                for future in done:
+                    try:
+                        result = future.result()
+                    except KeyboardInterrupt:  # the worker's, outside the run
+                        result = {"status": "interrupted"}
+                    except BrokenProcessPool:  # a worker died (SIGKILL, out of memory): all of them stop
+                        stop.cause = "stopped: a worker process died (killed?)"
+                        result = {"status": "not_run"}
+                    if result.get("status") in ("interrupted", "not_run"):
+                        stop.requested = True  # a worker was stopped: the sweep stops, all of it
+                    yield running.pop(future), result
+                if stop.requested and not signalled:
+                    _signal_workers(pool)
+                    signalled = True
+        finally:
+            if running and not signalled:  # leaving early (an error): stop the runs too
+                _signal_workers(pool)
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _signal_workers(pool: ProcessPoolExecutor) -> None:
+    """SIGTERM to every worker process (Ctrl-C in a terminal reaches them anyway; a worker
+    ignores the second signal)."""
+    processes = getattr(pool, "_processes", None) or {}  # CPython's pid -> Process, since 3.2
+    for process in list(processes.values()):
+        if process.pid is not None and process.is_alive():
+            try:
+                os.kill(process.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+
+
+def _execute_dask(
+    todo: list[SweepRun], base_path: str, out: Path, scheduler: str, stop: interrupts.Stop
+) -> Iterable[tuple[str, dict[str, Any]]]:
+    """The runs as tasks on the Dask cluster at ``scheduler``; (run id, summary) as they finish.
+
+    Each run is simulated in a process of its own on its worker (washsim3d.studies.cluster: MuJoCo's
+    callback is process-global), so workers may have any number of threads. Paths are made
+    absolute: workers resolve them in their own working directory, on a shared file system.
+    A worker that dies takes its task with it and the scheduler reruns that task elsewhere
+    (up to ``distributed.scheduler.allowed-failures`` times). A result is released as soon
+    as it is read, so the scheduler does not recompute it when its worker dies later; a
+    rerun of a run that had finished returns the summary on disk without simulating again.
+    """
+    from washsim3d.studies import cluster
+
+    client = cluster.connect(scheduler)  # InputError on --scheduler: no dask, bad or silent address
+    from dask.distributed import as_completed as dask_completed
+
+    base_path = os.path.abspath(base_path)
+    token = os.urandom(4).hex()  # keys unique per invocation, readable in the dashboard
+    with client:
+        pending = {
+            client.submit(
+                cluster.run_in_own_process,
+                _run_one,
+                finished_run,
+                base_path,
+                r.changes,
+                os.path.abspath(out / r.run_id),
+                key=f"washsim3d-run-{r.run_id}-{token}",
+            ): r.run_id
+            for r in todo
+        }
+        completed = dask_completed(list(pending))
+        while True:
+            try:
+                stop.waiting = True
+                future = next(completed, None)
+            except KeyboardInterrupt:
+                future = None
+            finally:
+                stop.waiting = False
+            if future is None or stop.requested:
+                client.cancel(list(pending))
+                return
+            run_id = pending.pop(future)
+            result = future.result()
+            future.release()  # the scheduler forgets it: no rerun if its worker dies later
+            yield run_id, result
