@@ -55,7 +55,9 @@ class Simulation:
     a ``controller`` (washsim3d.control.controllers) instead sets the voltage and an active vertical
     force on the tub (applied along the damper tendons) every ``controller.ctrl_dt``.
     ``compiled``: run the native binding of the element step (None: whenever the controller
-    has a compiled law) or the Python binding (False).
+    has a compiled law) or the Python binding (False). ``check_walls``: the watchdog stops a
+    run whose tub passes through the cabinet (off only for studies of the suspension alone,
+    such as the SDOF validation, whose reduction has no cabinet walls).
 
     The element states (drive, MR dampers, controller filter) live in one place, the
     element tables (``self.tables``); ``volts``, ``active_force`` and ``steps`` read them.
@@ -75,6 +77,7 @@ class Simulation:
         controller: Controller | None = None,
         sample_dt: float = 0.01,
         compiled: bool | None = None,
+        check_walls: bool = True,
     ) -> None:
         if (program is None) == (hold_rpm is None):
             raise InputError("program", program, "either a program or a hold speed, not both or neither")
@@ -90,6 +93,7 @@ class Simulation:
         self.params = params
         self.program = program
         self.hold_rpm = hold_rpm
+        self.check_walls = check_walls
         self.model = build_model(params, constraints=constraints)
         self.washer = Washer(self.model)
         self.washer.reset_home()
@@ -308,7 +312,7 @@ class Simulation:
                     watchdog.on_sample()
                     if recorder.count % health_every == 0 or done == steps:
                         checks += 1
-                        watchdog.check(geometry=checks % 10 == 0 or done == steps)
+                        watchdog.check(geometry=self.check_walls and (checks % 10 == 0 or done == steps))
                         self.tables.check_clock()
                     if chunk == every:
                         recorder.capture()

@@ -64,12 +64,14 @@ def run_constant_speed(
     settle_s: float = 4.0,
     measure_revolutions: int = 20,
     min_measure_s: float = 1.0,
+    check_walls: bool = True,
 ) -> SteadyState:
     """Spin the drum at ``speed_rpm`` from home and measure the steady response.
 
     The one stepping loop (:class:`~washsim3d.sim.simulation.Simulation`, drum held by its
     servo, a sample every physics step) with its watchdog: raises
-    :class:`~washsim3d.errors.SimulationDiverged` on any physics fault.
+    :class:`~washsim3d.errors.SimulationDiverged` on any physics fault (``check_walls``: the
+    tub passing through the cabinet is one, see Simulation).
     """
     dt = params.physics.timestep
     omega = speed_rpm * RPM
@@ -77,7 +79,9 @@ def run_constant_speed(
     revolutions = max(measure_revolutions, math.ceil(min_measure_s / period))
     n_settle = int(round(settle_s / dt))
     n = n_settle + int(round(revolutions * period / dt))
-    sim = Simulation(params, constraints=constraints, hold_rpm=speed_rpm, sample_dt=dt)
+    sim = Simulation(
+        params, constraints=constraints, hold_rpm=speed_rpm, sample_dt=dt, check_walls=check_walls
+    )
     trajectory = sim.run(n * dt)
     after_start = slice(1, None)  # the samples after each step (t = dt ... n dt)
     time = trajectory["time"][after_start]

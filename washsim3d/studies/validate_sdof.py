@@ -67,7 +67,11 @@ def run_ladder(
     rows = []
     for name in configurations:
         for rpm in speeds_rpm:
-            steady = run_constant_speed(params, rpm, constraints=known[name], settle_s=settle_s)
+            # the suspension against eq. 2.5: the SDOF has no cabinet walls, and near the
+            # rigid-body resonances the released tub swings past where they would be
+            steady = run_constant_speed(
+                params, rpm, constraints=known[name], settle_s=settle_s, check_walls=False
+            )
             rows.append(
                 Comparison(
                     configuration=name,
