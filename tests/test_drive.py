@@ -12,10 +12,11 @@ from washsim3d.errors import InputError
 from washsim3d.inputs.programs import DEFAULT_PROGRAM, Program, Segment, load_program, program_from_dict
 from washsim3d.machine.drive import (
     THESIS_COAST_DOWN,
-    Drive,
     MotorParams,
     PIParams,
+    drive_step,
     fit_coast_down,
+    kernel_args,
     voltage_limit,
 )
 from washsim3d.machine.model import build_model
@@ -37,12 +38,12 @@ def test_armature_current_follows_its_first_order_law():
     motor = MotorParams()
     dt, speed = 1e-4, 0.0
     # a fixed 20 V: no proportional gain, the integral held at 20 rad x 1 V/rad, zero error
-    drive = Drive(motor, PIParams(kp=0.0, ki=1.0))
-    drive.integral = 20.0
+    constants = kernel_args(motor, PIParams(kp=0.0, ki=1.0))
+    current, integral = 0.0, 20.0
     for _ in range(100):
-        drive.step(speed, 0.0, dt)
+        current, integral, _, _ = drive_step(current, integral, speed, 0.0, dt, *constants)
     expected = 20.0 / motor.resistance * (1 - math.exp(-motor.resistance * 100 * dt / motor.inductance))
-    assert drive.current == pytest.approx(expected, rel=1e-9)
+    assert current == pytest.approx(expected, rel=1e-9)
 
 
 def test_coast_down_fit_reproduces_the_parameters():

@@ -56,34 +56,6 @@ def voltage_limit(motor: MotorParams, speed: float) -> float:
     return motor.current_limit * motor.resistance + motor.back_emf * abs(speed)
 
 
-@dataclass
-class Drive:
-    """Motor electrics and PI speed control, stepped once per physics step.
-
-    State: armature current i (A) and the PI integral (rad). ``step`` takes the drum
-    speed (rad/s) and the reference (rpm, or None to switch the motor off and let the drum
-    coast) and returns the motor torque (N m).
-    """
-
-    motor: MotorParams
-    pi: PIParams
-    current: float = 0.0
-    integral: float = 0.0
-    voltage: float = 0.0
-
-    def step(self, speed: float, reference_rpm: float | None, dt: float) -> float:
-        m = self.motor
-        self.current, self.integral, self.voltage, torque = drive_step(
-            self.current,
-            self.integral,
-            speed,
-            math.nan if reference_rpm is None else reference_rpm,
-            dt,
-            *kernel_args(m, self.pi),
-        )
-        return torque
-
-
 def kernel_args(motor: MotorParams, pi: PIParams) -> tuple[float, ...]:
     """The drive's constants in the order :func:`drive_step` takes them."""
     return (
@@ -102,7 +74,7 @@ def drive_step(current, integral, speed, reference_rpm, dt, r, ell, k_m, k_t, i_
     """One physics step of the PI-controlled motor: (current, integral, voltage, torque).
 
     ``reference_rpm`` NaN: coast (the driver opens the circuit). Plain Python for
-    :class:`Drive`, and compiled into the control callback.
+    the element step (washsim3d.sim.element_step), interpreted or compiled.
     """
     if math.isnan(reference_rpm):
         return 0.0, 0.0, 0.0, 0.0
