@@ -131,11 +131,6 @@ def check_voltages(volts: np.ndarray, *, field: str = "volts") -> np.ndarray:
     return volts
 
 
-def spencer_coefficients(p: SpencerParams, u: float) -> tuple[float, float, float]:
-    """alpha(u), c0(u), c1(u) of eqs. 4.16-4.18."""
-    return p.alpha_a + p.alpha_b * u, p.c0a + p.c0b * u, p.c1a + p.c1b * u
-
-
 def spencer_derivatives(
     state: np.ndarray, x: float, v: float, volts: float, p: SpencerParams
 ) -> tuple[float, float, float]:

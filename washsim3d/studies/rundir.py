@@ -22,7 +22,6 @@ files.
 
 from __future__ import annotations
 
-import errno
 import fcntl
 import json
 import math
@@ -236,5 +235,3 @@ def finite(value: Any) -> Any:
     return value
 
 
-def is_disk_full(err: BaseException) -> bool:
-    return isinstance(err, OSError) and err.errno in (errno.ENOSPC, errno.EDQUOT)
