@@ -18,6 +18,8 @@ import os
 import sys
 import time
 import traceback
+import warnings
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -33,6 +35,12 @@ __all__ = ["EXIT_CRASH", "EXIT_DIVERGED", "EXIT_INPUT", "EXIT_INTERRUPTED", "bui
 EXIT_CRASH = 1
 EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report Ctrl-C
+MAX_SETTLE_S = 3600.0
+"""s: the longest ``spin --settle-s`` (an hour of simulated time)."""
+MR_FREQ_HZ = (0.1, 100.0)
+"""Hz: the frequencies ``mr-loop`` samples (0.1 ms steps, a few cycles)."""
+MR_MAX_AMPLITUDE_M = 0.1
+"""m: the largest ``mr-loop`` stroke amplitude (a washer damper's stroke is a few cm)."""
 
 
 class _Interrupted(Exception):
@@ -60,7 +68,6 @@ _SDOF_OPTIONS = {
 
 
 def cmd_sdof(args: argparse.Namespace) -> None:
-    from washsim3d import sdof
 
     speeds = number_list("--speeds-rpm", args.speeds_rpm)
     given = {f: getattr(args, f) for f in _SDOF_OPTIONS if getattr(args, f) is not None}
@@ -70,16 +77,10 @@ def cmd_sdof(args: argparse.Namespace) -> None:
         raise InputError(_SDOF_OPTIONS[err.field], err.value, err.allowed) from None
     rows = []
     for rpm in speeds:
-        omega = rpm * sdof.RPM
-        rows.append(
-            {
-                "speed_rpm": rpm,
-                "amplitude_m": float(sdof.amplitude(omega, p)),
-                "phase_rad": float(sdof.phase(omega, p)),
-                "f_ver_n": float(sdof.vertical_force(omega, p)),
-                "f_rsf_n": float(sdof.resistive_sliding_force(omega, p)),
-            }
-        )
+        row = _sdof_row(rpm, p)
+        if row is None:
+            raise _sdof_overflow(rpm, given)
+        rows.append(row)
     table = [f"{'rpm':>8} {'X [mm]':>9} {'phase':>7} {'F_ver [N]':>10} {'F_rsf [N]':>10}"]
     table += [
         f"{r['speed_rpm']:8.1f} {r['amplitude_m'] * 1e3:9.3f} {r['phase_rad']:7.3f} "
@@ -89,9 +90,43 @@ def cmd_sdof(args: argparse.Namespace) -> None:
     _emit(args, rows, table)
 
 
+def _sdof_row(rpm: float, p: SdofParams) -> dict[str, float] | None:
+    """The steady state at ``rpm`` (m, rad, N); None where a closed form overflows."""
+    from washsim3d import sdof
+
+    omega = rpm * sdof.RPM
+    try:
+        row = {
+            "speed_rpm": rpm,
+            "amplitude_m": float(sdof.amplitude(omega, p)),
+            "phase_rad": float(sdof.phase(omega, p)),
+            "f_ver_n": float(sdof.vertical_force(omega, p)),
+            "f_rsf_n": float(sdof.resistive_sliding_force(omega, p)),
+        }
+    except (OverflowError, ZeroDivisionError):
+        return None
+    return row if all(math.isfinite(v) for v in row.values()) else None
+
+
+def _sdof_overflow(rpm: float, given: dict[str, float]) -> InputError:
+    """The error naming the option that makes the steady state at ``rpm`` overflow: the
+    speed if the thesis values overflow there too, else the one option that does alone."""
+    allowed = f"a value whose steady state at {rpm:g} rpm is a finite number"
+    if _sdof_row(rpm, SdofParams()) is None:
+        return InputError("--speeds-rpm", rpm, "speeds whose steady state is a finite number")
+    alone = [f for f, v in given.items() if _sdof_row(rpm, SdofParams(**{f: v})) is None]
+    culprits = alone if len(alone) == 1 else list(given)
+    values = [given[f] for f in culprits]
+    return InputError(
+        ", ".join(_SDOF_OPTIONS[f] for f in culprits), values[0] if len(values) == 1 else values, allowed
+    )
+
+
 def cmd_modes(args: argparse.Namespace) -> None:
     from washsim3d.modes import modes
 
+    if not args.max_freq_hz > 0:
+        raise InputError("--max-freq-hz", args.max_freq_hz, "a frequency > 0 Hz")
     found = modes(machine(args), max_freq_hz=args.max_freq_hz)
     rows = [m.as_dict() for m in found]
     table = [f"{'f [Hz]':>8} {'rpm':>7} {'zeta':>6}  mode"]
@@ -100,15 +135,18 @@ def cmd_modes(args: argparse.Namespace) -> None:
 
 
 def cmd_validate_sdof(args: argparse.Namespace) -> None:
+    from washsim3d.programs import MAX_SPEED_RPM
     from washsim3d.validate import DEFAULT_SPEEDS_RPM, LADDER, compare
 
     known = [name for name, _ in LADDER]
-    configurations = args.configurations.split(",") if args.configurations else known
+    configurations = args.configurations.split(",") if args.configurations is not None else known
     for name in configurations:
         if name not in known:
             raise InputError("--configurations", name, "comma-separated names from " + ", ".join(known))
     speeds = (
-        number_list("--speeds-rpm", args.speeds_rpm, minimum=1.0) if args.speeds_rpm else DEFAULT_SPEEDS_RPM
+        number_list("--speeds-rpm", args.speeds_rpm, minimum=1.0, maximum=MAX_SPEED_RPM)
+        if args.speeds_rpm is not None
+        else DEFAULT_SPEEDS_RPM
     )
     rows = compare(machine(args), speeds_rpm=tuple(speeds), configurations=tuple(configurations))
     table = [f"{'configuration':<18} {'rpm':>7} {'SDOF X [mm]':>12} {'MJCF X [mm]':>12} {'error':>8}"]
@@ -122,11 +160,16 @@ def cmd_validate_sdof(args: argparse.Namespace) -> None:
 
 def cmd_spin(args: argparse.Namespace) -> None:
     from washsim3d import simulate
+    from washsim3d.programs import MAX_SPEED_RPM
 
-    if not args.speed_rpm > 0 or not math.isfinite(args.speed_rpm):
-        raise InputError("--speed-rpm", args.speed_rpm, "a number > 0 (rpm)")
-    if not args.settle_s >= 0:
-        raise InputError("--settle-s", args.settle_s, "a number >= 0 (s)")
+    # below 1 rpm a revolution takes a minute (the run is revolutions long); above the
+    # rated maximum the model is not meant to hold
+    if not 1.0 <= args.speed_rpm <= MAX_SPEED_RPM:
+        raise InputError(
+            "--speed-rpm", args.speed_rpm, f"a number > 0 (rpm): from 1 to {MAX_SPEED_RPM:g} rpm"
+        )
+    if not 0.0 <= args.settle_s <= MAX_SETTLE_S:
+        raise InputError("--settle-s", args.settle_s, f"a number >= 0 (s), at most {MAX_SETTLE_S:g} s")
     params = machine(args)
     row = simulate.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
     _emit(args, row, simulate.table(row, params=params))
@@ -137,11 +180,17 @@ def cmd_mr_loop(args: argparse.Namespace) -> None:
     from washsim3d.elements import check_voltage
 
     volts = [check_voltage(v, field="--volts") for v in number_list("--volts", args.volts)]
-    if not (args.freq_hz > 0 and math.isfinite(args.freq_hz)):
-        raise InputError("--freq-hz", args.freq_hz, "a frequency > 0 Hz")
-    if not (args.amplitude_m > 0 and math.isfinite(args.amplitude_m)):
-        raise InputError("--amplitude-m", args.amplitude_m, "an amplitude > 0 m")
-    out = args.crash_dir = Path(args.out)
+    # the loops are sampled at 0.1 ms for a few cycles: a cycle must span samples, and the
+    # run must stay short (the damper's substeps grow with the stroke's speed)
+    if not (args.freq_hz > 0 and MR_FREQ_HZ[0] <= args.freq_hz <= MR_FREQ_HZ[1]):
+        raise InputError(
+            "--freq-hz", args.freq_hz, f"a frequency > 0 Hz, from {MR_FREQ_HZ[0]:g} to {MR_FREQ_HZ[1]:g} Hz"
+        )
+    if not (args.amplitude_m > 0 and args.amplitude_m <= MR_MAX_AMPLITUDE_M):
+        raise InputError(
+            "--amplitude-m", args.amplitude_m, f"an amplitude > 0 m, at most {MR_MAX_AMPLITUDE_M:g} m"
+        )
+    out = args.crash_dir = _path("--out", args.out)
     result = mr_study.mr_loops(
         args.params,
         volts=volts,
@@ -164,11 +213,13 @@ def cmd_estimate_unbalance(args: argparse.Namespace) -> None:
 
     # the loads' ranges first: a bad one is refused before the parameters are looked at
     unbalance.check_loads(balanced_kg=args.balanced_kg, unbalance_kg=args.unbalance_kg)
+    if args.workers < 1:
+        raise InputError("--workers", args.workers, "a whole number >= 1")
     row = unbalance.estimate(
         machine(args),
         balanced_kg=args.balanced_kg,
         unbalance_kg=args.unbalance_kg,
-        table_path=Path(args.table) if args.table else None,
+        table_path=_path("--table", args.table) if args.table is not None else None,
         workers=args.workers,
         say=lambda text: print(text, file=sys.stderr),
     )
@@ -182,7 +233,7 @@ def cmd_run(args: argparse.Namespace) -> None:
     from washsim3d.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    out = args.crash_dir = Path(args.out) if args.out else Path("runs") / scenario.name
+    out = args.crash_dir = _path("--out", args.out) if args.out is not None else Path("runs") / scenario.name
     stages = 2 if scenario.data.run.baseline else 1
     total = scenario.duration_s * stages
     bar = tqdm(
@@ -209,7 +260,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", args.workers, "a whole number >= 1")
     sweep = load_sweep(args.sweep)
-    out = args.crash_dir = Path(args.out) if args.out else Path("runs") / sweep.name
+    out = args.crash_dir = _path("--out", args.out) if args.out is not None else Path("runs") / sweep.name
     done = {"n": 0}
 
     def on_done(run_id: str, summary: dict) -> None:
@@ -235,7 +286,7 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
     from washsim3d.control_registry import CONTROLLERS
     from washsim3d.elements import check_voltage
 
-    names = tuple(args.controllers.split(",")) if args.controllers else CONTROLLERS
+    names = tuple(args.controllers.split(",")) if args.controllers is not None else CONTROLLERS
     for name in names:
         if name not in CONTROLLERS:
             raise InputError("--controllers", name, "comma-separated names from " + ", ".join(CONTROLLERS))
@@ -247,7 +298,7 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
         check_voltage(args.volts, field="--volts")
     except InputError as err:
         raise InputError(err.field, err.value, f"{err.allowed} (for mr_constant)") from None
-    if args.scenario:
+    if args.scenario is not None:
         from washsim3d.scenario import load_scenario
 
         scenario = load_scenario(args.scenario)
@@ -286,24 +337,39 @@ def cmd_figures(args: argparse.Namespace) -> None:
 
     if not figures.have_matplotlib():
         raise InputError("figures", "matplotlib", "installed: pip install -e '.[figures]'")
-    out = args.crash_dir = Path(args.out)
+    out = args.crash_dir = _path("--out", args.out)
     check_directory(out)
+    loops = _path("--mr-loops", args.mr_loops)
+    validation = _path("--validation", args.validation)
+    run_dir = _path("--run", args.run_dir)
+    for flag, path in (("--mr-loops", loops), ("--validation", validation)):
+        if path.exists() and not path.is_file():
+            raise InputError(flag, str(path), "a file (this path is a directory)")
+    if run_dir.exists() and not run_dir.is_dir():
+        raise InputError("--run", str(run_dir), "a run directory (this path is a file)")
     out.mkdir(parents=True, exist_ok=True)
     data = figures.sdof_figure_data(out / "sdof_curves.npz")
     made = figures.thesis_figures(data, out)
-    loops = Path(args.mr_loops)
     if loops.exists():
-        figures.mr_loops_figure(loops, out / "fig_4_7.png")
+        try:
+            figures.mr_loops_figure(loops, out / "fig_4_7.png")
+        except (ValueError, EOFError, KeyError, OSError, zipfile.BadZipFile) as err:
+            raise InputError(
+                "--mr-loops", str(loops), f"the mr_loops.npz of washsim3d mr-loop ({err})"
+            ) from None
         made.append(out / "fig_4_7.png")
     notes = []
     if not loops.exists():
         notes.append(f"Fig. 4.7: no {loops} (run washsim3d mr-loop first)")
-    validation = Path(args.validation)
     if validation.exists():
-        made.append(figures.validation_figure(validation, out))
+        try:
+            made.append(figures.validation_figure(validation, out))
+        except (ValueError, KeyError, TypeError, UnicodeDecodeError) as err:
+            raise InputError(
+                "--validation", str(validation), f"the output of washsim3d validate-sdof --json ({err})"
+            ) from None
     else:
         notes.append(f"3D amplitude figure: no {validation} (washsim3d validate-sdof --json > {validation})")
-    run_dir = Path(args.run_dir)
     if (run_dir / "summary.json").exists():
         made += figures.run_figures(run_dir, out)
     else:
@@ -316,6 +382,7 @@ def cmd_figures(args: argparse.Namespace) -> None:
 def cmd_view(args: argparse.Namespace) -> None:
     import shutil
     import subprocess
+
     recording = Path(args.run_dir) / "recording.rrd"
     if not recording.exists():
         raise InputError(
@@ -344,13 +411,20 @@ def cmd_step_study(args: argparse.Namespace) -> None:
     from washsim3d.step_study import step_study, table
 
     scenario = load_scenario(args.scenario)
-    steps = tuple(v * 1e-3 for v in number_list("--steps-ms", args.steps_ms, minimum=1e-3))
+    steps = tuple(v * 1e-3 for v in number_list("--steps-ms", args.steps_ms, minimum=1e-3, maximum=5.0))
     result = step_study(
         scenario,
         timesteps=steps,
         say=(lambda s: None) if args.json else (lambda s: print(s, file=sys.stderr)),
     )
     _emit(args, result, table(result))
+
+
+def _path(flag: str, text: str) -> Path:
+    """A path option: not empty (``Path("")`` is the working directory)."""
+    if not text.strip():
+        raise InputError(flag, text, "a path (not empty)")
+    return Path(text)
 
 
 def _crash(args: argparse.Namespace, err: Exception) -> str:
@@ -374,10 +448,14 @@ def _crash(args: argparse.Namespace, err: Exception) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    with interrupts.installed():
+    # warnings (MuJoCo's on an absurd model) are shown after the command, but not beside the
+    # one line of a refused input: that line says what is wrong
+    refused = False
+    with interrupts.installed(), warnings.catch_warnings(record=True) as caught:
         try:
             globals()[f"cmd_{args.run}"](args)
         except InputError as err:
+            refused = True
             print(f"washsim3d: error: {attributed(err, args)}", file=sys.stderr)
             return EXIT_INPUT
         except SimulationDiverged as err:
@@ -392,6 +470,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         except Exception as err:  # a bug or the system (a full disk): one line, the rest in a file
             print(f"washsim3d: error: {_crash(args, err)}", file=sys.stderr)
             return EXIT_CRASH
+        finally:
+            for w in [] if refused else caught:
+                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     return 0
 
 

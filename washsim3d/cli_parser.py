@@ -18,27 +18,66 @@ EXIT_INPUT = 2
 DESCRIPTION = "The ``washsim3d`` command line. Stable: users' scripts call it; ``--json`` for machines."
 
 
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+"""What argparse must read as a (negative) value, not an option: its own pattern knows only
+``-1`` and ``-.5``, so ``--mass -inf`` or ``--mass -1e300`` said "expected one argument"."""
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line on stderr and exit code 2."""
+    """argparse, but a usage error is one line on stderr and exit code 2, and ``-1e5``,
+    ``-inf`` are values (refused by the option's type, naming the option and the value)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
 
 
-def number_list(option: str, text: str, *, minimum: float = 0.0) -> list[float]:
+def real(text: str) -> float:
+    """argparse type of a number option: a finite number in ASCII digits (``float`` alone
+    would take "１２" or "nan")."""
+    try:
+        value = float(text) if text.isascii() else math.nan
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; expected a finite number, e.g. 2.5")
+    return value
+
+
+def whole(text: str) -> int:
+    """argparse type of a count option: a whole number in ASCII digits."""
+    try:
+        return int(text) if text.isascii() else int("x")
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed; expected a whole number, e.g. 2"
+        ) from None
+
+
+def number_list(option: str, text: str, *, minimum: float = 0.0, maximum: float = math.inf) -> list[float]:
+    """Comma-separated finite numbers from ``minimum`` to ``maximum`` (ASCII digits)."""
+    allowed = f"comma-separated numbers >= {minimum:g}" + (
+        f" and <= {maximum:g}" if math.isfinite(maximum) else ""
+    )
     values = []
     for item in text.split(","):
         try:
-            value = float(item)
+            value = float(item) if item.isascii() else math.nan
         except ValueError:
-            raise InputError(option, item, f"comma-separated numbers >= {minimum:g}") from None
-        if not math.isfinite(value) or value < minimum:
-            raise InputError(option, item, f"comma-separated numbers >= {minimum:g}")
+            raise InputError(option, item, allowed) from None
+        if not math.isfinite(value) or not minimum <= value <= maximum:
+            raise InputError(option, item, allowed)
         values.append(value)
     return values
 
 
 def parse_value(text: str) -> Any:
+    """An int, a float or (anything else, full-width digits included) the text itself."""
+    if not text.isascii():
+        return text
     try:
         return int(text)
     except ValueError:
@@ -51,13 +90,19 @@ def parse_value(text: str) -> Any:
 
 def machine(args: argparse.Namespace) -> MachineParams:
     """The parameter set named by --params with the --set PATH=VALUE overrides applied."""
-    params = parameter_set(args.params)
-    changes = {}
+    try:
+        params = parameter_set(args.params)
+    except InputError as err:
+        raise InputError("--params", err.value, err.allowed) from None
+    changes: dict[str, Any] = {}
     for item in args.set or []:
         path, sep, value = item.partition("=")
-        if not sep:
+        path = path.strip()
+        if not sep or not path:
             raise InputError("--set", item, "PATH=VALUE, e.g. load.unbalance_mass=2.0")
-        changes[path.strip()] = parse_value(value.strip())
+        if path in changes:  # the last would win silently
+            raise InputError("--set", item, f"each PATH once ({path} is set twice)")
+        changes[path] = parse_value(value.strip())
     return override(params, changes)
 
 
@@ -90,18 +135,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("sdof", help="thesis SDOF steady state: amplitude, phase, F_ver, F_rsf")
     p.add_argument("--speeds-rpm", default="100,180,600", help="comma-separated drum speeds, rpm")
-    p.add_argument("--mass", type=float, help="suspended mass M, kg (61)")
-    p.add_argument("--stiffness", type=float, help="k_eq, N/m (16000)")
-    p.add_argument("--damping", type=float, help="c_eq, N s/m (515)")
-    p.add_argument("--unbalance", type=float, help="m_u, kg m (0.7)")
-    p.add_argument("--mu", dest="friction", type=float, help="floor friction (0.4)")
-    p.add_argument("--machine-mass", type=float, help="whole machine, kg (77)")
+    p.add_argument("--mass", type=real, help="suspended mass M, kg (61)")
+    p.add_argument("--stiffness", type=real, help="k_eq, N/m (16000)")
+    p.add_argument("--damping", type=real, help="c_eq, N s/m (515)")
+    p.add_argument("--unbalance", type=real, help="m_u, kg m (0.7)")
+    p.add_argument("--mu", dest="friction", type=real, help="floor friction (0.4)")
+    p.add_argument("--machine-mass", type=real, help="whole machine, kg (77)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="sdof")
 
     p = sub.add_parser("modes", help="suspension modes of the 3D machine (drum locked)")
     _add_machine_options(p)
-    p.add_argument("--max-freq-hz", type=float, default=100.0)
+    p.add_argument("--max-freq-hz", type=real, default=100.0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="modes")
 
@@ -116,8 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("spin", help="hold the drum at one speed: steady tub amplitude and cabinet walk")
     _add_machine_options(p)
-    p.add_argument("--speed-rpm", type=float, default=180.0)
-    p.add_argument("--settle-s", type=float, default=4.0, help="time before measuring, s")
+    p.add_argument("--speed-rpm", type=real, default=180.0)
+    p.add_argument("--settle-s", type=real, default=4.0, help="time before measuring, s")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="spin")
 
@@ -131,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="run a grid of scenarios (resumable) into one results table")
     p.add_argument("sweep", help="sweep TOML file (experiments/*_sweep.toml)")
     p.add_argument("--out", help="directory (default runs/<sweep name>)")
-    p.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    p.add_argument("--workers", type=whole, help="local processes (default: all cores)")
     p.add_argument("--scheduler", help="Dask scheduler address (needs the 'dask' extra)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="sweep")
@@ -141,7 +186,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", help="scenario file: its machine and program (default: thesis_2002 spin)")
     p.add_argument("--controllers", help="comma-separated subset (default: all)")
     p.add_argument("--models", default="3d,sdof", help="3d, sdof or both (default)")
-    p.add_argument("--volts", type=float, default=0.3, help="voltage of mr_constant (thesis 5.1: 0.3 V)")
+    p.add_argument("--volts", type=real, default=0.3, help="voltage of mr_constant (thesis 5.1: 0.3 V)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="compare_controllers")
 
@@ -158,7 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run="figures")
 
     p = sub.add_parser("bench", help="cost of the full simulation vs the bare MuJoCo step, side by side")
-    p.add_argument("--repeats", type=int, default=3, help="interleaved (full, bare) pairs (default 3)")
+    p.add_argument("--repeats", type=whole, default=3, help="interleaved (full, bare) pairs (default 3)")
     p.add_argument("--quick", action="store_true", help="10 s of the scenario, no sweep or long run (smoke)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="bench")
@@ -175,8 +220,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("mr-loop", help="MR damper force loops under sinusoidal motion (thesis Fig. 4.7)")
     p.add_argument("--volts", default="0,0.75,1.5,2.25", help="comma-separated commanded voltages, 0-2.25 V")
-    p.add_argument("--freq-hz", type=float, default=2.5)
-    p.add_argument("--amplitude-m", type=float, default=0.015)
+    p.add_argument("--freq-hz", type=real, default=2.5)
+    p.add_argument("--amplitude-m", type=real, default=0.015)
     p.add_argument("--params", default="spencer_1997", help="spencer_1997 or washer_mr")
     p.add_argument("--out", default="runs/mr-loop", help="directory for mr_loops.npz and the figure")
     p.add_argument("--force", action="store_true", help="overwrite existing loops")
@@ -185,10 +230,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("estimate-unbalance", help="unbalance from the 100 rpm speed ripple (thesis ch. 3)")
     _add_machine_options(p)
-    p.add_argument("--balanced-kg", type=float, default=3.0)
-    p.add_argument("--unbalance-kg", type=float, default=0.8)
+    p.add_argument("--balanced-kg", type=real, default=3.0)
+    p.add_argument("--unbalance-kg", type=real, default=0.8)
     p.add_argument("--table", help="look-up table cache file (default runs/unbalance_table_<loads>.json)")
-    p.add_argument("--workers", type=int, default=2, help="processes for the table (default 2)")
+    p.add_argument("--workers", type=whole, default=2, help="processes for the table (default 2)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="estimate_unbalance")
     return parser

@@ -18,6 +18,14 @@ def read_toml(path: str | Path, *, what: str) -> dict[str, Any]:
         return tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise InputError(what, str(path), "an existing TOML file") from None
+    except IsADirectoryError:
+        raise InputError(what, str(path), "an existing TOML file (this path is a directory)") from None
+    except PermissionError as err:
+        raise InputError(what, str(path), f"a TOML file this user can read ({err.strerror})") from None
+    except UnicodeDecodeError as err:
+        raise InputError(
+            what, str(path), f"a UTF-8 text file (TOML; byte {err.start} is not UTF-8)"
+        ) from None
     except tomllib.TOMLDecodeError as err:
         raise InputError(what, str(path), f"valid TOML ({err})") from None
 

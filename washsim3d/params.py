@@ -33,10 +33,13 @@ def quantity(
     lt: float | None = None,
     choices: tuple[str, ...] | None = None,
     length: tuple[int, ...] | None = None,
+    floor: float | None = None,
 ) -> Any:
     """A dataclass field that carries its unit, its source and its allowed range.
 
     ``length``: the field is a tuple of numbers with one of these lengths, each in range.
+    ``floor``: the smallest value that is practical (within the range; e.g. a time step
+    below it would take days to simulate), refused with its own message.
     """
     meta = {
         "unit": unit,
@@ -47,6 +50,7 @@ def quantity(
         "lt": lt,
         "choices": choices,
         "length": length,
+        "floor": floor,
     }
     return field(default=default, metadata=meta)
 
@@ -98,6 +102,11 @@ def check_value(name: str, value: Any, meta: dict[str, Any]) -> None:
     )
     if bad:
         raise InputError(name, value, _allowed_text(meta))
+    if meta.get("floor") is not None and value < meta["floor"]:
+        unit = f" {meta['unit']}" if meta["unit"] not in ("", "1") else ""
+        raise InputError(
+            name, value, f">= {meta['floor']:g}{unit} (a smaller value takes too long to simulate)"
+        )
 
 
 class Checked:
@@ -317,10 +326,14 @@ INTEGRATORS = ("implicitfast", "implicit", "RK4", "Euler")
 class PhysicsParams(Checked):
     """MuJoCo options (contact settings: REFERENCES.md, mujoco issue #3328)."""
 
-    timestep: float = quantity(0.0005, unit="s", source=_OURS + " (see README, step study)", gt=0, le=0.01)
+    timestep: float = quantity(
+        0.0005, unit="s", source=_OURS + " (see README, step study)", gt=0, le=0.01, floor=1e-6
+    )
     integrator: str = quantity("implicitfast", unit="", source=_OURS, choices=INTEGRATORS)
     impratio: float = quantity(10.0, unit="1", source="REFERENCES.md (creep 0.42 -> 0.02 mm/s)", ge=1)
-    noslip_iterations: int = quantity(4, unit="1", source="REFERENCES.md (removes residual creep)", ge=0)
+    noslip_iterations: int = quantity(
+        4, unit="1", source="REFERENCES.md (removes residual creep)", ge=0, le=1000
+    )
     friction_timeconst: float = quantity(
         0.002,
         unit="s",
@@ -448,6 +461,11 @@ def _replace_path(obj: Any, parts: list[str], value: Any, path: str) -> Any:
         meta = dict(names[head].metadata)
         if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
+        if isinstance(current, int) and not isinstance(current, bool):  # a count: MuJoCo takes an int
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise InputError(
+                    path, value, "a whole number, " + _allowed_text(meta).removeprefix("a finite number ")
+                )
         if isinstance(current, tuple) and isinstance(value, list):
             value = tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value)
         try:

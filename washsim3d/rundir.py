@@ -58,6 +58,9 @@ ATOMIC = ".*.tmp*"
 
 Writer = Callable[[Path], None]
 
+_NOT_CREATABLE = (errno.ENOENT, errno.ENOTDIR, errno.EROFS, errno.EEXIST, errno.ENAMETOOLONG, errno.EINVAL)
+"""Errors of ``mkdir`` that are the path's fault, not the system's (e.g. a path under /proc)."""
+
 
 class DirectoryLocked(InputError):
     """Another process holds the directory's lock (exit 2: not this run's to write)."""
@@ -119,6 +122,13 @@ class DirLock:
             self._release()
             raise InputError(
                 self.field, str(self.directory), f"a directory this user can write ({err.strerror})"
+            ) from None
+        except OSError as err:
+            self._release()
+            if is_disk_full(err) or err.errno not in _NOT_CREATABLE:
+                raise
+            raise InputError(
+                self.field, str(self.directory), f"a directory that can be created ({err.strerror})"
             ) from None
         except BaseException:
             self._release()

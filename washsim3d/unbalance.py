@@ -119,13 +119,26 @@ def build_table(
     return LookupTable(tuple(balanced_kg), tuple(unbalance_kg), grid)
 
 
+def _cached(path: Path) -> dict | None:
+    """The table file's contents (None: no file); a file that is not a table is refused
+    (it is not ours to overwrite)."""
+    if not path.exists():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except (ValueError, OSError) as err:  # not JSON (or not text): not ours to overwrite
+        raise InputError("--table", str(path), f"a look-up table file of washsim3d ({err})") from None
+    if not isinstance(data, dict) or not {"key", "table"} <= set(data):
+        raise InputError("--table", str(path), "a look-up table file of washsim3d (keys 'key' and 'table')")
+    return data
+
+
 def cached_table(params: MachineParams, path: Path, **kwargs) -> LookupTable:  # noqa: ANN003
     """The table from ``path`` if it was built for these parameters, else built and saved."""
     key = _params_key(params, kwargs)
-    if path.exists():
-        data = json.loads(path.read_text())
-        if data.get("key") == key:
-            return LookupTable.from_json(data["table"])
+    data = _cached(path)
+    if data is not None and data.get("key") == key:
+        return LookupTable.from_json(data["table"])
     table = build_table(params, **kwargs)
     path.parent.mkdir(parents=True, exist_ok=True)
     write_text(path, json.dumps({"key": key, "table": table.to_json()}))  # atomic: never half a table
@@ -178,6 +191,7 @@ def estimate(
     if path.is_dir():
         raise InputError("--table", str(path), "a file path (this is a directory)")
     check_directory(path.parent, field="--table")
+    _cached(path)  # a file that is not a table: refused before anything is built
     say(f"look-up table: {len(loads) * len(UNBALANCE_GRID_KG)} runs of 26 s at 100 rpm (cached in {path})")
     lookup = cached_table(params, path, balanced_kg=loads, unbalance_kg=UNBALANCE_GRID_KG, workers=workers)
     std = ripple_std(params, balanced_kg=balanced_kg, unbalance_kg=unbalance_kg)
