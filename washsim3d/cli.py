@@ -304,7 +304,10 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
         scenario = load_scenario(args.scenario)
         params, program = scenario.params, scenario.program
     else:
+        from washsim3d.model import check_buildable
+
         params, program = machine(args), SPIN_PROGRAM
+        check_buildable(params)  # before the SDOF runs: an absurd value ran out of memory there
 
     def progress(row: dict) -> None:
         if not args.json:
