@@ -103,7 +103,7 @@ def _sdof_row(rpm: float, p: SdofParams) -> dict[str, float] | None:
             "f_ver_n": float(sdof.vertical_force(omega, p)),
             "f_rsf_n": float(sdof.resistive_sliding_force(omega, p)),
         }
-    except (OverflowError, ZeroDivisionError):
+    except OverflowError:  # math's float overflow (a bug elsewhere still crashes: exit 1)
         return None
     return row if all(math.isfinite(v) for v in row.values()) else None
 
