@@ -22,6 +22,7 @@ files.
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import json
 import math
@@ -56,6 +57,9 @@ ATOMIC = ".*.tmp*"
 """Temporary names of :func:`washsim3d.files.atomic_write` (results.csv of a sweep)."""
 
 Writer = Callable[[Path], None]
+
+_NOT_CREATABLE = (errno.ENOENT, errno.ENOTDIR, errno.EROFS, errno.EEXIST, errno.ENAMETOOLONG, errno.EINVAL)
+"""Errors of ``mkdir`` that are the path's fault, not the system's (e.g. a path under /proc)."""
 
 
 class DirectoryLocked(InputError):
@@ -118,6 +122,13 @@ class DirLock:
             self._release()
             raise InputError(
                 self.field, str(self.directory), f"a directory this user can write ({err.strerror})"
+            ) from None
+        except OSError as err:
+            self._release()
+            if is_disk_full(err) or err.errno not in _NOT_CREATABLE:
+                raise
+            raise InputError(
+                self.field, str(self.directory), f"a directory that can be created ({err.strerror})"
             ) from None
         except BaseException:
             self._release()
@@ -235,3 +246,6 @@ def finite(value: Any) -> Any:
     return value
 
 
+def is_disk_full(err: BaseException) -> bool:
+    """A full disk or quota: the system's fault, not the input's (a crash, exit 1)."""
+    return isinstance(err, OSError) and err.errno in (errno.ENOSPC, errno.EDQUOT)
