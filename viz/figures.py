@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import numpy as np
+
+from washsim3d.errors import InputError
 
 
 def have_matplotlib() -> bool:
@@ -355,3 +358,46 @@ def validation_figure(validation_json: Path, out: Path) -> Path:
         "X [m]",
         curves,
     )
+
+
+def all_figures(
+    out: Path, *, mr_loops: Path, validation: Path, run_dir: Path
+) -> tuple[list[Path], list[str]]:
+    """``washsim3d figures``: the thesis figures from the SDOF curves, and those of the saved
+    files that exist (MR loops, a validate-sdof table, a run directory); (figures, notes on
+    what was missing). InputError names the option whose file is not what it should be."""
+    for flag, path in (("--mr-loops", mr_loops), ("--validation", validation)):
+        if path.exists() and not path.is_file():
+            raise InputError(flag, str(path), "a file (this path is a directory)")
+    if run_dir.exists() and not run_dir.is_dir():
+        raise InputError("--run", str(run_dir), "a run directory (this path is a file)")
+    out.mkdir(parents=True, exist_ok=True)
+    data = sdof_figure_data(out / "sdof_curves.npz")
+    made = thesis_figures(data, out)
+    if mr_loops.exists():
+        try:
+            mr_loops_figure(mr_loops, out / "fig_4_7.png")
+        except (ValueError, EOFError, KeyError, OSError, zipfile.BadZipFile) as err:
+            raise InputError(
+                "--mr-loops", str(mr_loops), f"the mr_loops.npz of washsim3d mr-loop ({err})"
+            ) from None
+        made.append(out / "fig_4_7.png")
+    notes = []
+    if not mr_loops.exists():
+        notes.append(f"Fig. 4.7: no {mr_loops} (run washsim3d mr-loop first)")
+    if validation.exists():
+        try:
+            made.append(validation_figure(validation, out))
+        except (ValueError, KeyError, TypeError, UnicodeDecodeError) as err:
+            raise InputError(
+                "--validation", str(validation), f"the output of washsim3d validate-sdof --json ({err})"
+            ) from None
+    else:
+        notes.append(f"3D amplitude figure: no {validation} (washsim3d validate-sdof --json > {validation})")
+    if (run_dir / "summary.json").exists():
+        made += run_figures(run_dir, out)
+    else:
+        notes.append(
+            f"3D run figures: no {run_dir}/summary.json (run washsim3d run experiments/walk_nominal.toml)"
+        )
+    return made, notes

@@ -13,20 +13,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import time
 import traceback
 import warnings
-import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from washsim3d.cli_parser import EXIT_INPUT, attributed, build_parser, machine, number_list
 from washsim3d.errors import InputError, SimulationDiverged, SimulationInterrupted
-from washsim3d.machine.params import SdofParams
 from washsim3d.studies import interrupts
 from washsim3d.studies.rundir import check_directory
 
@@ -35,12 +32,6 @@ __all__ = ["EXIT_CRASH", "EXIT_DIVERGED", "EXIT_INPUT", "EXIT_INTERRUPTED", "bui
 EXIT_CRASH = 1
 EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report Ctrl-C
-MAX_SETTLE_S = 3600.0
-"""s: the longest ``spin --settle-s`` (an hour of simulated time)."""
-MR_FREQ_HZ = (0.1, 100.0)
-"""Hz: the frequencies ``mr-loop`` samples (0.1 ms steps, a few cycles)."""
-MR_MAX_AMPLITUDE_M = 0.1
-"""m: the largest ``mr-loop`` stroke amplitude (a washer damper's stroke is a few cm)."""
 
 
 class _Interrupted(Exception):
@@ -57,119 +48,42 @@ def _emit(args: argparse.Namespace, rows: Any, table: list[str]) -> None:
 
 # --- commands -----------------------------------------------------------------------------
 
-_SDOF_OPTIONS = {
-    "mass": "--mass",
-    "stiffness": "--stiffness",
-    "damping": "--damping",
-    "unbalance": "--unbalance",
-    "friction": "--mu",
-    "machine_mass": "--machine-mass",
-}
-
-
 def cmd_sdof(args: argparse.Namespace) -> None:
+    from washsim3d.studies import sdof_steady
 
     speeds = number_list("--speeds-rpm", args.speeds_rpm)
-    given = {f: getattr(args, f) for f in _SDOF_OPTIONS if getattr(args, f) is not None}
-    try:
-        p = SdofParams(**given)
-    except InputError as err:
-        raise InputError(_SDOF_OPTIONS[err.field], err.value, err.allowed) from None
-    rows = []
-    for rpm in speeds:
-        row = _sdof_row(rpm, p)
-        if row is None:
-            raise _sdof_overflow(rpm, given)
-        rows.append(row)
-    table = [f"{'rpm':>8} {'X [mm]':>9} {'phase':>7} {'F_ver [N]':>10} {'F_rsf [N]':>10}"]
-    table += [
-        f"{r['speed_rpm']:8.1f} {r['amplitude_m'] * 1e3:9.3f} {r['phase_rad']:7.3f} "
-        f"{r['f_ver_n']:10.1f} {r['f_rsf_n']:10.1f}"
-        for r in rows
-    ]
-    _emit(args, rows, table)
-
-
-def _sdof_row(rpm: float, p: SdofParams) -> dict[str, float] | None:
-    """The steady state at ``rpm`` (m, rad, N); None where a closed form overflows."""
-    from washsim3d import sdof
-
-    omega = rpm * sdof.RPM
-    try:
-        row = {
-            "speed_rpm": rpm,
-            "amplitude_m": float(sdof.amplitude(omega, p)),
-            "phase_rad": float(sdof.phase(omega, p)),
-            "f_ver_n": float(sdof.vertical_force(omega, p)),
-            "f_rsf_n": float(sdof.resistive_sliding_force(omega, p)),
-        }
-    except OverflowError:  # math's float overflow (a bug elsewhere still crashes: exit 1)
-        return None
-    return row if all(math.isfinite(v) for v in row.values()) else None
-
-
-def _sdof_overflow(rpm: float, given: dict[str, float]) -> InputError:
-    """The error naming the option that makes the steady state at ``rpm`` overflow: the
-    speed if the thesis values overflow there too, else the one option that does alone."""
-    allowed = f"a value whose steady state at {rpm:g} rpm is a finite number"
-    if _sdof_row(rpm, SdofParams()) is None:
-        return InputError("--speeds-rpm", rpm, "speeds whose steady state is a finite number")
-    alone = [f for f, v in given.items() if _sdof_row(rpm, SdofParams(**{f: v})) is None]
-    culprits = alone if len(alone) == 1 else list(given)
-    values = [given[f] for f in culprits]
-    return InputError(
-        ", ".join(_SDOF_OPTIONS[f] for f in culprits), values[0] if len(values) == 1 else values, allowed
-    )
+    given = {f: getattr(args, f) for f in sdof_steady.OPTIONS if getattr(args, f) is not None}
+    rows = sdof_steady.steady_rows(speeds, given)
+    _emit(args, rows, sdof_steady.table(rows))
 
 
 def cmd_modes(args: argparse.Namespace) -> None:
-    from washsim3d.studies.modes import modes
+    from washsim3d.studies.modes import modes, table
 
     if not args.max_freq_hz > 0:
         raise InputError("--max-freq-hz", args.max_freq_hz, "a frequency > 0 Hz")
     found = modes(machine(args), max_freq_hz=args.max_freq_hz)
-    rows = [m.as_dict() for m in found]
-    table = [f"{'f [Hz]':>8} {'rpm':>7} {'zeta':>6}  mode"]
-    table += [f"{m.freq_hz:8.3f} {m.freq_hz * 60:7.1f} {m.damping_ratio:6.3f}  {m.label}" for m in found]
-    _emit(args, rows, table)
+    _emit(args, [m.as_dict() for m in found], table(found))
 
 
 def cmd_validate_sdof(args: argparse.Namespace) -> None:
     from washsim3d.machine.drive import MAX_SPEED_RPM
-    from washsim3d.studies.validate_sdof import DEFAULT_SPEEDS_RPM, LADDER, run_ladder
+    from washsim3d.studies import validate_sdof
 
-    known = [name for name, _ in LADDER]
-    configurations = args.configurations.split(",") if args.configurations is not None else known
-    for name in configurations:
-        if name not in known:
-            raise InputError("--configurations", name, "comma-separated names from " + ", ".join(known))
+    configurations = validate_sdof.configurations(args.configurations)
     speeds = (
         number_list("--speeds-rpm", args.speeds_rpm, minimum=1.0, maximum=MAX_SPEED_RPM)
         if args.speeds_rpm is not None
-        else DEFAULT_SPEEDS_RPM
+        else validate_sdof.DEFAULT_SPEEDS_RPM
     )
-    rows = run_ladder(machine(args), speeds_rpm=tuple(speeds), configurations=tuple(configurations))
-    table = [f"{'configuration':<18} {'rpm':>7} {'SDOF X [mm]':>12} {'MJCF X [mm]':>12} {'error':>8}"]
-    table += [
-        f"{r.configuration:<18} {r.speed_rpm:7.1f} {r.sdof_amplitude_m * 1e3:12.3f} "
-        f"{r.mjcf_amplitude_m * 1e3:12.3f} {r.rel_error * 100:7.2f}%"
-        for r in rows
-    ]
-    _emit(args, [r.as_dict() for r in rows], table)
+    rows = validate_sdof.run_ladder(machine(args), speeds_rpm=tuple(speeds), configurations=configurations)
+    _emit(args, [r.as_dict() for r in rows], validate_sdof.table(rows))
 
 
 def cmd_spin(args: argparse.Namespace) -> None:
-    from washsim3d.machine.drive import MAX_SPEED_RPM
     from washsim3d.studies import steady
 
-    # below 1 rpm a revolution takes a minute (the run is revolutions long); above the
-    # rated maximum the model is not meant to hold
-    if not 1.0 <= args.speed_rpm <= MAX_SPEED_RPM:
-        raise InputError(
-            "--speed-rpm", args.speed_rpm, f"a number > 0 (rpm): from 1 to {MAX_SPEED_RPM:g} rpm"
-        )
-    if not 0.0 <= args.settle_s <= MAX_SETTLE_S:
-        raise InputError("--settle-s", args.settle_s, f"a number >= 0 (s), at most {MAX_SETTLE_S:g} s")
+    steady.check_spin(speed_rpm=args.speed_rpm, settle_s=args.settle_s)
     params = machine(args)
     row = steady.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
     _emit(args, row, steady.table(row, params=params))
@@ -180,16 +94,7 @@ def cmd_mr_loop(args: argparse.Namespace) -> None:
     from washsim3d.studies import mr_loops
 
     volts = [check_voltage(v, field="--volts") for v in number_list("--volts", args.volts)]
-    # the loops are sampled at 0.1 ms for a few cycles: a cycle must span samples, and the
-    # run must stay short (the damper's substeps grow with the stroke's speed)
-    if not (args.freq_hz > 0 and MR_FREQ_HZ[0] <= args.freq_hz <= MR_FREQ_HZ[1]):
-        raise InputError(
-            "--freq-hz", args.freq_hz, f"a frequency > 0 Hz, from {MR_FREQ_HZ[0]:g} to {MR_FREQ_HZ[1]:g} Hz"
-        )
-    if not (args.amplitude_m > 0 and args.amplitude_m <= MR_MAX_AMPLITUDE_M):
-        raise InputError(
-            "--amplitude-m", args.amplitude_m, f"an amplitude > 0 m, at most {MR_MAX_AMPLITUDE_M:g} m"
-        )
+    mr_loops.check_stroke(freq_hz=args.freq_hz, amplitude_m=args.amplitude_m)
     out = args.crash_dir = _path("--out", args.out)
     result = mr_loops.mr_loops(
         args.params,
@@ -282,22 +187,9 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
 
 def cmd_compare_controllers(args: argparse.Namespace) -> None:
-    from washsim3d.control.registry import CONTROLLERS
-    from washsim3d.machine.dampers import check_voltage
-    from washsim3d.studies.compare_controllers import SPIN_PROGRAM, compare_controllers
+    from washsim3d.studies import compare_controllers as study
 
-    names = tuple(args.controllers.split(",")) if args.controllers is not None else CONTROLLERS
-    for name in names:
-        if name not in CONTROLLERS:
-            raise InputError("--controllers", name, "comma-separated names from " + ", ".join(CONTROLLERS))
-    models = tuple(args.models.split(","))
-    for model in models:
-        if model not in ("3d", "sdof"):
-            raise InputError("--models", model, "3d, sdof or both")
-    try:
-        check_voltage(args.volts, field="--volts")
-    except InputError as err:
-        raise InputError(err.field, err.value, f"{err.allowed} (for mr_constant)") from None
+    names, models = study.check_choices(controllers=args.controllers, models=args.models, volts=args.volts)
     if args.scenario is not None:
         from washsim3d.inputs.scenario import load_scenario
 
@@ -306,33 +198,17 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
     else:
         from washsim3d.machine.model import check_buildable
 
-        params, program = machine(args), SPIN_PROGRAM
+        params, program = machine(args), study.SPIN_PROGRAM
         check_buildable(params)  # before the SDOF runs: an absurd value ran out of memory there
 
     def progress(row: dict) -> None:
         if not args.json:
             print(f"  {row['controller']:<22} {row['model']:<4} done", file=sys.stderr)
 
-    rows = compare_controllers(
+    rows = study.compare_controllers(
         params, names, program=program, models=models, volts=args.volts, progress=progress
     )
-    table = [
-        f"{'controller':<22} {'model':<5} {'peak X [mm]':>11} {'spin X [mm]':>11} {'F_ver [N]':>9} "
-        f"{'F_hor [N]':>9} {'min F_rsf':>9} {'walk [mm]':>9} {'E [J]':>8}"
-    ]
-    for r in rows:
-        if r["status"] != "ok":
-            table.append(
-                f"{r['controller']:<22} {r['model']:<5} diverged at {r['time_s']:.2f} s: {r['cause']}"
-            )
-            continue
-        walk = "-" if r["walk_m"] is None else f"{r['walk_m'] * 1e3:9.2f}"
-        table.append(
-            f"{r['controller']:<22} {r['model']:<5} {r['peak_amplitude_m'] * 1e3:11.2f} "
-            f"{r['steady_amplitude_m'] * 1e3:11.2f} {r['peak_f_ver_n']:9.1f} {r['peak_f_hor_n']:9.1f} "
-            f"{r['min_f_rsf_n']:9.1f} {walk:>9} {r['energy_j']:8.0f}"
-        )
-    _emit(args, rows, table)
+    _emit(args, rows, study.table(rows))
 
 
 def cmd_figures(args: argparse.Namespace) -> None:
@@ -342,43 +218,12 @@ def cmd_figures(args: argparse.Namespace) -> None:
         raise InputError("figures", "matplotlib", "installed: pip install -e '.[figures]'")
     out = args.crash_dir = _path("--out", args.out)
     check_directory(out)
-    loops = _path("--mr-loops", args.mr_loops)
-    validation = _path("--validation", args.validation)
-    run_dir = _path("--run", args.run_dir)
-    for flag, path in (("--mr-loops", loops), ("--validation", validation)):
-        if path.exists() and not path.is_file():
-            raise InputError(flag, str(path), "a file (this path is a directory)")
-    if run_dir.exists() and not run_dir.is_dir():
-        raise InputError("--run", str(run_dir), "a run directory (this path is a file)")
-    out.mkdir(parents=True, exist_ok=True)
-    data = figures.sdof_figure_data(out / "sdof_curves.npz")
-    made = figures.thesis_figures(data, out)
-    if loops.exists():
-        try:
-            figures.mr_loops_figure(loops, out / "fig_4_7.png")
-        except (ValueError, EOFError, KeyError, OSError, zipfile.BadZipFile) as err:
-            raise InputError(
-                "--mr-loops", str(loops), f"the mr_loops.npz of washsim3d mr-loop ({err})"
-            ) from None
-        made.append(out / "fig_4_7.png")
-    notes = []
-    if not loops.exists():
-        notes.append(f"Fig. 4.7: no {loops} (run washsim3d mr-loop first)")
-    if validation.exists():
-        try:
-            made.append(figures.validation_figure(validation, out))
-        except (ValueError, KeyError, TypeError, UnicodeDecodeError) as err:
-            raise InputError(
-                "--validation", str(validation), f"the output of washsim3d validate-sdof --json ({err})"
-            ) from None
-    else:
-        notes.append(f"3D amplitude figure: no {validation} (washsim3d validate-sdof --json > {validation})")
-    if (run_dir / "summary.json").exists():
-        made += figures.run_figures(run_dir, out)
-    else:
-        notes.append(
-            f"3D run figures: no {run_dir}/summary.json (run washsim3d run experiments/walk_nominal.toml)"
-        )
+    made, notes = figures.all_figures(
+        out,
+        mr_loops=_path("--mr-loops", args.mr_loops),
+        validation=_path("--validation", args.validation),
+        run_dir=_path("--run", args.run_dir),
+    )
     _emit(args, {"figures": [str(p) for p in made], "notes": notes}, [str(p) for p in made] + notes)
 
 

@@ -13,9 +13,9 @@ import numpy as np
 from washsim3d.control import controllers as ctl
 from washsim3d.control.design import ACTIVE_DT, design_schedule, make_controller
 from washsim3d.control.registry import CONTROLLERS, KINDS
-from washsim3d.errors import SimulationDiverged
+from washsim3d.errors import InputError, SimulationDiverged
 from washsim3d.inputs.programs import Program, Segment
-from washsim3d.machine.dampers import mr_parameter_set
+from washsim3d.machine.dampers import check_voltage, mr_parameter_set
 from washsim3d.machine.params import MachineParams, override
 from washsim3d.sim import twin
 from washsim3d.sim.simulation import Simulation
@@ -172,3 +172,43 @@ def combined_objective(row: dict[str, Any], passive: dict[str, Any]) -> float:
     return (
         row["peak_amplitude_m"] / passive["peak_amplitude_m"] + row["spin_f_ver_n"] / passive["spin_f_ver_n"]
     )
+
+
+def check_choices(
+    *, controllers: str | None, models: str, volts: float
+) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The ``compare-controllers`` options: (controller kinds, models); InputError names the option."""
+    names = tuple(controllers.split(",")) if controllers is not None else CONTROLLERS
+    for name in names:
+        if name not in CONTROLLERS:
+            raise InputError("--controllers", name, "comma-separated names from " + ", ".join(CONTROLLERS))
+    chosen = tuple(models.split(","))
+    for model in chosen:
+        if model not in ("3d", "sdof"):
+            raise InputError("--models", model, "3d, sdof or both")
+    try:
+        check_voltage(volts, field="--volts")
+    except InputError as err:
+        raise InputError(err.field, err.value, f"{err.allowed} (for mr_constant)") from None
+    return names, chosen
+
+
+def table(rows: list[dict[str, Any]]) -> list[str]:
+    """The lines ``washsim3d compare-controllers`` prints (mm, N, J; a diverged row's cause)."""
+    lines = [
+        f"{'controller':<22} {'model':<5} {'peak X [mm]':>11} {'spin X [mm]':>11} {'F_ver [N]':>9} "
+        f"{'F_hor [N]':>9} {'min F_rsf':>9} {'walk [mm]':>9} {'E [J]':>8}"
+    ]
+    for r in rows:
+        if r["status"] != "ok":
+            lines.append(
+                f"{r['controller']:<22} {r['model']:<5} diverged at {r['time_s']:.2f} s: {r['cause']}"
+            )
+            continue
+        walk = "-" if r["walk_m"] is None else f"{r['walk_m'] * 1e3:9.2f}"
+        lines.append(
+            f"{r['controller']:<22} {r['model']:<5} {r['peak_amplitude_m'] * 1e3:11.2f} "
+            f"{r['steady_amplitude_m'] * 1e3:11.2f} {r['peak_f_ver_n']:9.1f} {r['peak_f_hor_n']:9.1f} "
+            f"{r['min_f_rsf_n']:9.1f} {walk:>9} {r['energy_j']:8.0f}"
+        )
+    return lines

@@ -145,3 +145,11 @@ def vertical_bounce(found: list[Mode]) -> Mode:
     if not bounce:
         raise LookupError("no mode dominated by tub_z")
     return bounce[0]
+
+
+def table(found: list[Mode]) -> list[str]:
+    """The lines ``washsim3d modes`` prints (Hz, rpm, damping ratio, label)."""
+    lines = [f"{'f [Hz]':>8} {'rpm':>7} {'zeta':>6}  mode"]
+    return lines + [
+        f"{m.freq_hz:8.3f} {m.freq_hz * 60:7.1f} {m.damping_ratio:6.3f}  {m.label}" for m in found
+    ]

@@ -78,11 +78,27 @@ def mr_loops(
     }
 
 
+FREQ_HZ = (0.1, 100.0)
+"""Hz: the frequencies ``mr-loop`` samples (0.1 ms steps, a few cycles)."""
+MAX_AMPLITUDE_M = 0.1
+"""m: the largest ``mr-loop`` stroke amplitude (a washer damper's stroke is a few cm)."""
+
+
+def check_stroke(*, freq_hz: float, amplitude_m: float) -> None:
+    """The loops are sampled at 0.1 ms for a few cycles: a cycle must span samples, and the
+    run must stay short (the damper's sub-steps grow with the stroke's speed)."""
+    if not (freq_hz > 0 and FREQ_HZ[0] <= freq_hz <= FREQ_HZ[1]):
+        raise InputError(
+            "--freq-hz", freq_hz, f"a frequency > 0 Hz, from {FREQ_HZ[0]:g} to {FREQ_HZ[1]:g} Hz"
+        )
+    if not (amplitude_m > 0 and amplitude_m <= MAX_AMPLITUDE_M):
+        raise InputError("--amplitude-m", amplitude_m, f"an amplitude > 0 m, at most {MAX_AMPLITUDE_M:g} m")
+
+
 def table(result: dict[str, Any], *, figure: str) -> list[str]:
     """The lines ``washsim3d mr-loop`` prints (N, J), ending with the files written."""
     lines = [
-        f"MR damper {result['params']}: x = {result['amplitude_m']:g} m "
-        f"sin(2 pi {result['freq_hz']:g} t)"
+        f"MR damper {result['params']}: x = {result['amplitude_m']:g} m sin(2 pi {result['freq_hz']:g} t)"
     ]
     lines += [f"{'V':>5} {'F_max [N]':>10} {'F_min [N]':>10} {'E/cycle [J]':>12}"]
     lines += [

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from washsim3d.errors import InputError
+from washsim3d.machine.drive import MAX_SPEED_RPM
 from washsim3d.machine.model import FULL, Constraints
 from washsim3d.machine.params import MachineParams
 from washsim3d.sdof import harmonic_amplitude
@@ -99,6 +101,19 @@ def run_constant_speed(
         cabinet_position=trajectory["cabinet_position_m"][after_start],
         cabinet_yaw=trajectory["cabinet_yaw_rad"][after_start],
     )
+
+
+MAX_SETTLE_S = 3600.0
+"""s: the longest ``spin --settle-s`` (an hour of simulated time)."""
+
+
+def check_spin(*, speed_rpm: float, settle_s: float) -> None:
+    """The ``spin`` options: below 1 rpm a revolution takes a minute (the run is revolutions
+    long); above the rated maximum the model is not meant to hold."""
+    if not 1.0 <= speed_rpm <= MAX_SPEED_RPM:
+        raise InputError("--speed-rpm", speed_rpm, f"a number > 0 (rpm): from 1 to {MAX_SPEED_RPM:g} rpm")
+    if not 0.0 <= settle_s <= MAX_SETTLE_S:
+        raise InputError("--settle-s", settle_s, f"a number >= 0 (s), at most {MAX_SETTLE_S:g} s")
 
 
 def spin(params: MachineParams, *, speed_rpm: float, settle_s: float) -> dict[str, float]:

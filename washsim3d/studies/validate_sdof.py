@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from washsim3d import sdof
+from washsim3d.errors import InputError
 from washsim3d.machine.model import Constraints
 from washsim3d.machine.params import MachineParams
 from washsim3d.studies.steady import run_constant_speed
@@ -85,3 +86,23 @@ def run_ladder(
 
 def worst_error(rows: list[Comparison], configuration: str) -> float:
     return float(np.max([abs(r.rel_error) for r in rows if r.configuration == configuration]))
+
+
+def configurations(text: str | None) -> tuple[str, ...]:
+    """The ``--configurations`` list (comma-separated LADDER names; None: all of them)."""
+    known = [name for name, _ in LADDER]
+    names = text.split(",") if text is not None else known
+    for name in names:
+        if name not in known:
+            raise InputError("--configurations", name, "comma-separated names from " + ", ".join(known))
+    return tuple(names)
+
+
+def table(rows: list[Comparison]) -> list[str]:
+    """The lines ``washsim3d validate-sdof`` prints (mm, %)."""
+    lines = [f"{'configuration':<18} {'rpm':>7} {'SDOF X [mm]':>12} {'MJCF X [mm]':>12} {'error':>8}"]
+    return lines + [
+        f"{r.configuration:<18} {r.speed_rpm:7.1f} {r.sdof_amplitude_m * 1e3:12.3f} "
+        f"{r.mjcf_amplitude_m * 1e3:12.3f} {r.rel_error * 100:7.2f}%"
+        for r in rows
+    ]

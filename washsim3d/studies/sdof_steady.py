@@ -1,0 +1,76 @@
+"""``washsim3d sdof``: the thesis's steady state (eqs. 2.5, 2.7, 2.9, 2.14) at a list of speeds,
+with the option that makes a closed form overflow named."""
+
+from __future__ import annotations
+
+import math
+
+from washsim3d import sdof
+from washsim3d.errors import InputError
+from washsim3d.machine.params import SdofParams
+
+OPTIONS = {
+    "mass": "--mass",
+    "stiffness": "--stiffness",
+    "damping": "--damping",
+    "unbalance": "--unbalance",
+    "friction": "--mu",
+    "machine_mass": "--machine-mass",
+}
+"""SdofParams field -> the ``washsim3d sdof`` option that sets it."""
+
+
+def steady_rows(speeds_rpm: list[float], given: dict[str, float]) -> list[dict[str, float]]:
+    """One row per speed (m, rad, N) for the SDOF machine ``given`` (SdofParams fields; the
+    thesis's Table 2.1 for the rest). InputError names the option at fault."""
+    try:
+        p = SdofParams(**given)
+    except InputError as err:
+        raise InputError(OPTIONS[err.field], err.value, err.allowed) from None
+    rows = []
+    for rpm in speeds_rpm:
+        row = _row(rpm, p)
+        if row is None:
+            raise _overflow(rpm, given)
+        rows.append(row)
+    return rows
+
+
+def table(rows: list[dict[str, float]]) -> list[str]:
+    """The lines ``washsim3d sdof`` prints (mm, rad, N)."""
+    lines = [f"{'rpm':>8} {'X [mm]':>9} {'phase':>7} {'F_ver [N]':>10} {'F_rsf [N]':>10}"]
+    return lines + [
+        f"{r['speed_rpm']:8.1f} {r['amplitude_m'] * 1e3:9.3f} {r['phase_rad']:7.3f} "
+        f"{r['f_ver_n']:10.1f} {r['f_rsf_n']:10.1f}"
+        for r in rows
+    ]
+
+
+def _row(rpm: float, p: SdofParams) -> dict[str, float] | None:
+    """The steady state at ``rpm`` (m, rad, N); None where a closed form overflows."""
+    omega = rpm * sdof.RPM
+    try:
+        row = {
+            "speed_rpm": rpm,
+            "amplitude_m": float(sdof.amplitude(omega, p)),
+            "phase_rad": float(sdof.phase(omega, p)),
+            "f_ver_n": float(sdof.vertical_force(omega, p)),
+            "f_rsf_n": float(sdof.resistive_sliding_force(omega, p)),
+        }
+    except OverflowError:  # math's float overflow (a bug elsewhere still crashes: exit 1)
+        return None
+    return row if all(math.isfinite(v) for v in row.values()) else None
+
+
+def _overflow(rpm: float, given: dict[str, float]) -> InputError:
+    """The error naming the option that makes the steady state at ``rpm`` overflow: the
+    speed if the thesis values overflow there too, else the one option that does alone."""
+    allowed = f"a value whose steady state at {rpm:g} rpm is a finite number"
+    if _row(rpm, SdofParams()) is None:
+        return InputError("--speeds-rpm", rpm, "speeds whose steady state is a finite number")
+    alone = [f for f, v in given.items() if _row(rpm, SdofParams(**{f: v})) is None]
+    culprits = alone if len(alone) == 1 else list(given)
+    values = [given[f] for f in culprits]
+    return InputError(
+        ", ".join(OPTIONS[f] for f in culprits), values[0] if len(values) == 1 else values, allowed
+    )
