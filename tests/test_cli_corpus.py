@@ -151,11 +151,17 @@ SET_CASES = [  # (the --set item(s), fragments the line must hold)
 ]
 
 
-@pytest.mark.parametrize("command", MACHINE_COMMANDS)
-@pytest.mark.parametrize(("items", "fragments"), SET_CASES, ids=[repr(i) for i, _ in SET_CASES])
+# estimate-unbalance sets the loads itself (--balanced-kg, --unbalance-kg): no load --set there
+SET_RUNS = [
+    pytest.param(command, items, fragments, id=f"{command}-{items!r}")
+    for command in MACHINE_COMMANDS
+    for items, fragments in SET_CASES
+    if not (command == "estimate-unbalance" and items[0].startswith(("load.", "drum.mass")))
+]
+
+
+@pytest.mark.parametrize(("command", "items", "fragments"), SET_RUNS)
 def test_a_bad_set_is_refused_naming_the_parameter(capsys, command, items, fragments):
-    if command == "estimate-unbalance" and items[0].startswith(("load.", "drum.mass")):
-        pytest.skip("estimate-unbalance sets the loads itself (--balanced-kg, --unbalance-kg)")
     argv = [command] + [a for item in items for a in ("--set", item)]
     line = _refused(capsys, argv)
     for fragment in fragments:
