@@ -20,6 +20,7 @@ from washsim3d.machine.params import override, thesis_2002
 from washsim3d.machine.physics import Washer
 from washsim3d.sim.simulation import Simulation
 from washsim3d.studies.experiment import run_scenario
+from washsim3d.studies.sweep import RESULT_KEYS
 from washsim3d.trajectory import Trajectory
 
 EXPERIMENTS = Path(__file__).resolve().parent.parent / "experiments"
@@ -116,19 +117,7 @@ def test_heavy_unbalance_on_a_wet_floor_walks_and_says_where(short_run):
     # 3.5 kg at 0.2 m through resonance on mu = 0.3: the 3D machine walks measurably; the
     # summary says in which segment and at which speeds, and gives the baseline.
     out, summary = short_run
-    for key in (
-        "walk_m",
-        "walk_yaw_rad",
-        "baseline_walk_m",
-        "max_tub_amplitude_m",
-        "max_f_ver_n",
-        "max_f_hor_n",
-        "f_hor_over_f_ver",
-        "first_slide_rpm",
-        "sdof_first_slide_rpm",
-        "lift_off_s",
-        "min_clearance_m",
-    ):
+    for key in RESULT_KEYS:  # every column of a sweep's results table
         assert key in summary
     assert summary["walk_m"] > 0.005
     assert summary["baseline_walk_m"] < 1e-3
