@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from washsim3d.errors import InputError
 from washsim3d.machine.model import Constraints, build_model
 from washsim3d.machine.params import MachineParams
 
@@ -94,6 +95,10 @@ def modes(
     nv = model.nv
     a = np.zeros((2 * nv + model.na, 2 * nv + model.na))
     mujoco.mjd_transitionFD(model, data, 1e-7, True, a, None, None, None)
+    if not np.all(np.isfinite(a)):  # a parameter far out of scale: the step itself blows up
+        raise InputError(
+            "physics.state", "non-finite", "parameters whose linearisation at home is finite"
+        )
     eigvals, eigvecs = np.linalg.eig(a)
     dt = model.opt.timestep
     labels = dof_names(model)
