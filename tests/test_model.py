@@ -35,7 +35,10 @@ def test_compiled_masses_equal_the_parameters(params, model):
     # Exact up to float round-off of the compiler's sums (1e-12).
     body = lambda name: float(model.body(name).mass[0])  # noqa: E731
     assert body(names.CABINET) == pytest.approx(params.cabinet.mass, rel=1e-12)
-    assert body(names.TUB) == pytest.approx(
+    # the bumper pads are part of the tub shell (their mass is taken from it)
+    pads = sum(body(b) for b in names.BUMPERS)
+    assert pads == pytest.approx(len(names.BUMPERS) * params.bumpers.pad_mass, rel=1e-12)
+    assert body(names.TUB) + pads == pytest.approx(
         params.tub.shell_mass + params.tub.counterweight_front_mass + params.tub.counterweight_top_mass,
         rel=1e-12,
     )
@@ -175,7 +178,8 @@ def test_energy_is_conserved_without_dissipation(params):
             "physics.timestep": 0.001,
         },
     )
-    model = build_model(lossless, constraints=Constraints(cabinet_fixed=True))
+    # no tub-cabinet contact: the swing (10 mm + the 100 rpm response) reaches the top bumper
+    model = build_model(lossless, constraints=Constraints(cabinet_fixed=True, contacts=False))
     model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
     washer = Washer(model)
     washer.reset_home()

@@ -32,7 +32,9 @@ from numba.extending import intrinsic
 
 from washsim3d.controllers import V_MAX, Command, Controller, Measurements
 from washsim3d.element_step import (
+    BUMPER_STRIDE,
     EXTERNAL_LAW,
+    MAX_BUMPERS,
     N_SLOTS,
     N_STATE,
     NO_LAW,
@@ -178,6 +180,24 @@ class ElementTables:
                 if not (0 <= value < self.slots[Slot[size]] or (optional and value == -1)):
                     raise IndexError(f"slot {key} = {value}: outside 0..{self.slots[Slot[size]] - 1}")
             self.slots[Slot[key]] = value
+
+    def set_bumpers(self, q0: int, v0: int, stiffness: np.ndarray, damping: np.ndarray) -> None:
+        """The bumpers' slide joints (one block from qpos address ``q0`` and qvel address
+        ``v0``) and each pad's law: ``stiffness`` (n,) N/m, ``damping`` (n,) N s/m."""
+        n = len(stiffness)
+        if n > MAX_BUMPERS or len(damping) != n:
+            raise IndexError(f"{n} bumpers: at most {MAX_BUMPERS}, one damping each")
+        if n and not (
+            0 <= q0 and q0 + n <= self.slots[Slot.nq] and 0 <= v0 and v0 + n <= self.slots[Slot.nv]
+        ):
+            raise IndexError(f"bumper joints at qpos {q0}, qvel {v0}: outside the model's sizes")
+        for i in range(n):
+            base = State.bumper_k0 + BUMPER_STRIDE * i
+            self.state[base] = stiffness[i]
+            self.state[base + 1] = damping[i]
+        self.slots[Slot.n_bumpers] = n
+        self.slots[Slot.bumper_q0] = q0
+        self.slots[Slot.bumper_v0] = v0
 
     def set_program(self, table: np.ndarray) -> None:
         table = np.ascontiguousarray(table, dtype=float).reshape(-1, 8)

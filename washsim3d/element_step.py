@@ -9,7 +9,10 @@ natively happens here, in this order:
 2. the drive: program reference, PI speed control and motor electrics (drive.drive_step);
 3. the two dampers: Spencer MR (state y, z, u; RK4 sub-steps), Bingham (writes the
    model's tendon friction and damping), or native viscous/friction (only the active force);
-4. the load cells the next control step reads, and the optional control log.
+4. the load cells the next control step reads, and the optional control log;
+5. the bumpers: each pad's force on the tub, k delta + c delta' from its slide joint
+   (delta: its compression), its peak, impulse and deepest compression since the
+   recorder last read (and cleared) them.
 
 :func:`element_step` is a plain function marked ``register_jitable``: the Python reference
 callback (``callbacks.python_callback``) runs it interpreted on numpy views of MjData, the
@@ -30,6 +33,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from washsim3d import controllers as ctl
+from washsim3d import names
 from washsim3d.drive import drive_step
 from washsim3d.elements import _force, _rk4, _substeps
 from washsim3d.programs import reference_from_table
@@ -46,6 +50,7 @@ Slot = IntEnum(
         *("tendon0", "tendon1", "actuator0", "actuator1"),
         *("damper_kind", "law", "ctrl_every", "steps", "has_drive"),
         *("ctrl_log", "ctrl_log_rows"),  # optional: the controls of every step, for replays
+        *("n_bumpers", "bumper_q0", "bumper_v0"),  # the pads' slide joints: one block in qpos/qvel
     ],
     start=0,
 )
@@ -53,6 +58,11 @@ Slot = IntEnum(
 
 MR_FIELDS = ("home", "y", "z", "u", "force")
 """One Spencer damper's block of ``State``: home length, Bouc-Wen states, applied force."""
+
+BUMPER_FIELDS = ("bumper_k", "bumper_c", "bumper_peak", "bumper_impulse", "bumper_deflection")
+"""One bumper's block of ``State``: its law (N/m, N s/m), and since the last read its peak
+force (N), impulse (N s) and deepest compression (m)."""
+MAX_BUMPERS = len(names.BUMPERS)
 
 State = IntEnum(
     "State",
@@ -65,6 +75,7 @@ State = IntEnum(
         *("static", "k1", "x0", "c0a", "c0b", "k0", "c1a", "c1b", "alpha_a", "alpha_b"),
         *("gamma", "beta", "a", "n", "eta", "sub_rate", "sub_z", "sub_rest"),
         *("fc_a", "fc_b", "c0_a", "c0_b", "f0", "b_eta", "bingham_u0", "bingham_u1"),  # Bingham
+        *(f"{name}{i}" for i in range(MAX_BUMPERS) for name in BUMPER_FIELDS),  # bumpers
     ],
     start=0,
 )
@@ -80,6 +91,7 @@ NO_LAW = -1  # no controller: no control step, no load cells
 EXTERNAL_LAW = -2  # a Python controller writes volts and force into state before the step
 N_SLOTS, N_STATE = len(Slot), len(State)
 MR_STRIDE = State.home1 - State.home0
+BUMPER_STRIDE = len(BUMPER_FIELDS)
 
 # the arithmetic below reads these blocks by offset: the layout must be what it says
 assert [State[f"{f}{i}"] for i in range(2) for f in MR_FIELDS] == list(
@@ -88,6 +100,9 @@ assert [State[f"{f}{i}"] for i in range(2) for f in MR_FIELDS] == list(
 assert MR_STRIDE == len(MR_FIELDS)
 assert [State[k] for k in SPENCER_COEFFICIENTS] == list(range(State.c0a, State.c0a + 12))
 assert State.last_force1 == State.last_force0 + 1 and State.bingham_u1 == State.bingham_u0 + 1
+assert [State[f"{f}{i}"] for i in range(MAX_BUMPERS) for f in BUMPER_FIELDS] == list(
+    range(State.bumper_k0, State.bumper_k0 + MAX_BUMPERS * BUMPER_STRIDE)
+)
 
 
 @register_jitable
@@ -201,6 +216,14 @@ def element_step(  # noqa: ANN201
             if kind == KIND_MR:
                 passive += s[State.force0 + MR_STRIDE * i]
             s[State.last_force0 + i] = passive
+    q0, v0 = c[Slot.bumper_q0], c[Slot.bumper_v0]
+    for i in range(c[Slot.n_bumpers]):  # the pads' forces on the tub (its joint spring and damper)
+        base = State.bumper_k0 + BUMPER_STRIDE * i
+        compression = -qpos[q0 + i]  # each slide's axis points at its wall
+        force = s[base] * compression - s[base + 1] * qvel[v0 + i]
+        s[base + 2] = max(s[base + 2], force)
+        s[base + 3] += force * dt
+        s[base + 4] = max(s[base + 4], compression)
     if c[Slot.ctrl_log_rows] > 0 and c[Slot.steps] <= c[Slot.ctrl_log_rows]:
         for j in range(c[Slot.nu]):
             log[c[Slot.steps] - 1, j] = ctrl[j]

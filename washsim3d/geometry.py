@@ -12,6 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from washsim3d import names
 from washsim3d.params import MachineParams
 
 
@@ -57,40 +58,132 @@ def foot_positions(cabinet_pos: np.ndarray, cabinet_quat: np.ndarray, offsets: n
     return np.stack([pos + quat_rotate(quat, p) for p in np.asarray(offsets, dtype=float)], axis=1)
 
 
+PANEL_HALF_THICKNESS = {"cabinet_top": 0.01, "cabinet_base": 0.01}
+"""m: half thickness of each cabinet panel box (the top frame and the base plate; 5 mm
+for the others: WALL_HALF_THICKNESS)."""
+WALL_HALF_THICKNESS = 0.005
+
+# each wall's inward normal in the cabinet frame: (axis, sign); the tub strikes a wall
+# moving along -sign on that axis
+_WALL_NORMALS = {
+    "cabinet_back": (0, 1.0),
+    "cabinet_front": (0, -1.0),
+    "cabinet_left": (1, -1.0),
+    "cabinet_right": (1, 1.0),
+    "cabinet_top": (2, -1.0),
+    "cabinet_base": (2, 1.0),
+}
+
+
+def cabinet_walls(params: MachineParams) -> dict[str, tuple[list[float], list[float]]]:
+    """(half sizes, centre) of each wall box of names.WALLS, cabinet frame, m."""
+    c = params.cabinet
+    hx, hy = c.depth / 2, c.width / 2
+    zc = c.height / 2 + c.foot_radius
+    hz = c.height / 2 - c.foot_radius
+    w, p = WALL_HALF_THICKNESS, PANEL_HALF_THICKNESS
+    return {
+        "cabinet_back": ([w, hy, hz], [-hx, 0.0, zc]),
+        "cabinet_front": ([w, hy, hz], [hx, 0.0, zc]),
+        "cabinet_left": ([hx, w, hz], [0.0, hy, zc]),
+        "cabinet_right": ([hx, w, hz], [0.0, -hy, zc]),
+        "cabinet_top": ([hx, hy, p["cabinet_top"]], [0.0, 0.0, c.height]),
+        "cabinet_base": ([hx, hy, p["cabinet_base"]], [0.0, 0.0, 2.5 * c.foot_radius]),
+    }
+
+
+def wall_inner_faces(params: MachineParams) -> dict[str, tuple[int, float, float]]:
+    """(axis, inward sign, coordinate of the inner face) of each wall, cabinet frame, m.
+
+    A point p is inside a wall's face where sign * (p[axis] - face) >= 0.
+    """
+    out = {}
+    for name, (size, pos) in cabinet_walls(params).items():
+        axis, sign = _WALL_NORMALS[name]
+        out[name] = (axis, sign, pos[axis] + sign * size[axis])
+    return out
+
+
+def bumper_layout(params: MachineParams) -> dict[str, dict[str, np.ndarray]]:
+    """Where each bumper of names.BUMPERS sits, tub frame: ``point`` (3,) m, the spot of
+    the tub's outline it guards; ``normal`` (3,), its outward axis (towards its wall);
+    ``centre`` (3,) m, its sphere's centre at rest, so that the pad stands ``thickness``
+    proud of that spot. Rims: eight on the rear rim (every 45 deg), four on the front rim,
+    one near each rim at either side; one on the top counterweight, one under the tub."""
+    t, b = params.tub, params.bumpers
+    inset = t.radius - b.radius  # on the rims, inside the cylinder's radius
+    spots: list[tuple[np.ndarray, np.ndarray]] = []
+    for count, x, normal in ((8, t.rear_x, -1.0), (4, t.front_x, 1.0)):
+        for i in range(count):
+            a = 2 * math.pi * i / count
+            spots.append((np.array([x, inset * math.cos(a), inset * math.sin(a)]), np.array([normal, 0, 0])))
+    for side in (1.0, -1.0):
+        for x in (t.rear_x + b.radius, t.front_x - b.radius):
+            spots.append((np.array([x, side * t.radius, 0.0]), np.array([0.0, side, 0.0])))
+    top = t.counterweight_top_z + t.counterweight_top_half_size[2]
+    spots.append((np.array([0.0, 0.0, top]), np.array([0.0, 0.0, 1.0])))
+    spots.append((np.array([0.0, 0.0, -t.radius]), np.array([0.0, 0.0, -1.0])))
+    return {
+        name: {"point": p, "normal": n, "centre": p + (b.thickness - b.radius) * n}
+        for name, (p, n) in zip(names.BUMPERS, spots, strict=True)
+    }
+
+
+def bumper_free_clearance(params: MachineParams) -> dict[str, float]:
+    """Gap between each bumper's pad and its wall's inner face at rest, m (the tub at home):
+    the geometry's clearance at the bumper's spot less the pad's thickness."""
+    faces = wall_inner_faces(params)
+    centre = np.array([params.tub.center_x, 0.0, params.tub.center_z])
+    out = {}
+    for name, spot in bumper_layout(params).items():
+        axis, sign, face = faces[names.bumper_wall(name)]
+        tip = centre + spot["centre"] + params.bumpers.radius * spot["normal"]
+        out[name] = float(sign * (tip[axis] - face))
+    return out
+
+
+def tub_outline(params: MachineParams, *, points: int = 24) -> np.ndarray:
+    """Points of the tub's outline, tub frame, (k, 3) m: ``points`` on each rim circle and
+    the four top corners of the top counterweight (the tub's highest part)."""
+    t = params.tub
+    angles = np.linspace(0.0, 2 * math.pi, points, endpoint=False)
+    rims = [
+        np.column_stack([np.full(points, x), t.radius * np.cos(angles), t.radius * np.sin(angles)])
+        for x in (t.rear_x, t.front_x)
+    ]
+    hx, hy, hz = t.counterweight_top_half_size
+    top = t.counterweight_top_z + hz
+    corners = np.array([[sx * hx, sy * hy, top] for sx in (-1, 1) for sy in (-1, 1)])
+    return np.concatenate([*rims, corners])
+
+
+def wall_clearances(
+    trajectory: Mapping[str, np.ndarray], params: MachineParams, *, points: int = 24
+) -> np.ndarray:
+    """Smallest distance from the tub's outline to each wall's inner face, (n, walls) m in
+    names.WALLS order (< 0: the tub is beyond the face).
+
+    The outline (:func:`tub_outline`) is moved by the recorded ``tub_displacement_m``
+    (n, 3) and ``tub_rotation_rad`` (n, 3) relative to the cabinet (any mapping with those
+    signals: a Trajectory, or one live sample).
+    """
+    outline = tub_outline(params, points=points)
+    centre = np.array([params.tub.center_x, 0.0, params.tub.center_z]) + np.asarray(
+        trajectory["tub_displacement_m"], dtype=float
+    )
+    quat = rotvec_to_quat(trajectory["tub_rotation_rad"])
+    world = centre[:, None, :] + quat_rotate(quat[:, None, :], outline[None, :, :])  # (n, k, 3)
+    faces = wall_inner_faces(params)
+    gaps = []
+    for wall in names.WALLS:
+        axis, sign, face = faces[wall]
+        gaps.append((sign * (world[:, :, axis] - face)).min(axis=1))
+    return np.stack(gaps, axis=1)
+
+
 def tub_clearance(
     trajectory: Mapping[str, np.ndarray], params: MachineParams, *, points: int = 24
 ) -> np.ndarray:
-    """Smallest distance from the tub's rim to the cabinet's inner walls over time, (n,) m (< 0: strike).
-
-    The tub is a cylinder (radius, rear_x..front_x in its frame) moved by the recorded
-    ``tub_displacement_m`` (n, 3) and ``tub_rotation_rad`` (n, 3) relative to the cabinet
-    (any mapping with those signals: a Trajectory, or one live sample); walls: sides, top
-    panel, base, back and front panels of the cabinet box.
-    """
-    t, c = params.tub, params.cabinet
-    angles = np.linspace(0.0, 2 * math.pi, points, endpoint=False)
-    rim = np.concatenate(
-        [
-            np.column_stack([np.full(points, x), t.radius * np.cos(angles), t.radius * np.sin(angles)])
-            for x in (t.rear_x, t.front_x)
-        ]
-    )
-    centre = np.array([t.center_x, 0.0, t.center_z]) + trajectory["tub_displacement_m"]
-    quat = rotvec_to_quat(trajectory["tub_rotation_rad"])
-    hx, hy = c.depth / 2, c.width / 2
-    floor_z, top_z = 3.5 * c.foot_radius, c.height - 0.01  # inner faces of base and top panels
-    clearance = np.full(len(centre), np.inf)
-    for p in rim:
-        world = centre + quat_rotate(quat, p)
-        gaps = np.stack(
-            [
-                hy - np.abs(world[:, 1]),
-                world[:, 2] - floor_z,
-                top_z - world[:, 2],
-                world[:, 0] + hx,
-                hx - world[:, 0],
-            ],
-            axis=1,
-        )
-        clearance = np.minimum(clearance, gaps.min(axis=1))
-    return clearance
+    """Smallest distance from the tub's outline to the cabinet's inner wall faces over time,
+    (n,) m (< 0: the tub is beyond a face); see :func:`wall_clearances`."""
+    return wall_clearances(trajectory, params, points=points).min(axis=1)

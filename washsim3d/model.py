@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from washsim3d import names
+from washsim3d import geometry, names
 from washsim3d.errors import InputError
 from washsim3d.params import MachineParams
 
@@ -28,12 +28,15 @@ class Constraints:
 
     ``tub_dofs`` lists the tub joints kept: ``"x"``, ``"y"``, ``"z"`` (slides) and
     ``"rot"`` (the ball joint). ``cabinet_fixed`` welds the cabinet to the floor;
-    ``drum_locked`` welds the drum to the tub (for modal analysis).
+    ``drum_locked`` welds the drum to the tub (for modal analysis); ``contacts`` False
+    removes the bumpers' contact pairs (the free suspension: the tub passes through the
+    cabinet, e.g. for a lossless energy check).
     """
 
     cabinet_fixed: bool = False
     tub_dofs: tuple[str, ...] = TUB_DOFS
     drum_locked: bool = False
+    contacts: bool = True
 
     def __post_init__(self) -> None:
         for dof in self.tub_dofs:
@@ -143,19 +146,10 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     cabinet.ipos = [0.0, 0.0, c.height / 2 + c.foot_radius]
     cabinet.inertia = box_shell_inertia(c.mass, (c.depth, c.width, c.height - 2 * c.foot_radius))
     cabinet.explicitinertial = True
-    hx, hy = c.depth / 2, c.width / 2
-    zc = c.height / 2 + c.foot_radius
-    hz = c.height / 2 - c.foot_radius
-    walls = {
-        "cabinet_base": ([hx, hy, 0.01], [0, 0, 2.5 * c.foot_radius]),
-        "cabinet_top": ([hx, hy, 0.01], [0, 0, c.height]),
-        "cabinet_left": ([hx, 0.005, hz], [0, hy, zc]),
-        "cabinet_right": ([hx, 0.005, hz], [0, -hy, zc]),
-        "cabinet_back": ([0.005, hy, hz], [-hx, 0, zc]),
-    }
-    for name, (size, pos) in walls.items():
+    for name, (size, pos) in geometry.cabinet_walls(params).items():
         spec.geom(name).size = size
         spec.geom(name).pos = pos
+    hx, hy = c.depth / 2, c.width / 2
     for index, foot in enumerate(names.FEET):
         geom = spec.geom(foot)
         sx = 1.0 if "front" in foot else -1.0
@@ -174,9 +168,20 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     shell = spec.geom(names.TUB_SHELL)
     shell.size = [t.radius, 0, 0]
     shell.fromto = [t.rear_x, 0, 0, t.front_x, 0, 0]
-    shell.mass = t.shell_mass
+    pads = len(names.BUMPERS) * params.bumpers.pad_mass
+    if pads >= t.shell_mass:
+        raise InputError(
+            "bumpers.pad_mass",
+            params.bumpers.pad_mass,
+            f"< {t.shell_mass / len(names.BUMPERS):g} kg (tub.shell_mass / bumpers)",
+        )
+    shell.mass = t.shell_mass - pads  # the pads are part of the shell: M is unchanged
     spec.geom(names.TUB_COUNTERWEIGHT_FRONT).mass = t.counterweight_front_mass
-    spec.geom(names.TUB_COUNTERWEIGHT_TOP).mass = t.counterweight_top_mass
+    top = spec.geom(names.TUB_COUNTERWEIGHT_TOP)
+    top.mass = t.counterweight_top_mass
+    top.size = list(t.counterweight_top_half_size)
+    top.pos = [0.0, 0.0, t.counterweight_top_z]
+    _apply_bumpers(spec, params)
 
     drum = spec.geom(names.DRUM_SHELL)
     drum.size = [d.radius, 0, 0]
@@ -224,6 +229,42 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     servo.biasprm[2] = -d.servo_gain
 
 
+def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
+    """Place every bumper pad and set its law (params.BumperParams) and its contact pair."""
+    b = params.bumpers
+    # MuJoCo's refsafe raises a time constant below 2 steps to 2 steps: say so in the model
+    timeconst = max(b.contact_timeconst, 2 * params.physics.timestep)
+    for name, gap in geometry.bumper_free_clearance(params).items():
+        if gap <= 0:
+            raise InputError(
+                "bumpers.thickness",
+                b.thickness,
+                f"a pad clear of its wall at rest ({name}: {gap * 1e3:.1f} mm)",
+            )
+    facing = {wall: sum(names.bumper_wall(n) == wall for n in names.BUMPERS) for wall in names.WALLS}
+    for name, spot in geometry.bumper_layout(params).items():
+        wall = names.bumper_wall(name)
+        spec.body(name).pos = spot["centre"]
+        joint = spec.joint(names.bumper_joint(name))
+        joint.axis = spot["normal"]
+        joint.stiffness = [b.stiffness, 0.0, 0.0]
+        # the rig: the suspended mass launched squarely at the wall, stopped by all its pads
+        joint.damping = [b.damping(params.suspended_mass / facing[wall]), 0.0, 0.0]
+        pad = spec.geom(names.bumper_pad(name))
+        pad.size = [b.radius, 0.0, 0.0]
+        pad.mass = b.pad_mass
+        pair = spec.pair(names.bumper_pair(name))
+        pair.friction = [b.friction, b.friction, 0.005, 0.0001, 0.0001]
+        pair.solref = [timeconst, 1.0]
+        pair.solimp = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
+    if params.physics.integrator == "RK4":
+        # RK4 integrates joint damping explicitly: a pad's damping rate c/m (about 2e4 1/s)
+        # would need steps under 0.1 ms, so its pads ride rigidly on the tub (only the
+        # contact's solref remains); the other integrators take the damping implicitly
+        for name in names.BUMPERS:
+            spec.delete(spec.joint(names.bumper_joint(name)))
+
+
 def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
     if constraints.cabinet_fixed:
         spec.delete(spec.joint(names.CABINET_FREE))
@@ -232,6 +273,9 @@ def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
             spec.delete(spec.joint(joint))
     if "rot" not in constraints.tub_dofs:
         spec.delete(spec.joint(names.TUB_ROT))
+    if not constraints.contacts:
+        for name in names.BUMPERS:
+            spec.delete(spec.pair(names.bumper_pair(name)))
     if constraints.drum_locked:
         # MjSpec.delete leaves the actuators and sensors that name the joint: drop them too
         for actuator in spec.actuators:

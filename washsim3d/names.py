@@ -31,6 +31,41 @@ TUB_SHELL = "tub_shell"
 TUB_COUNTERWEIGHT_FRONT = "tub_counterweight_front"
 TUB_COUNTERWEIGHT_TOP = "tub_counterweight_top"
 DRUM_SHELL = "drum_shell"
+WALLS = ("cabinet_back", "cabinet_front", "cabinet_left", "cabinet_right", "cabinet_top", "cabinet_base")
+"""The cabinet's panels the tub can strike (box geoms; the front panel holds the door)."""
+
+# Bumpers: sphere pads on slide-joint children of the tub, each facing one wall
+# (washsim3d.geometry.bumper_layout places them). Order: the MJCF's, so their joints are
+# consecutive in qpos and qvel.
+BUMPERS = (
+    *(f"bumper_back_{i}" for i in range(8)),
+    *(f"bumper_front_{i}" for i in range(4)),
+    "bumper_left_rear",
+    "bumper_left_front",
+    "bumper_right_rear",
+    "bumper_right_front",
+    "bumper_top",
+    "bumper_base",
+)
+
+
+def bumper_wall(bumper: str) -> str:
+    """The wall geom a bumper faces (and is paired with)."""
+    return "cabinet_" + bumper.split("_")[1]
+
+
+def bumper_joint(bumper: str) -> str:
+    return f"{bumper}_slide"
+
+
+def bumper_pad(bumper: str) -> str:
+    return f"{bumper}_pad"
+
+
+def bumper_pair(bumper: str) -> str:
+    return f"{bumper}_pair"
+
+
 LAUNDRY_SHELL = "laundry_shell"
 
 # Tendons (force elements) and their anchor sites: (cabinet side, tub side)

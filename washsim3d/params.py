@@ -188,6 +188,18 @@ class TubParams(Checked):
     front_x: float = quantity(0.22, unit="m", source=_OURS + " (tub frame)", gt=0)
     center_x: float = quantity(-0.03, unit="m", source=_OURS + " (cabinet frame)")
     center_z: float = quantity(0.50, unit="m", source=_OURS + " (cabinet frame)", gt=0)
+    counterweight_top_half_size: tuple[float, ...] = quantity(
+        (0.12, 0.06, 0.03),
+        unit="m",
+        source=_OURS + " (half sizes x, y, z of the top block)",
+        gt=0,
+        length=(3,),
+    )
+    counterweight_top_z: float = quantity(
+        0.29,
+        unit="m",
+        source=_OURS + " (tub frame, centre of the top block; its top is 20 mm below the top panel)",
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -310,6 +322,65 @@ class SuspensionParams(Checked):
         )
 
 
+@dataclass(frozen=True, kw_only=True)
+class BumperParams(Checked):
+    """Rubber bumpers on the tub that stop it at the cabinet (fidelity review R2).
+
+    Each bumper is a sphere pad on a slide-joint child body of the tub, its axis the normal
+    of the wall it faces: a joint spring of ``stiffness`` (N/m, the pad's force-deflection
+    law) and a joint damper set from ``restitution`` (damping ratio
+    zeta = -ln e / sqrt(pi^2 + ln^2 e), e = exp(-pi zeta / sqrt(1 - zeta^2))), the mass of
+    its rig being the suspended mass M shared by the n bumpers facing that wall: the tub
+    launched squarely at a wall is stopped by all n at once. The pad sits on a stiff
+    contact (mass-scaled solref, so no N/m value), so the wall feels the pad spring. The
+    pad masses are taken from the tub shell's, so M is unchanged.
+    """
+
+    radius: float = quantity(0.015, unit="m", source=_OURS + " (sphere pad)", gt=0)
+    thickness: float = quantity(
+        0.005,
+        unit="m",
+        source=_OURS + " (how far the pad stands proud of the tub's outline: free clearance = gap - this)",
+        ge=0,
+    )
+    stiffness: float = quantity(
+        2.0e5, unit="N/m", source=_OURS + " (rubber pad, 1 kN at 5 mm: it goes solid at its thickness)", gt=0
+    )
+    restitution: float = quantity(0.7, unit="1", source=_OURS + " (rubber buffer, e 0.6-0.8)", gt=0, lt=1)
+    pad_mass: float = quantity(
+        0.1,
+        unit="kg",
+        source=_OURS + " (the 8 rear pads: 1.3 % of M; a lighter pad softens the mass-scaled contact)",
+        gt=0,
+    )
+    friction: float = quantity(
+        0.3, unit="1", source="fidelity review R2 (rubber on painted steel, wet)", ge=0
+    )
+    contact_timeconst: float = quantity(
+        0.001,
+        unit="s",
+        source=_OURS + " (pad-wall contact: 2 x the 0.5 ms step, the stiffest MuJoCo allows)",
+        gt=0,
+    )
+    contact_impedance: float = quantity(
+        0.99,
+        unit="1",
+        source=_OURS + " (solimp d: 1 - d of the pad force leaks into penetration, 0.05 mm at 1 kN)",
+        gt=0,
+        lt=1,
+    )
+
+    @property
+    def damping_ratio(self) -> float:
+        """zeta of the pad on its rig mass, from e = exp(-pi zeta / sqrt(1 - zeta^2))."""
+        log_e = math.log(self.restitution)
+        return -log_e / math.sqrt(math.pi**2 + log_e**2)
+
+    def damping(self, rig_mass: float) -> float:
+        """Joint damping c = 2 zeta sqrt(k m) of a pad that stops ``rig_mass`` (kg), N s/m."""
+        return 2.0 * self.damping_ratio * math.sqrt(self.stiffness * rig_mass)
+
+
 INTEGRATORS = ("implicitfast", "implicit", "RK4", "Euler")
 
 
@@ -342,6 +413,7 @@ class MachineParams:
     drum: DrumParams = field(default_factory=DrumParams)
     load: LoadParams = field(default_factory=LoadParams)
     suspension: SuspensionParams = field(default_factory=SuspensionParams)
+    bumpers: BumperParams = field(default_factory=BumperParams)
     physics: PhysicsParams = field(default_factory=PhysicsParams)
 
     @property

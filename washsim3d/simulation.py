@@ -37,6 +37,7 @@ from washsim3d.element_step import (
 )
 from washsim3d.elements import BinghamParams, check_voltage, mr_parameter_set, substep_coefficients
 from washsim3d.errors import InputError, SimulationInterrupted
+from washsim3d.geometry import wall_clearances
 from washsim3d.health import Watchdog
 from washsim3d.model import FULL, Constraints, build_model
 from washsim3d.params import MachineParams
@@ -108,6 +109,11 @@ class Simulation:
                     )
                 ctrl_every = int(round(ratio))
         self.sample_every = max(1, int(round(sample_dt / self.model.opt.timestep)))
+        # the pads ride rigidly (no slide joints) under RK4 (washsim3d.model)
+        self.has_bumpers = (
+            mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, names.bumper_joint(names.BUMPERS[0]))
+            >= 0
+        )
         self._damper_tendons = [self.model.tendon(t).id for t in names.DAMPERS]
         self._damper_actuators = [self.model.actuator(a).id for a in names.DAMPER_FORCES]
         self._home_lengths = self.washer.tendon_lengths(names.DAMPERS)
@@ -167,6 +173,13 @@ class Simulation:
             tables.set(static=-p.k1 * p.x0, k1=p.k1, x0=p.x0)
             tables.set(**dict(zip(("sub_rate", "sub_z", "sub_rest"), substep_coefficients(p), strict=True)))
             tables.set(home0=self._home_lengths[0], home1=self._home_lengths[1])
+        joints = [m.joint(names.bumper_joint(b)).id for b in names.BUMPERS] if self.has_bumpers else []
+        if joints:
+            q0, v0 = int(m.jnt_qposadr[joints[0]]), int(m.jnt_dofadr[joints[0]])
+            if list(m.jnt_qposadr[joints]) != list(range(q0, q0 + len(joints))):
+                raise RuntimeError("the bumpers' slide joints are not one block of qpos (see washer.xml)")
+            dofs = m.jnt_dofadr[joints]
+            tables.set_bumpers(q0, v0, m.jnt_stiffness[joints], m.dof_damping[dofs])
         b = bingham
         tables.set(fc_a=b.fc_a, fc_b=b.fc_b, c0_a=b.c0_a, c0_b=b.c0_b, f0=b.f0, b_eta=b.eta)
         return tables
@@ -209,6 +222,8 @@ class Simulation:
     # element outputs recorded with each sample (the drive, the dampers' callback part)
     OUTPUTS = ("volts", "active_force", "active_per_damper", "current", "voltage")
     OUTPUTS += ("mr_force0", "mr_force1", "filtered0", "filtered1")
+    BUMPER_OUTPUTS = ("bumper_peak", "bumper_impulse", "bumper_deflection")
+    """Per bumper, since the previous sample: cleared after each read (the recorder)."""
 
     def _output_index(self) -> np.ndarray:
         """Where OUTPUTS lie in the element state."""
@@ -217,10 +232,18 @@ class Simulation:
         keys = ("volts", "active_force", "active_per_damper", "current", "voltage", "force0", "force1")
         return np.array([State[k] for k in (*keys, *filtered)])
 
-    def _signals(self, frames: Frames, outputs: np.ndarray) -> dict[str, np.ndarray]:
-        """The named signals (SIGNAL_UNITS) of recorded frames and element outputs."""
+    def _bumper_index(self) -> np.ndarray:
+        """Where the bumpers' peak, impulse and deflection lie in the element state, (3 n,)
+        in BUMPER_OUTPUTS-major order."""
+        n = len(names.BUMPERS)
+        return np.array([State[f"{k}{i}"] for k in self.BUMPER_OUTPUTS for i in range(n)])
+
+    def _signals(self, frames: Frames, outputs: np.ndarray, bumpers: np.ndarray) -> dict[str, np.ndarray]:
+        """The named signals (SIGNAL_UNITS) of recorded frames, element outputs (k, OUTPUTS)
+        and bumper outputs (k, 3 x bumpers)."""
         w, m = self.washer, self.model
         out = dict(zip(self.OUTPUTS, outputs.T, strict=True))
+        peak, impulse, deflection = bumpers.reshape(len(bumpers), 3, len(names.BUMPERS)).transpose(1, 0, 2)
         if self.params.suspension.damper_kind != "mr":
             out["mr_force0"] = out["mr_force1"] = np.zeros(len(frames.time))
         if self.params.suspension.damper_kind not in ("mr", "bingham"):
@@ -265,7 +288,11 @@ class Simulation:
             "suspension_force_n": w.suspension_force_on_cabinet(frames),
             "body_pos_m": pos,
             "body_quat_wxyz": quat,
+            "bumper_force_n": peak,
+            "bumper_impulse_ns": impulse,
+            "bumper_deflection_m": deflection,
         }
+        signals["wall_clearance_m"] = wall_clearances(signals, self.params)
         return {k: np.ascontiguousarray(signals[k]) for k in SIGNAL_UNITS}
 
     def run(
@@ -334,13 +361,18 @@ class _Recorder:
         self.frames = sim.washer.new_frames(block)
         self.outputs = np.empty((block, len(sim.OUTPUTS)))
         self._output_index = sim._output_index()
+        self._bumper_index = sim._bumper_index()
+        self.bumpers = np.empty((block, len(self._bumper_index)))
         self.signals: dict[str, np.ndarray] | None = None
         self.count = 0  # samples taken
         self._pending = 0  # of them, still raw in the block
 
     def capture(self) -> None:
         self.sim.washer.capture(self.frames, self._pending)
-        self.outputs[self._pending] = self.sim.tables.state[self._output_index]
+        state = self.sim.tables.state
+        self.outputs[self._pending] = state[self._output_index]
+        self.bumpers[self._pending] = state[self._bumper_index]
+        state[self._bumper_index] = 0.0  # each sample holds its own interval
         self._pending += 1
         self.count += 1
         if self._pending == len(self.frames.time):
@@ -350,7 +382,7 @@ class _Recorder:
         k = self._pending
         if k == 0:
             return
-        part = self.sim._signals(self.frames.trimmed(k), self.outputs[:k])
+        part = self.sim._signals(self.frames.trimmed(k), self.outputs[:k], self.bumpers[:k])
         if self.signals is None:
             self.signals = {name: np.empty((self.n, *v.shape[1:]), v.dtype) for name, v in part.items()}
         start = self.count - k

@@ -35,12 +35,20 @@ SIGNAL_UNITS = {
     "suspension_force_n": "N",
     "body_pos_m": "m",
     "body_quat_wxyz": "1",
+    "bumper_force_n": "N",
+    "bumper_impulse_ns": "N s",
+    "bumper_deflection_m": "m",
+    "wall_clearance_m": "m",
 }
 """Every recorded signal and its unit; multi-axis signals have trailing axes (x, y, z),
 dampers (names.DAMPERS) or feet (names.FEET). ``suspension_force_n`` is the force of the
 springs, dampers and bellows on the cabinet (world frame; -M g at rest); ``foot_pos_m``
 (n, 4, 3) the world position of each foot sphere's centre; ``body_pos_m`` and
-``body_quat_wxyz`` are the world poses of names.POSE_BODIES."""
+``body_quat_wxyz`` are the world poses of names.POSE_BODIES. Bumpers (n, names.BUMPERS),
+each over the interval that ends at the sample: ``bumper_force_n`` the pad's peak force on
+the tub, ``bumper_impulse_ns`` its impulse, ``bumper_deflection_m`` its deepest
+compression; ``wall_clearance_m`` (n, names.WALLS) the tub's outline to each wall's inner
+face (< 0: beyond it)."""
 
 
 @dataclass

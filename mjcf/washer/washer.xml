@@ -31,6 +31,15 @@
       <default class="bellows">
         <tendon width="0.008" rgba="0.1 0.1 0.1 1"/>
       </default>
+      <!-- Bumpers: a 0.1 kg rubber pad on a slide joint (the pad's law: joint spring in N/m,
+           damper from the restitution e = 0.7) over a stiff contact with its wall. The
+           geom keeps contype = conaffinity = 0: it collides only through its <pair>. -->
+      <default class="bumper">
+        <joint type="slide" stiffness="200000"/>
+        <geom type="sphere" size="0.015" mass="0.1" rgba="0.1 0.1 0.1 1"/>
+        <pair condim="3" friction="0.3 0.3 0.005 0.0001 0.0001" solref="0.001 1"
+          solimp="0.99 0.99 0.001 0.5 2"/>
+      </default>
     </default>
   </default>
 
@@ -49,6 +58,10 @@
         rgba="0.9 0.9 0.92 0.15"/>
       <geom name="cabinet_back" class="visual" type="box" size="0.005 0.3 0.405" pos="-0.3 0 0.445"
         rgba="0.9 0.9 0.92 0.15"/>
+      <!-- Front panel with the door: the tub's front bumpers (radius 0.245 m) meet it
+           outside the door opening, so a full box stands for it. -->
+      <geom name="cabinet_front" class="visual" type="box" size="0.005 0.3 0.405" pos="0.3 0 0.445"
+        rgba="0.9 0.9 0.92 0.1"/>
       <geom name="foot_front_left" class="foot" pos="0.26 0.26 0.02"/>
       <geom name="foot_front_right" class="foot" pos="0.26 -0.26 0.02"/>
       <geom name="foot_rear_left" class="foot" pos="-0.26 0.26 0.02"/>
@@ -74,8 +87,9 @@
         <joint name="tub_y" type="slide" axis="0 1 0"/>
         <joint name="tub_z" type="slide" axis="0 0 1"/>
         <joint name="tub_rot" type="ball"/>
+        <!-- 24 kg less the 18 bumper pads (1.8 kg): the suspended mass stays 61 kg. -->
         <geom name="tub_shell" type="cylinder" size="0.26" fromto="-0.25 0 0 0.22 0 0"
-          shellinertia="true" mass="24" rgba="0.6 0.65 0.7 0.4"/>
+          shellinertia="true" mass="22.2" rgba="0.6 0.65 0.7 0.4"/>
         <!-- Concrete counterweights at the front and on top (thesis section 2.1). -->
         <geom name="tub_counterweight_front" type="box" size="0.03 0.14 0.04" pos="0.19 0 -0.17"
           mass="8" rgba="0.5 0.5 0.45 1"/>
@@ -116,6 +130,81 @@
               rgba="0.9 0.3 0.1 1"/>
           </body>
         </body>
+        <!-- Bumpers (washsim3d.geometry.bumper_layout): each pad stands 5 mm proud of the
+             tub's outline on its wall's side; its joint slides along the wall's normal. Kept
+             after the drum so their joints follow the drum's in qpos (one block). -->
+        <body name="bumper_back_0" pos="-0.24 0.245 0">
+          <joint name="bumper_back_0_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
+          <geom name="bumper_back_0_pad" class="bumper"/>
+        </body>
+        <body name="bumper_back_1" pos="-0.24 0.173241 0.173241">
+          <joint name="bumper_back_1_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
+          <geom name="bumper_back_1_pad" class="bumper"/>
+        </body>
+        <body name="bumper_back_2" pos="-0.24 0 0.245">
+          <joint name="bumper_back_2_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
+          <geom name="bumper_back_2_pad" class="bumper"/>
+        </body>
+        <body name="bumper_back_3" pos="-0.24 -0.173241 0.173241">
+          <joint name="bumper_back_3_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
+          <geom name="bumper_back_3_pad" class="bumper"/>
+        </body>
+        <body name="bumper_back_4" pos="-0.24 -0.245 0">
+          <joint name="bumper_back_4_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
+          <geom name="bumper_back_4_pad" class="bumper"/>
+        </body>
+        <body name="bumper_back_5" pos="-0.24 -0.173241 -0.173241">
+          <joint name="bumper_back_5_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
+          <geom name="bumper_back_5_pad" class="bumper"/>
+        </body>
+        <body name="bumper_back_6" pos="-0.24 0 -0.245">
+          <joint name="bumper_back_6_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
+          <geom name="bumper_back_6_pad" class="bumper"/>
+        </body>
+        <body name="bumper_back_7" pos="-0.24 0.173241 -0.173241">
+          <joint name="bumper_back_7_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
+          <geom name="bumper_back_7_pad" class="bumper"/>
+        </body>
+        <body name="bumper_front_0" pos="0.21 0.245 0">
+          <joint name="bumper_front_0_slide" class="bumper" axis="1 0 0" damping="394.02"/>
+          <geom name="bumper_front_0_pad" class="bumper"/>
+        </body>
+        <body name="bumper_front_1" pos="0.21 0 0.245">
+          <joint name="bumper_front_1_slide" class="bumper" axis="1 0 0" damping="394.02"/>
+          <geom name="bumper_front_1_pad" class="bumper"/>
+        </body>
+        <body name="bumper_front_2" pos="0.21 -0.245 0">
+          <joint name="bumper_front_2_slide" class="bumper" axis="1 0 0" damping="394.02"/>
+          <geom name="bumper_front_2_pad" class="bumper"/>
+        </body>
+        <body name="bumper_front_3" pos="0.21 0 -0.245">
+          <joint name="bumper_front_3_slide" class="bumper" axis="1 0 0" damping="394.02"/>
+          <geom name="bumper_front_3_pad" class="bumper"/>
+        </body>
+        <body name="bumper_left_rear" pos="-0.235 0.25 0">
+          <joint name="bumper_left_rear_slide" class="bumper" axis="0 1 0" damping="557.23"/>
+          <geom name="bumper_left_rear_pad" class="bumper"/>
+        </body>
+        <body name="bumper_left_front" pos="0.205 0.25 0">
+          <joint name="bumper_left_front_slide" class="bumper" axis="0 1 0" damping="557.23"/>
+          <geom name="bumper_left_front_pad" class="bumper"/>
+        </body>
+        <body name="bumper_right_rear" pos="-0.235 -0.25 0">
+          <joint name="bumper_right_rear_slide" class="bumper" axis="0 -1 0" damping="557.23"/>
+          <geom name="bumper_right_rear_pad" class="bumper"/>
+        </body>
+        <body name="bumper_right_front" pos="0.205 -0.25 0">
+          <joint name="bumper_right_front_slide" class="bumper" axis="0 -1 0" damping="557.23"/>
+          <geom name="bumper_right_front_pad" class="bumper"/>
+        </body>
+        <body name="bumper_top" pos="0 0 0.31">
+          <joint name="bumper_top_slide" class="bumper" axis="0 0 1" damping="788.05"/>
+          <geom name="bumper_top_pad" class="bumper"/>
+        </body>
+        <body name="bumper_base" pos="0 0 -0.25">
+          <joint name="bumper_base_slide" class="bumper" axis="0 0 -1" damping="788.05"/>
+          <geom name="bumper_base_pad" class="bumper"/>
+        </body>
       </body>
     </body>
   </worldbody>
@@ -124,19 +213,19 @@
     <!-- Four top springs (Tuerkay et al. 1995 use four, 3099 N/m each):
          4 k_s + 2 k_b cos^2(30 deg) = k_eq = 16000 N/m (thesis Table 2.1). Rest lengths are
          solved so that home (tub joints at 0) is static equilibrium. -->
-    <spatial name="spring_front_left" class="spring" stiffness="3625" springlength="0.08219">
+    <spatial name="spring_front_left" class="spring" stiffness="3625" springlength="0.08268">
       <site site="spring_front_left_top"/>
       <site site="spring_front_left_tub"/>
     </spatial>
-    <spatial name="spring_front_right" class="spring" stiffness="3625" springlength="0.08219">
+    <spatial name="spring_front_right" class="spring" stiffness="3625" springlength="0.08268">
       <site site="spring_front_right_top"/>
       <site site="spring_front_right_tub"/>
     </spatial>
-    <spatial name="spring_rear_left" class="spring" stiffness="3625" springlength="0.09527">
+    <spatial name="spring_rear_left" class="spring" stiffness="3625" springlength="0.09478">
       <site site="spring_rear_left_top"/>
       <site site="spring_rear_left_tub"/>
     </spatial>
-    <spatial name="spring_rear_right" class="spring" stiffness="3625" springlength="0.09527">
+    <spatial name="spring_rear_right" class="spring" stiffness="3625" springlength="0.09478">
       <site site="spring_rear_right_top"/>
       <site site="spring_rear_right_tub"/>
     </spatial>
@@ -169,6 +258,29 @@
       <site site="bellows_right_panel"/>
     </spatial>
   </tendon>
+
+  <!-- Each bumper meets its wall through an explicit pair: the tub is a child of the
+       cabinet, so MuJoCo's parent filter (and contype 0) would drop the collision. -->
+  <contact>
+    <pair name="bumper_back_0_pair" class="bumper" geom1="bumper_back_0_pad" geom2="cabinet_back"/>
+    <pair name="bumper_back_1_pair" class="bumper" geom1="bumper_back_1_pad" geom2="cabinet_back"/>
+    <pair name="bumper_back_2_pair" class="bumper" geom1="bumper_back_2_pad" geom2="cabinet_back"/>
+    <pair name="bumper_back_3_pair" class="bumper" geom1="bumper_back_3_pad" geom2="cabinet_back"/>
+    <pair name="bumper_back_4_pair" class="bumper" geom1="bumper_back_4_pad" geom2="cabinet_back"/>
+    <pair name="bumper_back_5_pair" class="bumper" geom1="bumper_back_5_pad" geom2="cabinet_back"/>
+    <pair name="bumper_back_6_pair" class="bumper" geom1="bumper_back_6_pad" geom2="cabinet_back"/>
+    <pair name="bumper_back_7_pair" class="bumper" geom1="bumper_back_7_pad" geom2="cabinet_back"/>
+    <pair name="bumper_front_0_pair" class="bumper" geom1="bumper_front_0_pad" geom2="cabinet_front"/>
+    <pair name="bumper_front_1_pair" class="bumper" geom1="bumper_front_1_pad" geom2="cabinet_front"/>
+    <pair name="bumper_front_2_pair" class="bumper" geom1="bumper_front_2_pad" geom2="cabinet_front"/>
+    <pair name="bumper_front_3_pair" class="bumper" geom1="bumper_front_3_pad" geom2="cabinet_front"/>
+    <pair name="bumper_left_rear_pair" class="bumper" geom1="bumper_left_rear_pad" geom2="cabinet_left"/>
+    <pair name="bumper_left_front_pair" class="bumper" geom1="bumper_left_front_pad" geom2="cabinet_left"/>
+    <pair name="bumper_right_rear_pair" class="bumper" geom1="bumper_right_rear_pad" geom2="cabinet_right"/>
+    <pair name="bumper_right_front_pair" class="bumper" geom1="bumper_right_front_pad" geom2="cabinet_right"/>
+    <pair name="bumper_top_pair" class="bumper" geom1="bumper_top_pad" geom2="cabinet_top"/>
+    <pair name="bumper_base_pair" class="bumper" geom1="bumper_base_pad" geom2="cabinet_base"/>
+  </contact>
 
   <actuator>
     <!-- Direct-drive motor torque (thesis section 3.3), set by the drive model. -->

@@ -1,0 +1,181 @@
+"""Component rigs of the bumpers: the tub launched at a wall, and a static push on a pad.
+
+The tub alone (suspension, gravity and cabinet motion switched off) in the real model,
+with the element step installed as in a run, so the forces measured are those a run
+records. Two rigs, each returning a dict (``table`` formats one):
+
+- :func:`bumper_impact`: the tub, kept to the one slide normal to ``wall``, launched at it
+  at ``speed_m_s`` from touching. Every pad facing that wall strikes at once, so the rig's
+  mass per pad is M / n, the mass the pads' damping was set for (params.BumperParams):
+  the restitution is the stated one. References: the impulse m_eff v0 (1 + e), with m_eff
+  the tub without the struck pads (they stop at the wall); the bumper law for the peak
+  force v0 sqrt(n k m_eff) (e = 1 limit, an upper bound).
+- :func:`bumper_static`: the tub, kept to its vertical slide, pushed up with ``force_n`` on
+  the single top bumper until it rests: the pad deflects F / k.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+import mujoco
+
+from washsim3d import callbacks, names
+from washsim3d.element_step import BUMPER_STRIDE, State
+from washsim3d.errors import InputError
+from washsim3d.geometry import _WALL_NORMALS, bumper_free_clearance
+from washsim3d.model import Constraints
+from washsim3d.params import MachineParams, thesis_2002
+from washsim3d.simulation import Simulation
+
+TOUCH_M = 1e-4
+"""m: the rig starts the pads this far from their wall (contact begins within a step)."""
+
+
+def _tub_alone(params: MachineParams, axis: int) -> tuple[Simulation, list[str]]:
+    """The tub on the one slide along ``axis``, cabinet fixed, no gravity and no suspension
+    forces (so that only the pads act on it), with its element step ready."""
+    params = replace(params, physics=replace(params.physics, gravity=0.0))
+    dof = ("x", "y", "z")[axis]
+    sim = Simulation(params, constraints=Constraints(cabinet_fixed=True, tub_dofs=(dof,)), hold_rpm=0.0)
+    m = sim.model
+    for attr in ("tendon_stiffness", "tendon_damping", "tendon_stiffnesspoly", "tendon_dampingpoly"):
+        getattr(m, attr)[:] = 0.0
+    return sim, [dof]
+
+
+def _bumper_ids(wall: str) -> list[int]:
+    return [i for i, b in enumerate(names.BUMPERS) if names.bumper_wall(b) == wall]
+
+
+def _impulses(sim: Simulation, ids: list[int]) -> float:
+    s = sim.tables.state
+    return float(sum(s[State.bumper_impulse0 + BUMPER_STRIDE * i] for i in ids))
+
+
+def _penetration(model: mujoco.MjModel, data: mujoco.MjData, pads: set[int]) -> float:
+    """Deepest contact penetration of a pad into a wall now, m (0: none)."""
+    deepest = 0.0
+    for k in range(data.ncon):
+        contact = data.contact[k]
+        if contact.geom1 in pads or contact.geom2 in pads:
+            deepest = max(deepest, -float(contact.dist))
+    return deepest
+
+
+def bumper_impact(
+    params: MachineParams | None = None,
+    *,
+    speed_m_s: float = 0.3,
+    wall: str = "cabinet_back",
+    duration_s: float = 0.1,
+) -> dict[str, Any]:
+    """The tub launched squarely at ``wall`` at ``speed_m_s`` (m/s) from touching: measured
+    restitution, impulse (N s), peak force (N) and penetration (m), beside the references."""
+    params = params or thesis_2002()
+    if not speed_m_s > 0:
+        raise InputError("speed_m_s", speed_m_s, "a speed > 0 m/s")
+    if wall not in names.WALLS:
+        raise InputError("wall", wall, "one of " + ", ".join(names.WALLS))
+    axis, sign = _WALL_NORMALS[wall]
+    sim, _ = _tub_alone(params, axis)
+    m, d = sim.model, sim.washer.data
+    ids = _bumper_ids(wall)
+    gap = min(bumper_free_clearance(params)[names.BUMPERS[i]] for i in ids)
+    slide = m.joint(names.TUB_SLIDES[axis])
+    d.qpos[slide.qposadr[0]] = -sign * (gap - TOUCH_M)
+    d.qvel[slide.dofadr[0]] = -sign * speed_m_s
+    mujoco.mj_forward(m, d)
+    pads = {m.geom(names.bumper_pad(names.BUMPERS[i])).id for i in ids}
+    struck = sum(float(m.body_mass[m.body(names.BUMPERS[i]).id]) for i in ids)
+    m_eff = float(m.body_subtreemass[m.body(names.TUB).id]) - struck
+    dt = m.opt.timestep
+    peak = penetration = 0.0
+    with callbacks.installed(sim.tables, None if sim.compiled else sim._callback):
+        previous = 0.0
+        for _ in range(int(round(duration_s / dt))):
+            mujoco.mj_step(m, d)
+            impulse = _impulses(sim, ids)
+            peak = max(peak, (impulse - previous) / dt)
+            previous = impulse
+            penetration = max(penetration, _penetration(m, d, pads))
+    v_out = sign * float(d.qvel[slide.dofadr[0]])
+    e_spec = params.bumpers.restitution
+    k_total = len(ids) * params.bumpers.stiffness
+    return {
+        "wall": wall,
+        "bumpers": len(ids),
+        "timestep_s": dt,
+        "speed_m_s": speed_m_s,
+        "restitution": v_out / speed_m_s,
+        "restitution_specified": e_spec,
+        "m_eff_kg": m_eff,
+        "impulse_ns": _impulses(sim, ids),
+        "impulse_expected_ns": m_eff * speed_m_s * (1.0 + e_spec),
+        "momentum_change_ns": m_eff * (speed_m_s + v_out),
+        "peak_force_n": peak,
+        "peak_force_bound_n": speed_m_s * math.sqrt(k_total * m_eff),
+        "penetration_m": penetration,
+        "deflection_m": float(
+            max(sim.tables.state[State.bumper_deflection0 + BUMPER_STRIDE * i] for i in ids)
+        ),
+    }
+
+
+def bumper_static(
+    params: MachineParams | None = None, *, force_n: float = 500.0, settle_s: float = 1.0
+) -> dict[str, Any]:
+    """The tub pushed up on the top bumper with ``force_n`` (N) until it rests: the pad's
+    compression and the tub's travel past touching, beside F / k (m)."""
+    params = params or thesis_2002()
+    if not force_n > 0:
+        raise InputError("force_n", force_n, "a push > 0 N")
+    wall = "cabinet_top"
+    axis, sign = _WALL_NORMALS[wall]
+    sim, _ = _tub_alone(params, axis)
+    m, d = sim.model, sim.washer.data
+    (bumper,) = (names.BUMPERS[i] for i in _bumper_ids(wall))
+    gap = bumper_free_clearance(params)[bumper]
+    slide = m.joint(names.TUB_SLIDES[axis])
+    d.qpos[slide.qposadr[0]] = gap
+    d.xfrc_applied[m.body(names.TUB).id, axis] = -sign * force_n
+    mujoco.mj_forward(m, d)
+    pad = m.joint(names.bumper_joint(bumper))
+    with callbacks.installed(sim.tables, None if sim.compiled else sim._callback):
+        mujoco.mj_step(m, d, int(round(settle_s / m.opt.timestep)))
+    expected = force_n / params.bumpers.stiffness
+    return {
+        "force_n": force_n,
+        "stiffness_n_m": params.bumpers.stiffness,
+        "deflection_expected_m": expected,
+        "deflection_m": -float(d.qpos[pad.qposadr[0]]),
+        "travel_m": float(d.qpos[slide.qposadr[0]]) - gap,
+        "velocity_m_s": float(d.qvel[slide.dofadr[0]]),
+    }
+
+
+def table(result: dict[str, Any]) -> str:
+    """Plain-text lines of a rig's result."""
+    if "restitution" in result:
+        rows = [
+            f"bumper impact: the tub at {result['speed_m_s']:g} m/s into {result['wall']} "
+            f"({result['bumpers']} pads, step {result['timestep_s'] * 1e3:g} ms)",
+            f"restitution          {result['restitution']:8.3f}   "
+            f"specified {result['restitution_specified']:.3f}",
+            f"impulse [N s]        {result['impulse_ns']:8.3f}   "
+            f"m_eff v0 (1 + e) = {result['impulse_expected_ns']:.3f} (m_eff {result['m_eff_kg']:.2f} kg)",
+            f"peak force [N]       {result['peak_force_n']:8.1f}   bound v0 sqrt(n k m_eff) = "
+            f"{result['peak_force_bound_n']:.1f}",
+            f"penetration [mm]     {result['penetration_m'] * 1e3:8.3f}   pad deflection "
+            f"{result['deflection_m'] * 1e3:.2f} mm",
+        ]
+    else:
+        rows = [
+            f"bumper static: {result['force_n']:g} N on the top bumper (k = {result['stiffness_n_m']:g} N/m)",
+            f"deflection [mm]      {result['deflection_m'] * 1e3:8.4f}   "
+            f"F / k = {result['deflection_expected_m'] * 1e3:.4f}",
+            f"tub travel [mm]      {result['travel_m'] * 1e3:8.4f}   (pad and contact)",
+        ]
+    return "\n".join(rows)
