@@ -126,11 +126,17 @@ def derived_series(trajectory: Trajectory, params: MachineParams) -> dict[str, n
 
 # --- model frames -------------------------------------------------------------------------
 def pose_frame(
-    model: mujoco.MjModel, body_id: int, pos: np.ndarray | None = None, quat_wxyz: np.ndarray | None = None
+    model: mujoco.MjModel,
+    body_id: int,
+    pos: np.ndarray | None = None,
+    quat_wxyz: np.ndarray | None = None,
+    *,
+    at_rest: tuple[str, ...] = (),
 ) -> tuple[int | None, np.ndarray, np.ndarray]:
     """A frame (pos (3,) m, quat (4,) w first) given on ``body_id``, re-expressed on the nearest
     ancestor among names.POSE_BODIES; returns (its index in POSE_BODIES or None for the world,
-    pos, quat). Bodies passed on the way must be welded (no joints)."""
+    pos, quat). Bodies passed on the way must be welded (no joints), or be named in
+    ``at_rest`` (taken at their joints' zero: the bumper pads, whose travel is millimetres)."""
     p = np.zeros(3) if pos is None else np.asarray(pos, dtype=float)
     q = np.array([1.0, 0.0, 0.0, 0.0]) if quat_wxyz is None else np.asarray(quat_wxyz, dtype=float)
     b = int(body_id)
@@ -138,7 +144,7 @@ def pose_frame(
         name = model.body(b).name
         if name in names.POSE_BODIES:
             return names.POSE_BODIES.index(name), p, q
-        if model.body_jntnum[b] != 0:
+        if model.body_jntnum[b] != 0 and name not in at_rest:
             raise InputError("body", name, f"a body welded to one of {names.POSE_BODIES} (it has joints)")
         p = model.body_pos[b] + quat_rotate(model.body_quat[b], p)
         q = quat_multiply(model.body_quat[b], q)
@@ -199,7 +205,9 @@ def _log_geometry(rec: rr.RecordingStream, model: mujoco.MjModel) -> None:
         kind = int(model.geom_type[g])
         if kind == mujoco.mjtGeom.mjGEOM_PLANE:
             continue  # the floor slab stands in for planes
-        index, pos, quat = pose_frame(model, int(model.geom_bodyid[g]), model.geom_pos[g], model.geom_quat[g])
+        index, pos, quat = pose_frame(
+            model, int(model.geom_bodyid[g]), model.geom_pos[g], model.geom_quat[g], at_rest=names.BUMPERS
+        )
         parent = bp.WORLD if index is None else bp.body_path(names.POSE_BODIES[index])
         name = model.geom(g).name or f"geom_{g}"
         size = model.geom_size[g]

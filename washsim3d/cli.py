@@ -339,7 +339,7 @@ def cmd_run(args: argparse.Namespace) -> None:
         ),
         f"walk yaw [mrad]         {summary['walk_yaw_rad'] * mm:9.3f}",
         f"max tub amplitude [mm]  {summary['max_tub_amplitude_m'] * mm:9.3f}   "
-        f"min clearance [mm] {summary['min_clearance_m'] * mm:.1f}, strikes {len(summary['strikes'])}",
+        f"min clearance [mm] {summary['min_clearance_m'] * mm:.1f}, strikes {summary['strike_count']}",
         f"max F_ver, F_hor [N]    {summary['max_f_ver_n']:9.1f} {summary['max_f_hor_n']:9.1f}   "
         f"ratio {summary['f_hor_over_f_ver']:.2f} (thesis: 0.25)",
         "first slide [rpm]       "

@@ -8,9 +8,10 @@ Faults detected:
   may only grow by the work W the actuators (motor, servo, damper callbacks, active
   force) put in, since everything else (dampers, friction, contacts) dissipates. A
   numerical instability creates energy long before it produces NaN;
-- the tub passing through the cabinet: its rim more than ``PASS_THROUGH_M`` beyond an
-  inner wall (strikes up to that depth are reported as strikes: tub-cabinet contact is
-  not modelled, see the README).
+- the tub passing through the cabinet: its outline more than ``PASS_THROUGH_M`` beyond a
+  wall's inner face, checked at every sample (:meth:`Watchdog.on_sample`). The bumpers
+  stop the tub 5 mm short of the walls; an outline beyond a face means a pad bottomed
+  out, or a contact failed.
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ ENERGY_SLACK_OF_WORK = 0.05
 integrated from 100 Hz samples (trapezoid; a 16.7 Hz spin ripple gives a few % error)
 and E leaves out contact-penetration and polynomial-bellows energy (< 1 J). A blow-up
 grows exponentially and crosses any such margin within a few steps of starting."""
-PASS_THROUGH_M = 0.05
-"""m: a rim point 5 cm beyond a cabinet wall is outside the machine, not a strike."""
+PASS_THROUGH_M = 0.002
+"""m: the tub's outline 2 mm beyond a wall's inner face has gone through the bumpers."""
 
 
 def check_health(model: mujoco.MjModel, data: mujoco.MjData, *, last_good: float | None = None) -> None:
@@ -70,7 +71,13 @@ class Watchdog:
         return float(d.energy[0] + d.energy[1])
 
     def on_sample(self) -> None:
-        """Integrate the actuators' power from the previous sample to this one."""
+        """Integrate the actuators' power from the previous sample to this one, and stop a
+        tub that went through a wall (SimulationDiverged, with the last good state)."""
+        try:
+            self._check_tub_inside()
+        except SimulationDiverged as err:
+            err.last_good_state = self.last_good
+            raise
         d = self.data
         power = float(d.actuator_force @ d.actuator_velocity)
         dt = d.time - self._time
@@ -107,7 +114,8 @@ class Watchdog:
         if clearance < -PASS_THROUGH_M:
             raise SimulationDiverged(
                 self.last_good["time_s"],
-                f"the tub passed through the cabinet ({-clearance * 1e3:.0f} mm beyond a wall)",
+                f"the tub passed through the cabinet ({-clearance * 1e3:.1f} mm beyond a wall's inner "
+                f"face at {self.data.time:.3f} s: a bumper bottomed out or its contact failed)",
             )
 
     def _state(self) -> dict[str, Any]:

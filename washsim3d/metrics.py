@@ -132,20 +132,67 @@ def force_metrics(trajectory: Trajectory, params: MachineParams) -> dict[str, An
     }
 
 
+STRIKE_FORCE_N = 20.0
+"""N: a pad pushing harder than this is striking its wall. A free pad's own inertia under
+the tub's largest accelerations (0.1 kg x about 50 m/s^2) stays below 5 N."""
+STRIKES_LISTED = 50
+"""summary.json lists at most this many strikes (the hardest ones, in time order)."""
+
+
+def strikes(trajectory: Trajectory, params: MachineParams) -> list[dict[str, Any]]:
+    """Every strike of the tub on a wall, in time order: a run of samples in which a pad
+    facing that wall pushes more than STRIKE_FORCE_N. Each with its time (the sample of
+    its peak, s), program and drum speed (rpm), wall, peak force (N, the wall's pads
+    together at their sample peaks), impulse (N s, over the strike and the sample either
+    side), deepest pad deflection (m) and penetration (m: how far the tub's outline went
+    beyond the wall's inner face, 0 if never)."""
+    if "bumper_force_n" not in trajectory.signals:
+        return []
+    force = trajectory["bumper_force_n"]
+    impulse = trajectory["bumper_impulse_ns"]
+    deflection = trajectory["bumper_deflection_m"]
+    clearance = trajectory["wall_clearance_m"]
+    time, n = trajectory["time"], len(trajectory["time"])
+    out = []
+    for w, wall in enumerate(names.WALLS):
+        cols = [i for i, b in enumerate(names.BUMPERS) if names.bumper_wall(b) == wall]
+        wall_force = force[:, cols].sum(axis=1)
+        hit = (force[:, cols] > STRIKE_FORCE_N).any(axis=1)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], hit.astype(int), [0]])))
+        for start, stop in zip(edges[::2], edges[1::2], strict=True):
+            peak = start + int(np.argmax(wall_force[start:stop]))
+            lo, hi = max(start - 1, 0), min(stop + 1, n)
+            out.append(
+                {
+                    "time_s": float(time[peak]),
+                    "program_rpm": float(trajectory["reference_rpm"][peak]),
+                    "speed_rpm": float(abs(trajectory["drum_speed_rpm"][peak])),
+                    "wall": wall,
+                    "peak_force_n": float(wall_force[peak]),
+                    "impulse_ns": float(impulse[lo:hi, cols].sum()),
+                    "deflection_m": float(deflection[start:stop, cols].max()),
+                    "penetration_m": float(max(0.0, -clearance[start:stop, w].min())),
+                    "duration_s": float(time[min(stop, n - 1)] - time[max(start - 1, 0)]),
+                }
+            )
+    return sorted(out, key=lambda strike: strike["time_s"])
+
+
 def vibration_metrics(trajectory: Trajectory, params: MachineParams) -> dict[str, Any]:
+    """Tub amplitude, clearance to the walls' inner faces, and the strikes (:func:`strikes`):
+    the STRIKES_LISTED hardest in time order, their count, the largest force and impulse."""
     disp = trajectory["tub_displacement_m"]
     clearance = tub_clearance(trajectory, params)
-    strikes = np.flatnonzero(np.diff((clearance < 0).astype(int)) == 1) + 1
-    if len(clearance) and clearance[0] < 0:
-        strikes = np.concatenate([[0], strikes])
+    found = strikes(trajectory, params)
+    hardest = sorted(found, key=lambda strike: -strike["peak_force_n"])[:STRIKES_LISTED]
     return {
         "max_tub_amplitude_m": float(np.max(np.hypot(disp[:, 1], disp[:, 2]))),
         "max_tub_displacement_m": dict(zip(("x", "y", "z"), np.abs(disp).max(axis=0).tolist(), strict=True)),
         "min_clearance_m": float(clearance.min()),
-        "strikes": [
-            {"time_s": float(trajectory["time"][i]), "speed_rpm": float(trajectory["drum_speed_rpm"][i])}
-            for i in strikes
-        ],
+        "strike_count": len(found),
+        "strikes": sorted(hardest, key=lambda strike: strike["time_s"]),
+        "max_strike_force_n": max((x["peak_force_n"] for x in found), default=0.0),
+        "max_strike_impulse_ns": max((x["impulse_ns"] for x in found), default=0.0),
     }
 
 
