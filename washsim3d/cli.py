@@ -518,6 +518,17 @@ def cmd_step_study(args: argparse.Namespace) -> None:
     _emit(args, result, table(result))
 
 
+def cmd_rig(args: argparse.Namespace) -> None:
+    from washsim3d import rigs
+
+    params = _machine(args)
+    if args.rig == "bumper":
+        result = rigs.bumper_impact(params, speed_m_s=args.speed_m_s, wall=args.wall)
+    else:
+        result = rigs.bumper_static(params, force_n=args.force_n)
+    _emit(args, result, rigs.table(result))
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="washsim3d", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -602,6 +613,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps-ms", default="1,0.5,0.25,0.125", help="comma-separated physics steps, ms")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=cmd_step_study)
+
+    p = sub.add_parser("rig", help="component rigs: the tub launched at a wall (bumper), a static push")
+    p.add_argument("rig", choices=("bumper", "bumper-static"))
+    p.add_argument("--speed-m-s", type=float, default=0.3, help="launch speed, m/s (default 0.3)")
+    p.add_argument("--wall", default="cabinet_back", help="wall geom struck (default cabinet_back)")
+    p.add_argument("--force-n", type=float, default=500.0, help="static push, N (default 500)")
+    _add_machine_options(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=cmd_rig)
 
     p = sub.add_parser("view", help="open a run's recording in the Rerun viewer")
     p.add_argument("run_dir")

@@ -109,7 +109,8 @@ def bumper_layout(params: MachineParams) -> dict[str, dict[str, np.ndarray]]:
     the tub's outline it guards; ``normal`` (3,), its outward axis (towards its wall);
     ``centre`` (3,) m, its sphere's centre at rest, so that the pad stands ``thickness``
     proud of that spot. Rims: eight on the rear rim (every 45 deg), four on the front rim,
-    one near each rim at either side; one on the top counterweight, one under the tub."""
+    one near each rim at either side; one at each corner of the top counterweight, one under
+    the tub."""
     t, b = params.tub, params.bumpers
     inset = t.radius - b.radius  # on the rims, inside the cylinder's radius
     spots: list[tuple[np.ndarray, np.ndarray]] = []
@@ -120,8 +121,11 @@ def bumper_layout(params: MachineParams) -> dict[str, dict[str, np.ndarray]]:
     for side in (1.0, -1.0):
         for x in (t.rear_x + b.radius, t.front_x - b.radius):
             spots.append((np.array([x, side * t.radius, 0.0]), np.array([0.0, side, 0.0])))
-    top = t.counterweight_top_z + t.counterweight_top_half_size[2]
-    spots.append((np.array([0.0, 0.0, top]), np.array([0.0, 0.0, 1.0])))
+    hx, hy, hz = t.counterweight_top_half_size
+    top = t.counterweight_top_z + hz
+    for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1)):  # its corners: roll and pitch raise them
+        corner = [sx * (hx - b.radius), sy * (hy - b.radius), top]
+        spots.append((np.array(corner), np.array([0.0, 0.0, 1.0])))
     spots.append((np.array([0.0, 0.0, -t.radius]), np.array([0.0, 0.0, -1.0])))
     return {
         name: {"point": p, "normal": n, "centre": p + (b.thickness - b.radius) * n}

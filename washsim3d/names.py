@@ -44,7 +44,7 @@ BUMPERS = (
     "bumper_left_front",
     "bumper_right_rear",
     "bumper_right_front",
-    "bumper_top",
+    *(f"bumper_top_{i}" for i in range(4)),
     "bumper_base",
 )
 

@@ -10,8 +10,8 @@ records. Two rigs, each returning a dict (``table`` formats one):
   the restitution is the stated one. References: the impulse m_eff v0 (1 + e), with m_eff
   the tub without the struck pads (they stop at the wall); the bumper law for the peak
   force v0 sqrt(n k m_eff) (e = 1 limit, an upper bound).
-- :func:`bumper_static`: the tub, kept to its vertical slide, pushed up with ``force_n`` on
-  the single top bumper until it rests: the pad deflects F / k.
+- :func:`bumper_static`: the tub, kept to its vertical slide, pushed up on the n pads of the
+  top counterweight with n ``force_n`` until it rests: each pad deflects F / k.
 """
 
 from __future__ import annotations
@@ -127,8 +127,9 @@ def bumper_impact(
 def bumper_static(
     params: MachineParams | None = None, *, force_n: float = 500.0, settle_s: float = 1.0
 ) -> dict[str, Any]:
-    """The tub pushed up on the top bumper with ``force_n`` (N) until it rests: the pad's
-    compression and the tub's travel past touching, beside F / k (m)."""
+    """The tub pushed up with n ``force_n`` (N) on the n top bumpers until it rests: each
+    pad's compression (the least and the most) and the tub's travel past touching, beside
+    F / k (m)."""
     params = params or thesis_2002()
     if not force_n > 0:
         raise InputError("force_n", force_n, "a push > 0 N")
@@ -136,13 +137,13 @@ def bumper_static(
     axis, sign = _WALL_NORMALS[wall]
     sim, _ = _tub_alone(params, axis)
     m, d = sim.model, sim.washer.data
-    (bumper,) = (names.BUMPERS[i] for i in _bumper_ids(wall))
-    gap = bumper_free_clearance(params)[bumper]
+    bumpers = [names.BUMPERS[i] for i in _bumper_ids(wall)]
+    gap = min(bumper_free_clearance(params)[b] for b in bumpers)
     slide = m.joint(names.TUB_SLIDES[axis])
     d.qpos[slide.qposadr[0]] = gap
-    d.xfrc_applied[m.body(names.TUB).id, axis] = -sign * force_n
+    d.xfrc_applied[m.body(names.TUB).id, axis] = -sign * force_n * len(bumpers)
     mujoco.mj_forward(m, d)
-    pad = m.joint(names.bumper_joint(bumper))
+    pads = [m.joint(names.bumper_joint(b)).qposadr[0] for b in bumpers]
     with callbacks.installed(sim.tables, None if sim.compiled else sim._callback):
         mujoco.mj_step(m, d, int(round(settle_s / m.opt.timestep)))
     expected = force_n / params.bumpers.stiffness
@@ -150,13 +151,15 @@ def bumper_static(
         "force_n": force_n,
         "stiffness_n_m": params.bumpers.stiffness,
         "deflection_expected_m": expected,
-        "deflection_m": -float(d.qpos[pad.qposadr[0]]),
+        "bumpers": len(bumpers),
+        "deflection_m": -float(d.qpos[pads].max()),
+        "deflection_max_m": -float(d.qpos[pads].min()),
         "travel_m": float(d.qpos[slide.qposadr[0]]) - gap,
         "velocity_m_s": float(d.qvel[slide.dofadr[0]]),
     }
 
 
-def table(result: dict[str, Any]) -> str:
+def table(result: dict[str, Any]) -> list[str]:
     """Plain-text lines of a rig's result."""
     if "restitution" in result:
         rows = [
@@ -173,9 +176,10 @@ def table(result: dict[str, Any]) -> str:
         ]
     else:
         rows = [
-            f"bumper static: {result['force_n']:g} N on the top bumper (k = {result['stiffness_n_m']:g} N/m)",
+            f"bumper static: {result['force_n']:g} N on each of the {result['bumpers']} top bumpers "
+            f"(k = {result['stiffness_n_m']:g} N/m)",
             f"deflection [mm]      {result['deflection_m'] * 1e3:8.4f}   "
             f"F / k = {result['deflection_expected_m'] * 1e3:.4f}",
             f"tub travel [mm]      {result['travel_m'] * 1e3:8.4f}   (pad and contact)",
         ]
-    return "\n".join(rows)
+    return rows

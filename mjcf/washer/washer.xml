@@ -87,9 +87,9 @@
         <joint name="tub_y" type="slide" axis="0 1 0"/>
         <joint name="tub_z" type="slide" axis="0 0 1"/>
         <joint name="tub_rot" type="ball"/>
-        <!-- 24 kg less the 18 bumper pads (1.8 kg): the suspended mass stays 61 kg. -->
+        <!-- 24 kg less the 21 bumper pads (2.1 kg): the suspended mass stays 61 kg. -->
         <geom name="tub_shell" type="cylinder" size="0.26" fromto="-0.25 0 0 0.22 0 0"
-          shellinertia="true" mass="22.2" rgba="0.6 0.65 0.7 0.4"/>
+          shellinertia="true" mass="21.9" rgba="0.6 0.65 0.7 0.4"/>
         <!-- Concrete counterweights at the front and on top (thesis section 2.1). -->
         <geom name="tub_counterweight_front" type="box" size="0.03 0.14 0.04" pos="0.19 0 -0.17"
           mass="8" rgba="0.5 0.5 0.45 1"/>
@@ -197,9 +197,21 @@
           <joint name="bumper_right_front_slide" class="bumper" axis="0 -1 0" damping="557.23"/>
           <geom name="bumper_right_front_pad" class="bumper"/>
         </body>
-        <body name="bumper_top" pos="0 0 0.31">
-          <joint name="bumper_top_slide" class="bumper" axis="0 0 1" damping="788.05"/>
-          <geom name="bumper_top_pad" class="bumper"/>
+        <body name="bumper_top_0" pos="0.105 0.045 0.31">
+          <joint name="bumper_top_0_slide" class="bumper" axis="0 0 1" damping="394.02"/>
+          <geom name="bumper_top_0_pad" class="bumper"/>
+        </body>
+        <body name="bumper_top_1" pos="0.105 -0.045 0.31">
+          <joint name="bumper_top_1_slide" class="bumper" axis="0 0 1" damping="394.02"/>
+          <geom name="bumper_top_1_pad" class="bumper"/>
+        </body>
+        <body name="bumper_top_2" pos="-0.105 0.045 0.31">
+          <joint name="bumper_top_2_slide" class="bumper" axis="0 0 1" damping="394.02"/>
+          <geom name="bumper_top_2_pad" class="bumper"/>
+        </body>
+        <body name="bumper_top_3" pos="-0.105 -0.045 0.31">
+          <joint name="bumper_top_3_slide" class="bumper" axis="0 0 1" damping="394.02"/>
+          <geom name="bumper_top_3_pad" class="bumper"/>
         </body>
         <body name="bumper_base" pos="0 0 -0.25">
           <joint name="bumper_base_slide" class="bumper" axis="0 0 -1" damping="788.05"/>
@@ -213,19 +225,19 @@
     <!-- Four top springs (Tuerkay et al. 1995 use four, 3099 N/m each):
          4 k_s + 2 k_b cos^2(30 deg) = k_eq = 16000 N/m (thesis Table 2.1). Rest lengths are
          solved so that home (tub joints at 0) is static equilibrium. -->
-    <spatial name="spring_front_left" class="spring" stiffness="3625" springlength="0.08268">
+    <spatial name="spring_front_left" class="spring" stiffness="3625" springlength="0.08266">
       <site site="spring_front_left_top"/>
       <site site="spring_front_left_tub"/>
     </spatial>
-    <spatial name="spring_front_right" class="spring" stiffness="3625" springlength="0.08268">
+    <spatial name="spring_front_right" class="spring" stiffness="3625" springlength="0.08266">
       <site site="spring_front_right_top"/>
       <site site="spring_front_right_tub"/>
     </spatial>
-    <spatial name="spring_rear_left" class="spring" stiffness="3625" springlength="0.09478">
+    <spatial name="spring_rear_left" class="spring" stiffness="3625" springlength="0.09481">
       <site site="spring_rear_left_top"/>
       <site site="spring_rear_left_tub"/>
     </spatial>
-    <spatial name="spring_rear_right" class="spring" stiffness="3625" springlength="0.09478">
+    <spatial name="spring_rear_right" class="spring" stiffness="3625" springlength="0.09481">
       <site site="spring_rear_right_top"/>
       <site site="spring_rear_right_tub"/>
     </spatial>
@@ -278,7 +290,10 @@
     <pair name="bumper_left_front_pair" class="bumper" geom1="bumper_left_front_pad" geom2="cabinet_left"/>
     <pair name="bumper_right_rear_pair" class="bumper" geom1="bumper_right_rear_pad" geom2="cabinet_right"/>
     <pair name="bumper_right_front_pair" class="bumper" geom1="bumper_right_front_pad" geom2="cabinet_right"/>
-    <pair name="bumper_top_pair" class="bumper" geom1="bumper_top_pad" geom2="cabinet_top"/>
+    <pair name="bumper_top_0_pair" class="bumper" geom1="bumper_top_0_pad" geom2="cabinet_top"/>
+    <pair name="bumper_top_1_pair" class="bumper" geom1="bumper_top_1_pad" geom2="cabinet_top"/>
+    <pair name="bumper_top_2_pair" class="bumper" geom1="bumper_top_2_pad" geom2="cabinet_top"/>
+    <pair name="bumper_top_3_pair" class="bumper" geom1="bumper_top_3_pad" geom2="cabinet_top"/>
     <pair name="bumper_base_pair" class="bumper" geom1="bumper_base_pad" geom2="cabinet_base"/>
   </contact>
 
