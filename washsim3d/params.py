@@ -363,9 +363,9 @@ class BumperParams(Checked):
         gt=0,
     )
     contact_impedance: float = quantity(
-        0.99,
+        0.95,
         unit="1",
-        source=_OURS + " (solimp d: 1 - d of the pad force leaks into penetration, 0.05 mm at 1 kN)",
+        source=_OURS + " (solimp d, MuJoCo's default; 0.99 lets a loaded pad chatter at the 0.5 ms step)",
         gt=0,
         lt=1,
     )

@@ -38,7 +38,7 @@
         <joint type="slide" stiffness="200000"/>
         <geom type="sphere" size="0.015" mass="0.1" rgba="0.1 0.1 0.1 1"/>
         <pair condim="3" friction="0.3 0.3 0.005 0.0001 0.0001" solref="0.001 1"
-          solimp="0.99 0.99 0.001 0.5 2"/>
+          solimp="0.95 0.95 0.001 0.5 2"/>
       </default>
     </default>
   </default>
