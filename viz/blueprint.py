@@ -24,6 +24,10 @@ FOOT_FORCES = "world/foot_forces"
 FLOOR_TRACE = "world/floor_trace"
 FLOOR_TRACE_ORIGIN = f"{FLOOR_TRACE}/origin"
 FLOOR_TRACE_DOOR = f"{FLOOR_TRACE}/door"
+STRIKES = "world/strikes"
+"""An arrow at the pad of each strike, the wall's force on the tub, while the strike lasts."""
+STRIKE_LOG = "log/strikes"
+"""One text line per strike (time, wall, speeds, force, impulse)."""
 
 
 def body_path(body: str) -> str:
@@ -59,6 +63,13 @@ SLIDING_MARGIN = PlotGroup(
 )
 WALK_DISTANCE = PlotGroup("plots/walk/distance", "Walk distance", "mm", ("distance",), ((140, 86, 75),))
 WALK_YAW = PlotGroup("plots/walk/yaw", "Cabinet yaw", "deg", ("yaw",), ((227, 119, 194),))
+CLEARANCE = PlotGroup(
+    "plots/clearance",
+    "Tub clearance to the walls' inner faces",
+    "mm",
+    ("back", "front", "left", "right", "top", "base"),
+    ((214, 39, 40), (44, 160, 44), (31, 119, 180), (255, 127, 14), (148, 103, 189), (140, 86, 75)),
+)
 
 PLOT_GROUPS = (
     TUB_DISPLACEMENT,
@@ -69,8 +80,9 @@ PLOT_GROUPS = (
     SLIDING_MARGIN,
     WALK_DISTANCE,
     WALK_YAW,
+    CLEARANCE,
 )
-"""Every plot, in layout order (two columns of four, read down then across)."""
+"""Every plot, in layout order (two columns, read down then across)."""
 
 
 def _trace_overrides() -> list[rrb.VisibleTimeRanges | rrb.Visualizer]:
@@ -106,7 +118,7 @@ def make_blueprint() -> rrb.Blueprint:
     half = len(plots) // 2
     return rrb.Blueprint(
         rrb.Horizontal(
-            scene,
+            rrb.Vertical(scene, rrb.TextLogView(origin=STRIKE_LOG, name="Strikes"), row_shares=(4.0, 1.0)),
             rrb.Vertical(*plots[:half]),
             rrb.Vertical(*plots[half:]),
             column_shares=(2.2, 1.0, 1.0),

@@ -19,7 +19,7 @@ import rerun as rr
 from viz import blueprint as bp
 from washsim3d import metrics, names
 from washsim3d.errors import InputError
-from washsim3d.geometry import quat_multiply, quat_rotate
+from washsim3d.geometry import bumper_layout, quat_multiply, quat_rotate
 from washsim3d.params import MachineParams
 from washsim3d.trajectory import Trajectory
 
@@ -57,6 +57,7 @@ _REQUIRED = (
     "suspension_force_n",
     "body_pos_m",
     "body_quat_wxyz",
+    "wall_clearance_m",
 )
 
 _APP_ID_BAD = re.compile(r"[^A-Za-z0-9_.\-]+")
@@ -279,6 +280,7 @@ def write_recording(
         _log_geometry(rec, model)
         _log_scene(rec, model, time, idx3d, body_pos, body_quat, trajectory, force_scale_m_per_n)
         _log_plots(rec, time, idx_s, trajectory, derived)
+        _log_strikes(rec, trajectory, params, force_scale_m_per_n)
     finally:
         rec.flush()
         rec.disconnect()
@@ -381,6 +383,7 @@ def _log_plots(
         bp.SLIDING_MARGIN.path: derived["f_rsf"][:, None],
         bp.WALK_DISTANCE.path: derived["walk"][:, None] * 1e3,
         bp.WALK_YAW.path: np.degrees(derived["yaw"])[:, None],
+        bp.CLEARANCE.path: np.asarray(trajectory["wall_clearance_m"]) * 1e3,
     }
     times = [rr.TimeColumn(bp.TIMELINE, duration=time[idx])]
     for group in bp.PLOT_GROUPS:
@@ -400,3 +403,41 @@ def _log_plots(
             columns=rr.Scalars.columns(scalars=data.reshape(-1)).partition([width] * len(idx)),
             strict=True,
         )
+
+
+def _log_strikes(
+    rec: rr.RecordingStream, trajectory: Trajectory, params: MachineParams, force_scale: float
+) -> None:
+    """Each strike (metrics.strikes) as an event: an arrow at its pad, the wall's push on the
+    tub (``force_scale`` m/N), shown from its peak sample to its end, and a text line."""
+    found = metrics.strikes(trajectory, params)
+    rec.log(bp.STRIKES, rr.Arrows3D.from_fields(colors=[(250, 60, 200)], radii=[0.008]), static=True)
+    if not found:
+        return
+    layout = bumper_layout(params)
+    time = np.asarray(trajectory["time"], dtype=float)
+    tub = names.POSE_BODIES.index(names.TUB)
+    radius = params.bumpers.radius
+    for strike in found:
+        k = int(np.searchsorted(time, strike["time_s"]))
+        spot = layout[strike["bumper"]]
+        pos, quat = trajectory["body_pos_m"][k, tub], trajectory["body_quat_wxyz"][k, tub]
+        tip = pos + quat_rotate(quat, spot["centre"] + radius * spot["normal"])
+        push = -quat_rotate(quat, spot["normal"]) * strike["peak_force_n"] * force_scale
+        rec.set_time(bp.TIMELINE, duration=strike["time_s"])
+        rec.log(
+            bp.STRIKES,
+            rr.Arrows3D(origins=[tip], vectors=[push], labels=[f"{strike['peak_force_n']:.0f} N"]),
+        )
+        rec.log(
+            bp.STRIKE_LOG,
+            rr.TextLog(
+                f"t = {strike['time_s']:.2f} s: {strike['wall']} ({strike['bumper']}), "
+                f"program {strike['program_rpm']:.0f} rpm, drum {strike['speed_rpm']:.0f} rpm, "
+                f"{strike['peak_force_n']:.0f} N, {strike['impulse_ns']:.2f} N s, "
+                f"pad {strike['deflection_m'] * 1e3:.1f} mm",
+                level=rr.TextLogLevel.WARN,
+            ),
+        )
+        rec.set_time(bp.TIMELINE, duration=strike["time_s"] + max(strike["duration_s"], 0.05))
+        rec.log(bp.STRIKES, rr.Clear(recursive=False))

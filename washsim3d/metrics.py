@@ -142,7 +142,7 @@ STRIKES_LISTED = 50
 def strikes(trajectory: Trajectory, params: MachineParams) -> list[dict[str, Any]]:
     """Every strike of the tub on a wall, in time order: a run of samples in which a pad
     facing that wall pushes more than STRIKE_FORCE_N. Each with its time (the sample of
-    its peak, s), program and drum speed (rpm), wall, peak force (N, the wall's pads
+    its peak, s), program and drum speed (rpm), wall, the pad pushing hardest, peak force (N, the wall's pads
     together at their sample peaks), impulse (N s, over the strike and the sample either
     side), deepest pad deflection (m) and penetration (m: how far the tub's outline went
     beyond the wall's inner face, 0 if never)."""
@@ -162,12 +162,14 @@ def strikes(trajectory: Trajectory, params: MachineParams) -> list[dict[str, Any
         for start, stop in zip(edges[::2], edges[1::2], strict=True):
             peak = start + int(np.argmax(wall_force[start:stop]))
             lo, hi = max(start - 1, 0), min(stop + 1, n)
+            hardest = cols[int(np.argmax(force[peak, cols]))]
             out.append(
                 {
                     "time_s": float(time[peak]),
                     "program_rpm": float(trajectory["reference_rpm"][peak]),
                     "speed_rpm": float(abs(trajectory["drum_speed_rpm"][peak])),
                     "wall": wall,
+                    "bumper": names.BUMPERS[hardest],
                     "peak_force_n": float(wall_force[peak]),
                     "impulse_ns": float(impulse[lo:hi, cols].sum()),
                     "deflection_m": float(deflection[start:stop, cols].max()),
