@@ -119,7 +119,8 @@ def bumper_layout(params: MachineParams) -> dict[str, dict[str, np.ndarray]]:
             a = 2 * math.pi * i / count
             spots.append((np.array([x, inset * math.cos(a), inset * math.sin(a)]), np.array([normal, 0, 0])))
     for side in (1.0, -1.0):
-        for x in (t.rear_x + b.radius, t.front_x - b.radius):
+        # half a radius in from each rim: near enough to guard the rim's corner under yaw
+        for x in (t.rear_x + b.radius / 2, t.front_x - b.radius / 2):
             spots.append((np.array([x, side * t.radius, 0.0]), np.array([0.0, side, 0.0])))
     hx, hy, hz = t.counterweight_top_half_size
     top = t.counterweight_top_z + hz

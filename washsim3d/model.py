@@ -250,6 +250,11 @@ def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
         joint.stiffness = [b.stiffness, 0.0, 0.0]
         # the rig: the suspended mass launched squarely at the wall, stopped by all its pads
         joint.damping = [b.damping(params.suspended_mass / facing[wall]), 0.0, 0.0]
+        # compressed to its thickness the pad is solid: a stop as stiff as the wall's contact
+        joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        joint.range = [-b.thickness, b.thickness]
+        joint.solref_limit = [timeconst, 1.0]
+        joint.solimp_limit = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
         pad = spec.geom(names.bumper_pad(name))
         pad.size = [b.radius, 0.0, 0.0]
         pad.mass = b.pad_mass

@@ -35,7 +35,8 @@
            damper from the restitution e = 0.7) over a stiff contact with its wall. The
            geom keeps contype = conaffinity = 0: it collides only through its <pair>. -->
       <default class="bumper">
-        <joint type="slide" stiffness="200000"/>
+        <joint type="slide" stiffness="200000" range="-0.005 0.005" solreflimit="0.001 1"
+          solimplimit="0.95 0.95 0.001 0.5 2"/>
         <geom type="sphere" size="0.015" mass="0.1" rgba="0.1 0.1 0.1 1"/>
         <pair condim="3" friction="0.3 0.3 0.005 0.0001 0.0001" solref="0.001 1"
           solimp="0.95 0.95 0.001 0.5 2"/>
@@ -181,19 +182,19 @@
           <joint name="bumper_front_3_slide" class="bumper" axis="1 0 0" damping="394.02"/>
           <geom name="bumper_front_3_pad" class="bumper"/>
         </body>
-        <body name="bumper_left_rear" pos="-0.235 0.25 0">
+        <body name="bumper_left_rear" pos="-0.2425 0.25 0">
           <joint name="bumper_left_rear_slide" class="bumper" axis="0 1 0" damping="557.23"/>
           <geom name="bumper_left_rear_pad" class="bumper"/>
         </body>
-        <body name="bumper_left_front" pos="0.205 0.25 0">
+        <body name="bumper_left_front" pos="0.2125 0.25 0">
           <joint name="bumper_left_front_slide" class="bumper" axis="0 1 0" damping="557.23"/>
           <geom name="bumper_left_front_pad" class="bumper"/>
         </body>
-        <body name="bumper_right_rear" pos="-0.235 -0.25 0">
+        <body name="bumper_right_rear" pos="-0.2425 -0.25 0">
           <joint name="bumper_right_rear_slide" class="bumper" axis="0 -1 0" damping="557.23"/>
           <geom name="bumper_right_rear_pad" class="bumper"/>
         </body>
-        <body name="bumper_right_front" pos="0.205 -0.25 0">
+        <body name="bumper_right_front" pos="0.2125 -0.25 0">
           <joint name="bumper_right_front_slide" class="bumper" axis="0 -1 0" damping="557.23"/>
           <geom name="bumper_right_front_pad" class="bumper"/>
         </body>
