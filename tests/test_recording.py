@@ -241,3 +241,28 @@ def test_bad_inputs_are_refused(trajectory, run, tmp_path):
     broken = replace(trajectory, signals={k: v for k, v in trajectory.signals.items() if k != "body_pos_m"})
     with pytest.raises(InputError):
         write_recording(tmp_path / "x.rrd", broken, run.model, application_id="a", params=PARAMS)
+
+
+def test_clearance_series_and_strike_events_read_back(recording, trajectory):
+    # The clearance plot is the recorded wall_clearance_m (mm, names.WALLS order) at the
+    # plot rate; every strike of metrics.strikes is one text line and one arrow (cleared
+    # after it). The 600 rpm hold starts from rest, so the tub strikes a side wall.
+    from washsim3d import metrics
+
+    table = _chunks(recording, bp.CLEARANCE.path)
+    got = _values(table, "Scalars:scalars", len(bp.CLEARANCE.series))[:, 0, :]
+    idx = decimation_indices(trajectory["time"], 100.0)
+    np.testing.assert_allclose(got, trajectory["wall_clearance_m"][idx] * 1e3, rtol=1e-6, atol=1e-6)
+    found = metrics.strikes(trajectory, PARAMS)
+    assert found, "the start from rest strikes a wall"
+    log = _chunks(recording, bp.STRIKE_LOG)
+    assert len(log) == len(found)
+    assert any(s["wall"] in str(log.column("TextLog:text")[0]) for s in found[:1])
+    rows = [
+        c.to_record_batch()
+        for c in RrdReader(recording).stream().to_chunks()
+        if c.entity_path == f"/{bp.STRIKES}" and not c.is_static
+    ]
+    arrows = sum(b.num_rows for b in rows if "Arrows3D:vectors" in b.schema.names)
+    clears = sum(b.num_rows for b in rows if "Clear:is_recursive" in b.schema.names)
+    assert arrows == len(found) and clears == len(found)
