@@ -3,11 +3,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
 
 from washsim3d import controllers as ctl
+from washsim3d import names
 from washsim3d.errors import SimulationDiverged
 from washsim3d.model import Constraints
 from washsim3d.params import thesis_2002
@@ -66,8 +68,26 @@ def test_tub_pushed_through_the_top_panel_is_reported():
     # the actuator's work accounts for the energy, so only the geometry check can see it:
     # the tub's top is ~0.1 m below the top panel, so 0.37 m of rise is far past
     # PASS_THROUGH_M beyond the panel
-    sim = Simulation(thesis_2002(), constraints=VERTICAL, hold_rpm=0.0, controller=Lift())
+    # (no contact pairs: with them the four top pads hold the 6 kN, see the next test)
+    free = dataclasses.replace(VERTICAL, contacts=False)
+    sim = Simulation(thesis_2002(), constraints=free, hold_rpm=0.0, controller=Lift())
     with pytest.raises(SimulationDiverged) as err:
         sim.run(3.0)
     assert "passed through the cabinet" in err.value.cause
     assert err.value.last_good_state is not None
+
+
+def test_the_top_bumpers_hold_the_tub_under_the_top_panel():
+    # The same 6 kN with the bumpers: the four top pads (1 kN each at their 5 mm, then
+    # solid) stop the tub; its outline stays within PASS_THROUGH_M of the panel's face.
+    from washsim3d.health import PASS_THROUGH_M
+
+    sim = Simulation(thesis_2002(), constraints=VERTICAL, hold_rpm=0.0, controller=Lift())
+    trajectory = sim.run(1.0)
+    top = trajectory["wall_clearance_m"][:, names.WALLS.index("cabinet_top")]
+    assert top.min() > -PASS_THROUGH_M
+    # the pads are solid (at their thickness): the recorded pad force is their spring's,
+    # 4 x k t = 4 kN; the rest of the push goes through their stops (not recorded)
+    thickness = thesis_2002().bumpers.thickness
+    assert trajectory["bumper_deflection_m"][-1].max() > 0.99 * thickness
+    assert trajectory["bumper_force_n"][-1].sum() > 4 * thesis_2002().bumpers.stiffness * thickness * 0.99

@@ -73,8 +73,8 @@ class Watchdog:
     def on_sample(self) -> None:
         """Integrate the actuators' power from the previous sample to this one, and stop a
         tub that went through a wall (SimulationDiverged, with the last good state)."""
-        try:
-            self._check_tub_inside()
+        try:  # checked at every sample: the previous one was inside, the fault lies after it
+            self._check_tub_inside(since=self._time)
         except SimulationDiverged as err:
             err.last_good_state = self.last_good
             raise
@@ -104,7 +104,7 @@ class Watchdog:
             raise
         self.last_good = self._state()
 
-    def _check_tub_inside(self) -> None:
+    def _check_tub_inside(self, *, since: float | None = None) -> None:
         w = self.washer
         sample = {
             "tub_displacement_m": w.tub_displacement()[None],
@@ -113,7 +113,7 @@ class Watchdog:
         clearance = float(tub_clearance(sample, self.params)[0])
         if clearance < -PASS_THROUGH_M:
             raise SimulationDiverged(
-                self.last_good["time_s"],
+                self.last_good["time_s"] if since is None else since,
                 f"the tub passed through the cabinet ({-clearance * 1e3:.1f} mm beyond a wall's inner "
                 f"face at {self.data.time:.3f} s: a bumper bottomed out or its contact failed)",
             )

@@ -30,13 +30,16 @@ class Constraints:
     ``"rot"`` (the ball joint). ``cabinet_fixed`` welds the cabinet to the floor;
     ``drum_locked`` welds the drum to the tub (for modal analysis); ``contacts`` False
     removes the bumpers' contact pairs (the free suspension: the tub passes through the
-    cabinet, e.g. for a lossless energy check).
+    cabinet, e.g. for a lossless energy check); ``pads_locked`` welds the bumper pads to
+    the tub (their slide joints removed: for modal analysis, where the pads are off their
+    walls and their own stiff, overdamped modes are local).
     """
 
     cabinet_fixed: bool = False
     tub_dofs: tuple[str, ...] = TUB_DOFS
     drum_locked: bool = False
     contacts: bool = True
+    pads_locked: bool = False
 
     def __post_init__(self) -> None:
         for dof in self.tub_dofs:
@@ -278,6 +281,9 @@ def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
             spec.delete(spec.joint(joint))
     if "rot" not in constraints.tub_dofs:
         spec.delete(spec.joint(names.TUB_ROT))
+    if constraints.pads_locked and spec.joint(names.bumper_joint(names.BUMPERS[0])) is not None:
+        for name in names.BUMPERS:
+            spec.delete(spec.joint(names.bumper_joint(name)))
     if not constraints.contacts:
         for name in names.BUMPERS:
             spec.delete(spec.pair(names.bumper_pair(name)))

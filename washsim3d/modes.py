@@ -86,7 +86,7 @@ def modes(
     max_freq_hz: float = 60.0,
 ) -> list[Mode]:
     """Vibration modes below ``max_freq_hz`` at static equilibrium, ascending in frequency."""
-    constraints = constraints or Constraints(drum_locked=True)
+    constraints = constraints or Constraints(drum_locked=True, pads_locked=True)
     model = build_model(params, constraints=constraints)
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)

@@ -18,11 +18,13 @@ from washsim3d.simulate import run_constant_speed
 
 DEFAULT_SPEEDS_RPM = (60.0, 100.0, 140.0, 155.0, 166.0, 180.0, 250.0, 400.0, 600.0, 1000.0, 1400.0)
 
+# the SDOF has no housing: the ladder compares the suspension alone (the bumpers would
+# clip the 22.8 mm resonance at the top pads' 15 mm free clearance)
 LADDER: tuple[tuple[str, Constraints], ...] = (
-    ("vertical", Constraints(cabinet_fixed=True, tub_dofs=("z",))),
-    ("vertical+rotation", Constraints(cabinet_fixed=True, tub_dofs=("z", "rot"))),
-    ("tub_6dof", Constraints(cabinet_fixed=True)),
-    ("free_cabinet", Constraints()),
+    ("vertical", Constraints(cabinet_fixed=True, tub_dofs=("z",), contacts=False)),
+    ("vertical+rotation", Constraints(cabinet_fixed=True, tub_dofs=("z", "rot"), contacts=False)),
+    ("tub_6dof", Constraints(cabinet_fixed=True, contacts=False)),
+    ("free_cabinet", Constraints(contacts=False)),
 )
 """Constraint configurations, from the thesis's SDOF towards the full machine."""
 
