@@ -35,7 +35,10 @@ def test_compiled_masses_equal_the_parameters(params, model):
     # Exact up to float round-off of the compiler's sums (1e-12).
     body = lambda name: float(model.body(name).mass[0])  # noqa: E731
     assert body(names.CABINET) == pytest.approx(params.cabinet.mass, rel=1e-12)
-    assert body(names.TUB) == pytest.approx(
+    # the bumper pads are part of the tub shell (their mass is taken from it)
+    pads = sum(body(b) for b in names.BUMPERS)
+    assert pads == pytest.approx(len(names.BUMPERS) * params.bumpers.pad_mass, rel=1e-12)
+    assert body(names.TUB) + pads == pytest.approx(
         params.tub.shell_mass + params.tub.counterweight_front_mass + params.tub.counterweight_top_mass,
         rel=1e-12,
     )
@@ -175,7 +178,8 @@ def test_energy_is_conserved_without_dissipation(params):
             "physics.timestep": 0.001,
         },
     )
-    model = build_model(lossless, constraints=Constraints(cabinet_fixed=True))
+    # no tub-cabinet contact: the swing (10 mm + the 100 rpm response) reaches the top bumper
+    model = build_model(lossless, constraints=Constraints(cabinet_fixed=True, contacts=False))
     model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
     washer = Washer(model)
     washer.reset_home()
@@ -219,8 +223,12 @@ def test_same_scenario_gives_bit_identical_trajectories(params):
 
 
 def test_scene_steps_two_seconds_at_1400_rpm_without_warnings(params):
-    # run_constant_speed raises SimulationDiverged on any MuJoCo warning or NaN.
-    steady = run_constant_speed(params, 1400.0, settle_s=1.0, measure_revolutions=1, min_measure_s=1.0)
+    # run_constant_speed raises SimulationDiverged on any MuJoCo warning or NaN. The drum
+    # starts at 1400 rpm (15 kN of unbalance force at once), which slams the tub through its
+    # bumpers into the housing: the walls are not what this test is about.
+    steady = run_constant_speed(
+        params, 1400.0, settle_s=1.0, measure_revolutions=1, min_measure_s=1.0, check_walls=False
+    )
     assert steady.time[-1] >= 2.0
     assert np.all(np.isfinite(steady.tub_amplitude))
 

@@ -8,9 +8,10 @@ Faults detected:
   may only grow by the work W the actuators (motor, servo, damper callbacks, active
   force) put in, since everything else (dampers, friction, contacts) dissipates. A
   numerical instability creates energy long before it produces NaN;
-- the tub passing through the cabinet: its rim more than ``PASS_THROUGH_M`` beyond an
-  inner wall (strikes up to that depth are reported as strikes: tub-cabinet contact is
-  not modelled, see the README).
+- the tub passing through the cabinet: its outline more than ``PASS_THROUGH_M`` beyond a
+  wall's inner face, checked at every sample (:meth:`Watchdog.on_sample`). The bumpers
+  stop the tub 5 mm short of the walls; an outline beyond a face means a pad bottomed
+  out, or a contact failed.
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ ENERGY_SLACK_OF_WORK = 0.05
 integrated from 100 Hz samples (trapezoid; a 16.7 Hz spin ripple gives a few % error)
 and E leaves out contact-penetration and polynomial-bellows energy (< 1 J). A blow-up
 grows exponentially and crosses any such margin within a few steps of starting."""
-PASS_THROUGH_M = 0.05
-"""m: a rim point 5 cm beyond a cabinet wall is outside the machine, not a strike."""
+PASS_THROUGH_M = 0.002
+"""m: the tub's outline 2 mm beyond a wall's inner face has gone through the bumpers."""
 
 
 def check_health(model: mujoco.MjModel, data: mujoco.MjData, *, last_good: float | None = None) -> None:
@@ -50,10 +51,14 @@ def check_health(model: mujoco.MjModel, data: mujoco.MjData, *, last_good: float
 
 
 class Watchdog:
-    """Every fault above, checked as a run goes; keeps the last good state for the report."""
+    """Every fault above, checked as a run goes; keeps the last good state for the report.
 
-    def __init__(self, washer: Washer, params: MachineParams) -> None:
-        self.washer, self.params = washer, params
+    ``walls``: check the tub against the cabinet's walls (off only for studies of the
+    suspension alone, whose reduction has no cabinet, such as the SDOF validation).
+    """
+
+    def __init__(self, washer: Washer, params: MachineParams, *, walls: bool = True) -> None:
+        self.washer, self.params, self.walls = washer, params, walls
         self.model, self.data = washer.model, washer.data
         self.work = 0.0  # J, actuators' net work since start
         self.gross_work = 0.0  # J, the integral of |P|
@@ -70,7 +75,14 @@ class Watchdog:
         return float(d.energy[0] + d.energy[1])
 
     def on_sample(self) -> None:
-        """Integrate the actuators' power from the previous sample to this one."""
+        """Integrate the actuators' power from the previous sample to this one, and stop a
+        tub that went through a wall (SimulationDiverged, with the last good state)."""
+        if self.walls:
+            try:  # checked at every sample: the previous one was inside, the fault lies after it
+                self._check_tub_inside(since=self._time)
+            except SimulationDiverged as err:
+                err.last_good_state = self.last_good
+                raise
         d = self.data
         power = float(d.actuator_force @ d.actuator_velocity)
         dt = d.time - self._time
@@ -78,7 +90,7 @@ class Watchdog:
         self.gross_work += 0.5 * (abs(power) + abs(self._power)) * dt
         self._power, self._time = power, d.time
 
-    def check(self, *, geometry: bool = True) -> None:
+    def check(self) -> None:
         """Raise SimulationDiverged (at the last good time, with its state) on any fault."""
         last = self.last_good["time_s"]
         try:
@@ -90,14 +102,12 @@ class Watchdog:
                     f"energy grew by {excess:.0f} J more than the actuators put in "
                     f"({self.work:.0f} J): a numerical instability",
                 )
-            if geometry:
-                self._check_tub_inside()
         except SimulationDiverged as err:
             err.last_good_state = self.last_good
             raise
         self.last_good = self._state()
 
-    def _check_tub_inside(self) -> None:
+    def _check_tub_inside(self, *, since: float) -> None:
         w = self.washer
         sample = {
             "tub_displacement_m": w.tub_displacement()[None],
@@ -106,8 +116,9 @@ class Watchdog:
         clearance = float(tub_clearance(sample, self.params)[0])
         if clearance < -PASS_THROUGH_M:
             raise SimulationDiverged(
-                self.last_good["time_s"],
-                f"the tub passed through the cabinet ({-clearance * 1e3:.0f} mm beyond a wall)",
+                since,
+                f"the tub passed through the cabinet ({-clearance * 1e3:.1f} mm beyond a wall's inner "
+                f"face at {self.data.time:.3f} s: a bumper bottomed out or its contact failed)",
             )
 
     def _state(self) -> dict[str, Any]:
