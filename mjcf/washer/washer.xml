@@ -88,9 +88,13 @@
         <joint name="tub_y" type="slide" axis="0 1 0"/>
         <joint name="tub_z" type="slide" axis="0 0 1"/>
         <joint name="tub_rot" type="ball"/>
-        <!-- 24 kg less the 21 bumper pads (2.1 kg): the suspended mass stays 61 kg. -->
+        <!-- The shell and counterweights' inertial less the 21 bumper pads' (2.1 kg, their
+             centres and inertia; washsim3d.model._take_pads_from_tub): the tub with its
+             pads has the mass (42 kg), centre and inertia of the tub without bumpers. -->
+        <inertial pos="0.0319298 0 0.0361153" mass="39.9"
+          fullinertia="2.28245 2.58478 1.64050 0 0.304411 0"/>
         <geom name="tub_shell" type="cylinder" size="0.26" fromto="-0.25 0 0 0.22 0 0"
-          shellinertia="true" mass="21.9" rgba="0.6 0.65 0.7 0.4"/>
+          shellinertia="true" mass="24" rgba="0.6 0.65 0.7 0.4"/>
         <!-- Concrete counterweights at the front and on top (thesis section 2.1). -->
         <geom name="tub_counterweight_front" type="box" size="0.03 0.14 0.04" pos="0.19 0 -0.17"
           mass="8" rgba="0.5 0.5 0.45 1"/>
@@ -226,19 +230,19 @@
     <!-- Four top springs (Tuerkay et al. 1995 use four, 3099 N/m each):
          4 k_s + 2 k_b cos^2(30 deg) = k_eq = 16000 N/m (thesis Table 2.1). Rest lengths are
          solved so that home (tub joints at 0) is static equilibrium. -->
-    <spatial name="spring_front_left" class="spring" stiffness="3625" springlength="0.08266">
+    <spatial name="spring_front_left" class="spring" stiffness="3625" springlength="0.08219">
       <site site="spring_front_left_top"/>
       <site site="spring_front_left_tub"/>
     </spatial>
-    <spatial name="spring_front_right" class="spring" stiffness="3625" springlength="0.08266">
+    <spatial name="spring_front_right" class="spring" stiffness="3625" springlength="0.08219">
       <site site="spring_front_right_top"/>
       <site site="spring_front_right_tub"/>
     </spatial>
-    <spatial name="spring_rear_left" class="spring" stiffness="3625" springlength="0.09481">
+    <spatial name="spring_rear_left" class="spring" stiffness="3625" springlength="0.09527">
       <site site="spring_rear_left_top"/>
       <site site="spring_rear_left_tub"/>
     </spatial>
-    <spatial name="spring_rear_right" class="spring" stiffness="3625" springlength="0.09481">
+    <spatial name="spring_rear_right" class="spring" stiffness="3625" springlength="0.09527">
       <site site="spring_rear_right_top"/>
       <site site="spring_rear_right_tub"/>
     </spatial>

@@ -178,7 +178,10 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
             params.bumpers.pad_mass,
             f"< {t.shell_mass / len(names.BUMPERS):g} kg (tub.shell_mass / bumpers)",
         )
-    shell.mass = t.shell_mass - pads  # the pads are part of the shell: M is unchanged
+    # the pads are part of the shell: build_spec takes their mass, centre and inertia
+    # out of the tub body (_take_pads_from_tub), so the tub with its pads is the tub
+    # without bumpers
+    shell.mass = t.shell_mass
     spec.geom(names.TUB_COUNTERWEIGHT_FRONT).mass = t.counterweight_front_mass
     top = spec.geom(names.TUB_COUNTERWEIGHT_TOP)
     top.mass = t.counterweight_top_mass
@@ -237,6 +240,15 @@ def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
     b = params.bumpers
     # MuJoCo's refsafe raises a time constant below 2 steps to 2 steps: say so in the model
     timeconst = max(b.contact_timeconst, 2 * params.physics.timestep)
+    # the pad's spring is integrated explicitly (its damper implicitly): stable for
+    # omega dt < 2, omega = sqrt(k / m) of the free pad on the tub
+    lightest = b.stiffness * (params.physics.timestep / 2.0) ** 2
+    if b.pad_mass <= lightest:
+        raise InputError(
+            "bumpers.pad_mass",
+            b.pad_mass,
+            f"> {lightest:g} kg (sqrt(k / m) * timestep < 2 at {params.physics.timestep:g} s)",
+        )
     for name, gap in geometry.bumper_free_clearance(params).items():
         if gap <= 0:
             raise InputError(
@@ -359,11 +371,108 @@ def _has_joint(model: mujoco.MjModel, name: str) -> bool:
 
 
 def build_spec(params: MachineParams, *, constraints: Constraints = FULL) -> mujoco.MjSpec:
-    """The MjSpec of the machine with these values and constraints (not yet equilibrated)."""
+    """The MjSpec of the machine with these values and constraints (not yet equilibrated:
+    no keyframe)."""
     spec = mujoco.MjSpec.from_file(str(names.SCENE_XML))
     _apply_values(spec, params)
     _apply_constraints(spec, constraints)
+    for key in list(spec.keys):  # the file's home suits only its own values and joints
+        spec.delete(key)
+    _take_pads_from_tub(spec)
     return spec
+
+
+def _take_pads_from_tub(spec: mujoco.MjSpec) -> None:
+    """Give the tub body an explicit inertial: its geoms' (shell and counterweights) less
+    the bumper pads' (mass, centre and inertia), so that the tub body and its pad bodies
+    together have the mass, centre of mass and inertia of the tub without bumpers.
+
+    The geoms' and pads' inertials are those MuJoCo computes (the shell's shellinertia
+    included), from a probe spec holding copies of the tub's and the pads' geoms (the tub
+    body itself carries the file's explicit inertial, which the compiler would keep);
+    pads welded or on slide joints count alike (at rest).
+    """
+    probe = mujoco.MjSpec()
+    tub = probe.worldbody.add_body(name=names.TUB)
+    tub.add_freejoint()
+    for geom in spec.body(names.TUB).geoms:
+        _copy_geom(geom, tub)
+    for name in names.BUMPERS:
+        source = spec.body(name)
+        pad = tub.add_body(name=name, pos=source.pos, quat=source.quat)
+        for geom in source.geoms:
+            _copy_geom(geom, pad)
+    model = probe.compile()
+    b = model.body(names.TUB).id
+    mass = float(model.body_mass[b])
+    com = model.body_ipos[b].copy()
+    inertia = _rotated_inertia(model.body_iquat[b], model.body_inertia[b])
+    pads = []
+    for name in names.BUMPERS:
+        p = model.body(name).id
+        centre = model.body_pos[p] + _quat_rotate(model.body_quat[p], model.body_ipos[p])
+        rot = _quat_mul(model.body_quat[p], model.body_iquat[p])
+        pads.append((float(model.body_mass[p]), centre, _rotated_inertia(rot, model.body_inertia[p])))
+    rest = mass - sum(m for m, _, _ in pads)
+    rest_com = (mass * com - sum(m * c for m, c, _ in pads)) / rest
+    # about rest_com: the geoms' inertia (moved there) less each pad's (moved there)
+    rest_inertia = inertia + _parallel_axis(mass, com - rest_com)
+    for m, c, i in pads:
+        rest_inertia -= i + _parallel_axis(m, c - rest_com)
+    principal = np.linalg.eigvalsh(rest_inertia)
+    if principal[0] <= 0 or principal[0] + principal[1] < principal[2]:
+        raise InputError("bumpers.pad_mass", pads[0][0], "pads light enough to take from the tub's inertia")
+    body = spec.body(names.TUB)
+    body.explicitinertial = True
+    body.mass = rest
+    body.ipos = rest_com
+    body.fullinertia = [
+        rest_inertia[0, 0],
+        rest_inertia[1, 1],
+        rest_inertia[2, 2],
+        rest_inertia[0, 1],
+        rest_inertia[0, 2],
+        rest_inertia[1, 2],
+    ]
+
+
+def _copy_geom(source: mujoco.MjsGeom, body: mujoco.MjsBody) -> None:
+    """A copy of ``source``'s shape, placement and mass on ``body`` (no contact, no visuals)."""
+    body.add_geom(
+        type=source.type,
+        size=source.size,
+        fromto=source.fromto,
+        pos=source.pos,
+        quat=source.quat,
+        mass=source.mass,
+        density=source.density,
+        typeinertia=source.typeinertia,
+    )
+
+
+def _quat_rotate(quat: np.ndarray, vec: np.ndarray) -> np.ndarray:
+    out = np.zeros(3)
+    mujoco.mju_rotVecQuat(out, np.asarray(vec, dtype=float), np.asarray(quat, dtype=float))
+    return out
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    return out
+
+
+def _rotated_inertia(quat: np.ndarray, diag: np.ndarray) -> np.ndarray:
+    """Inertia (3, 3) kg m^2 in the parent frame of a principal frame ``quat`` (4,)."""
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
+    r = mat.reshape(3, 3)
+    return r @ np.diag(diag) @ r.T
+
+
+def _parallel_axis(mass: float, offset: np.ndarray) -> np.ndarray:
+    """(3, 3) kg m^2: a point mass at ``offset`` (3,) m, about the origin (Steiner)."""
+    return mass * (float(offset @ offset) * np.eye(3) - np.outer(offset, offset))
 
 
 def build_model(params: MachineParams, *, constraints: Constraints = FULL) -> mujoco.MjModel:
@@ -384,8 +493,6 @@ def check_buildable(params: MachineParams) -> None:
 def _sprung_spec(params: MachineParams, constraints: Constraints) -> mujoco.MjSpec:
     """The spec with its springs' rest lengths set for equilibrium (no keyframe yet)."""
     spec = build_spec(params, constraints=constraints)
-    for key in list(spec.keys):
-        spec.delete(key)
     model = spec.compile()
     front, rear = spring_preloads(params, _suspended_com_x(model))
     k = params.suspension.spring_stiffness

@@ -342,7 +342,8 @@ class BumperParams(Checked):
     its rig being the suspended mass M shared by the n bumpers facing that wall: the tub
     launched squarely at a wall is stopped by all n at once. The pad sits on a stiff
     contact (mass-scaled solref, so no N/m value), so the wall feels the pad spring. The
-    pad masses are taken from the tub shell's, so M is unchanged.
+    pads' masses, centres and inertia are taken from the tub body's, so M, the centre of
+    mass and the inertia are those of the tub without bumpers.
     """
 
     radius: float = quantity(0.015, unit="m", source=_OURS + " (sphere pad)", gt=0)
