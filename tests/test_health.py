@@ -86,8 +86,8 @@ def test_the_top_bumpers_hold_the_tub_under_the_top_panel():
     trajectory = sim.run(1.0)
     top = trajectory["wall_clearance_m"][:, names.WALLS.index("cabinet_top")]
     assert top.min() > -PASS_THROUGH_M
-    # the pads are solid (at their thickness): the recorded pad force is their spring's,
-    # 4 x k t = 4 kN; the rest of the push goes through their stops (not recorded)
+    # the pads are solid (at their thickness): their springs carry 4 x k t = 4 kN; the
+    # rest of the push goes through their solid stops (recorded with them)
     thickness = thesis_2002().bumpers.thickness
     assert trajectory["bumper_deflection_m"][-1].max() > 0.99 * thickness
     assert trajectory["bumper_force_n"][-1].sum() > 4 * thesis_2002().bumpers.stiffness * thickness * 0.99

@@ -32,12 +32,19 @@
         <tendon width="0.008" rgba="0.1 0.1 0.1 1"/>
       </default>
       <!-- Bumpers: a 0.1 kg rubber pad on a slide joint (the pad's law: joint spring in N/m,
-           damper from the restitution e = 0.7) over a stiff contact with its wall. The
-           geom keeps contype = conaffinity = 0: it collides only through its <pair>. -->
+           damper from the restitution e = 0.7) over a stiff contact with its wall; at its
+           5 mm thickness its stop (class bumper_stop) takes over, so the joint limit lies
+           beyond. The geom keeps contype = conaffinity = 0: it collides only through its
+           <pair>. -->
       <default class="bumper">
-        <joint type="slide" stiffness="200000" range="-0.005 0.005" solreflimit="0.001 1"
+        <joint type="slide" stiffness="200000" range="-0.01 0.005" solreflimit="0.001 1"
           solimplimit="0.95 0.95 0.001 0.5 2"/>
         <geom type="sphere" size="0.015" mass="0.1" rgba="0.1 0.1 0.1 1"/>
+        <pair condim="3" friction="0.3 0.3 0.005 0.0001 0.0001" solref="0.001 1"
+          solimp="0.95 0.95 0.001 0.5 2"/>
+      </default>
+      <default class="bumper_stop">
+        <geom type="sphere" size="0.015" mass="0" group="3" rgba="0.1 0.1 0.1 0.3"/>
         <pair condim="3" friction="0.3 0.3 0.005 0.0001 0.0001" solref="0.001 1"
           solimp="0.95 0.95 0.001 0.5 2"/>
       </default>
@@ -100,6 +107,30 @@
           mass="8" rgba="0.5 0.5 0.45 1"/>
         <geom name="tub_counterweight_top" type="box" size="0.12 0.06 0.03" pos="0 0 0.29"
           mass="10" rgba="0.5 0.5 0.45 1"/>
+        <!-- Solid stops (progressive bumpers): where each pad is compressed to its thickness a
+             geom on the tub body itself meets the wall, a contact on the tub's mass (the
+             rubber gone solid: the housing does not let the tub through). Massless. -->
+        <geom name="bumper_back_0_stop" class="bumper_stop" pos="-0.234791 0.245 0"/>
+        <geom name="bumper_back_1_stop" class="bumper_stop" pos="-0.234791 0.173241 0.173241"/>
+        <geom name="bumper_back_2_stop" class="bumper_stop" pos="-0.234791 0 0.245"/>
+        <geom name="bumper_back_3_stop" class="bumper_stop" pos="-0.234791 -0.173241 0.173241"/>
+        <geom name="bumper_back_4_stop" class="bumper_stop" pos="-0.234791 -0.245 0"/>
+        <geom name="bumper_back_5_stop" class="bumper_stop" pos="-0.234791 -0.173241 -0.173241"/>
+        <geom name="bumper_back_6_stop" class="bumper_stop" pos="-0.234791 0 -0.245"/>
+        <geom name="bumper_back_7_stop" class="bumper_stop" pos="-0.234791 0.173241 -0.173241"/>
+        <geom name="bumper_front_0_stop" class="bumper_stop" pos="0.204832 0.245 0"/>
+        <geom name="bumper_front_1_stop" class="bumper_stop" pos="0.204832 0 0.245"/>
+        <geom name="bumper_front_2_stop" class="bumper_stop" pos="0.204832 -0.245 0"/>
+        <geom name="bumper_front_3_stop" class="bumper_stop" pos="0.204832 0 -0.245"/>
+        <geom name="bumper_left_rear_stop" class="bumper_stop" pos="-0.2425 0.244868 0"/>
+        <geom name="bumper_left_front_stop" class="bumper_stop" pos="0.2125 0.244868 0"/>
+        <geom name="bumper_right_rear_stop" class="bumper_stop" pos="-0.2425 -0.244868 0"/>
+        <geom name="bumper_right_front_stop" class="bumper_stop" pos="0.2125 -0.244868 0"/>
+        <geom name="bumper_top_0_stop" class="bumper_stop" pos="0.105 0.045 0.304832"/>
+        <geom name="bumper_top_1_stop" class="bumper_stop" pos="0.105 -0.045 0.304832"/>
+        <geom name="bumper_top_2_stop" class="bumper_stop" pos="-0.105 0.045 0.304832"/>
+        <geom name="bumper_top_3_stop" class="bumper_stop" pos="-0.105 -0.045 0.304832"/>
+        <geom name="bumper_base_stop" class="bumper_stop" pos="0 0 -0.244899"/>
         <site name="tub_imu" pos="0.22 0 0"/>
         <site name="spring_front_left_tub" pos="0.12 0.15 0.2124"/>
         <site name="spring_front_right_tub" pos="0.12 -0.15 0.2124"/>
@@ -300,6 +331,27 @@
     <pair name="bumper_top_2_pair" class="bumper" geom1="bumper_top_2_pad" geom2="cabinet_top"/>
     <pair name="bumper_top_3_pair" class="bumper" geom1="bumper_top_3_pad" geom2="cabinet_top"/>
     <pair name="bumper_base_pair" class="bumper" geom1="bumper_base_pad" geom2="cabinet_base"/>
+    <pair name="bumper_back_0_stop_pair" class="bumper_stop" geom1="bumper_back_0_stop" geom2="cabinet_back"/>
+    <pair name="bumper_back_1_stop_pair" class="bumper_stop" geom1="bumper_back_1_stop" geom2="cabinet_back"/>
+    <pair name="bumper_back_2_stop_pair" class="bumper_stop" geom1="bumper_back_2_stop" geom2="cabinet_back"/>
+    <pair name="bumper_back_3_stop_pair" class="bumper_stop" geom1="bumper_back_3_stop" geom2="cabinet_back"/>
+    <pair name="bumper_back_4_stop_pair" class="bumper_stop" geom1="bumper_back_4_stop" geom2="cabinet_back"/>
+    <pair name="bumper_back_5_stop_pair" class="bumper_stop" geom1="bumper_back_5_stop" geom2="cabinet_back"/>
+    <pair name="bumper_back_6_stop_pair" class="bumper_stop" geom1="bumper_back_6_stop" geom2="cabinet_back"/>
+    <pair name="bumper_back_7_stop_pair" class="bumper_stop" geom1="bumper_back_7_stop" geom2="cabinet_back"/>
+    <pair name="bumper_front_0_stop_pair" class="bumper_stop" geom1="bumper_front_0_stop" geom2="cabinet_front"/>
+    <pair name="bumper_front_1_stop_pair" class="bumper_stop" geom1="bumper_front_1_stop" geom2="cabinet_front"/>
+    <pair name="bumper_front_2_stop_pair" class="bumper_stop" geom1="bumper_front_2_stop" geom2="cabinet_front"/>
+    <pair name="bumper_front_3_stop_pair" class="bumper_stop" geom1="bumper_front_3_stop" geom2="cabinet_front"/>
+    <pair name="bumper_left_rear_stop_pair" class="bumper_stop" geom1="bumper_left_rear_stop" geom2="cabinet_left"/>
+    <pair name="bumper_left_front_stop_pair" class="bumper_stop" geom1="bumper_left_front_stop" geom2="cabinet_left"/>
+    <pair name="bumper_right_rear_stop_pair" class="bumper_stop" geom1="bumper_right_rear_stop" geom2="cabinet_right"/>
+    <pair name="bumper_right_front_stop_pair" class="bumper_stop" geom1="bumper_right_front_stop" geom2="cabinet_right"/>
+    <pair name="bumper_top_0_stop_pair" class="bumper_stop" geom1="bumper_top_0_stop" geom2="cabinet_top"/>
+    <pair name="bumper_top_1_stop_pair" class="bumper_stop" geom1="bumper_top_1_stop" geom2="cabinet_top"/>
+    <pair name="bumper_top_2_stop_pair" class="bumper_stop" geom1="bumper_top_2_stop" geom2="cabinet_top"/>
+    <pair name="bumper_top_3_stop_pair" class="bumper_stop" geom1="bumper_top_3_stop" geom2="cabinet_top"/>
+    <pair name="bumper_base_stop_pair" class="bumper_stop" geom1="bumper_base_stop" geom2="cabinet_base"/>
   </contact>
 
   <actuator>
@@ -329,5 +381,27 @@
       reduce="netforce"/>
     <contact name="foot_rear_right_force" geom1="foot_rear_right" data="found force"
       reduce="netforce"/>
+    <!-- The stops' forces on their walls (the strikes' share the pads' springs do not carry). -->
+    <contact name="bumper_back_0_stop_force" geom1="bumper_back_0_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_back_1_stop_force" geom1="bumper_back_1_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_back_2_stop_force" geom1="bumper_back_2_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_back_3_stop_force" geom1="bumper_back_3_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_back_4_stop_force" geom1="bumper_back_4_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_back_5_stop_force" geom1="bumper_back_5_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_back_6_stop_force" geom1="bumper_back_6_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_back_7_stop_force" geom1="bumper_back_7_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_front_0_stop_force" geom1="bumper_front_0_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_front_1_stop_force" geom1="bumper_front_1_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_front_2_stop_force" geom1="bumper_front_2_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_front_3_stop_force" geom1="bumper_front_3_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_left_rear_stop_force" geom1="bumper_left_rear_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_left_front_stop_force" geom1="bumper_left_front_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_right_rear_stop_force" geom1="bumper_right_rear_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_right_front_stop_force" geom1="bumper_right_front_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_top_0_stop_force" geom1="bumper_top_0_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_top_1_stop_force" geom1="bumper_top_1_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_top_2_stop_force" geom1="bumper_top_2_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_top_3_stop_force" geom1="bumper_top_3_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_base_stop_force" geom1="bumper_base_stop" data="force" reduce="netforce"/>
   </sensor>
 </mujoco>

@@ -265,9 +265,10 @@ def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
         joint.stiffness = [b.stiffness, 0.0, 0.0]
         # the rig: the suspended mass launched squarely at the wall, stopped by all its pads
         joint.damping = [b.damping(params.suspended_mass / facing[wall]), 0.0, 0.0]
-        # compressed to its thickness the pad is solid: a stop as stiff as the wall's contact
+        # compressed to its thickness the pad is solid: its stop (below) meets the wall, so
+        # the joint's limit lies beyond (for a pad in free flight only)
         joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-        joint.range = [-b.thickness, b.thickness]
+        joint.range = [-2.0 * b.thickness, b.thickness]
         joint.solref_limit = [timeconst, 1.0]
         joint.solimp_limit = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
         pad = spec.geom(names.bumper_pad(name))
@@ -277,12 +278,37 @@ def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
         pair.friction = [b.friction, b.friction, 0.005, 0.0001, 0.0001]
         pair.solref = [timeconst, 1.0]
         pair.solimp = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
+        # the solid stop: a sphere on the tub body that meets the wall where the pad is
+        # compressed to its thickness (its tip the guarded spot, less the pad contact's own
+        # give under the pad's solid force k t); the same contact law, on the tub's mass
+        # (mass-scaled: hundreds of times stiffer than on the pad)
+        give = pad_contact_give(
+            params, force=b.stiffness * b.thickness, damping=joint.damping[0], timeconst=timeconst
+        )
+        stop = spec.geom(names.bumper_stop(name))
+        stop.size = [b.radius, 0.0, 0.0]
+        stop.pos = spot["point"] - (b.radius + give) * spot["normal"]
+        stop_pair = spec.pair(names.bumper_stop_pair(name))
+        stop_pair.friction = pair.friction
+        stop_pair.solref = pair.solref
+        stop_pair.solimp = pair.solimp
     if params.physics.integrator == "RK4":
         # RK4 integrates joint damping explicitly: a pad's damping rate c/m (about 2e4 1/s)
         # would need steps under 0.1 ms, so its pads ride rigidly on the tub (only the
         # contact's solref remains); the other integrators take the damping implicitly
         for name in names.BUMPERS:
             spec.delete(spec.joint(names.bumper_joint(name)))
+
+
+def pad_contact_give(params: MachineParams, *, force: float, damping: float, timeconst: float) -> float:
+    """How deep a bumper pad's soft contact sinks into its wall at rest under ``force``
+    (N), m. MuJoCo's soft contact (solimp d0 = d_width = d, solref (timeconst, 1)) rests
+    where d k r = (1 - d) a0 with k = 1 / (d tau^2): r = (1 - d) tau^2 F / m_eff, m_eff the
+    pad's mass plus dt c (the implicit integrators add the joint damping c to the mass
+    matrix). Measured on the machine (top pads, 6 kN lift): 0.167 mm at 999 N, this 0.168 mm."""
+    b = params.bumpers
+    mass = b.pad_mass + params.physics.timestep * damping
+    return (1.0 - b.contact_impedance) * timeconst**2 * force / mass
 
 
 def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
@@ -299,6 +325,7 @@ def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
     if not constraints.contacts:
         for name in names.BUMPERS:
             spec.delete(spec.pair(names.bumper_pair(name)))
+            spec.delete(spec.pair(names.bumper_stop_pair(name)))
     if constraints.drum_locked:
         # MjSpec.delete leaves the actuators and sensors that name the joint: drop them too
         for actuator in spec.actuators:

@@ -66,6 +66,20 @@ def bumper_pair(bumper: str) -> str:
     return f"{bumper}_pair"
 
 
+def bumper_stop(bumper: str) -> str:
+    """The bumper's solid stop: a geom on the tub body where the pad is fully compressed."""
+    return f"{bumper}_stop"
+
+
+def bumper_stop_pair(bumper: str) -> str:
+    return f"{bumper}_stop_pair"
+
+
+def bumper_stop_force(bumper: str) -> str:
+    """The contact sensor of the stop's force on its wall (net, world frame, N)."""
+    return f"{bumper}_stop_force"
+
+
 LAUNDRY_SHELL = "laundry_shell"
 
 # Tendons (force elements) and their anchor sites: (cabinet side, tub side)

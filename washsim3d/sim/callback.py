@@ -155,7 +155,7 @@ class ElementTables:
         self._point("ctrl_log", self.log)
         sizes = {"nq": model.nq, "nv": model.nv, "nu": model.nu, "ntendon": model.ntendon}
         self.set_slots(**sizes, nsensordata=model.nsensordata, data=data._address)
-        self.set_slots(ctrl_every=1, law=NO_LAW)
+        self.set_slots(ctrl_every=1, law=NO_LAW, bumper_stops=-1)
         self.state[State.dt] = model.opt.timestep
 
     def _point(self, slot: str, array: np.ndarray) -> None:
@@ -181,9 +181,13 @@ class ElementTables:
                     raise IndexError(f"slot {key} = {value}: outside 0..{self.slots[Slot[size]] - 1}")
             self.slots[Slot[key]] = value
 
-    def set_bumpers(self, q0: int, v0: int, stiffness: np.ndarray, damping: np.ndarray) -> None:
+    def set_bumpers(
+        self, q0: int, v0: int, stiffness: np.ndarray, damping: np.ndarray, *, stops: int = -1
+    ) -> None:
         """The bumpers' slide joints (one block from qpos address ``q0`` and qvel address
-        ``v0``) and each pad's law: ``stiffness`` (n,) N/m, ``damping`` (n,) N s/m."""
+        ``v0``) and each pad's law: ``stiffness`` (n,) N/m, ``damping`` (n,) N s/m.
+        ``stops``: sensordata address of the solid stops' contact forces (one block of n
+        (3,) net forces, N), added to the pads'; -1: none."""
         n = len(stiffness)
         if n > MAX_BUMPERS or len(damping) != n:
             raise IndexError(f"{n} bumpers: at most {MAX_BUMPERS}, one damping each")
@@ -191,6 +195,9 @@ class ElementTables:
             0 <= q0 and q0 + n <= self.slots[Slot.nq] and 0 <= v0 and v0 + n <= self.slots[Slot.nv]
         ):
             raise IndexError(f"bumper joints at qpos {q0}, qvel {v0}: outside the model's sizes")
+        if stops != -1 and not (0 <= stops and stops + 3 * n <= self.slots[Slot.nsensordata]):
+            raise IndexError(f"bumper stop sensors at sensordata {stops}: outside the model's sizes")
+        self.slots[Slot.bumper_stops] = stops
         for i in range(n):
             base = State.bumper_k0 + BUMPER_STRIDE * i
             self.state[base] = stiffness[i]

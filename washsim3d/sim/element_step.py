@@ -11,8 +11,9 @@ natively happens here, in this order:
    model's tendon friction and damping), or native viscous/friction (only the active force);
 4. the load cells the next control step reads, and the optional control log;
 5. the bumpers: each pad's force on the tub, k delta + c delta' from its slide joint
-   (delta: its compression), its peak, impulse and deepest compression since the
-   recorder last read (and cleared) them.
+   (delta: its compression), plus its solid stop's contact force once the pad is
+   compressed to its thickness (a sensor: the previous step's value); its peak, impulse
+   and deepest compression since the recorder last read (and cleared) them.
 
 :func:`element_step` is a plain function marked ``register_jitable``: the Python reference
 callback (``callbacks.python_callback``) runs it interpreted on numpy views of MjData, the
@@ -51,6 +52,7 @@ Slot = IntEnum(
         *("damper_kind", "law", "ctrl_every", "steps", "has_drive"),
         *("ctrl_log", "ctrl_log_rows"),  # optional: the controls of every step, for replays
         *("n_bumpers", "bumper_q0", "bumper_v0"),  # the pads' slide joints: one block in qpos/qvel
+        "bumper_stops",  # sensordata of the solid stops' contact forces, (3,) each; -1: none
     ],
     start=0,
 )
@@ -221,6 +223,10 @@ def element_step(  # noqa: ANN201
         base = State.bumper_k0 + BUMPER_STRIDE * i
         compression = -qpos[q0 + i]  # each slide's axis points at its wall
         force = s[base] * compression - s[base + 1] * qvel[v0 + i]
+        stops = c[Slot.bumper_stops]
+        if stops >= 0:  # the solid stop's share (its contact sensor: the previous step's)
+            a = stops + 3 * i
+            force += math.sqrt(sensordata[a] ** 2 + sensordata[a + 1] ** 2 + sensordata[a + 2] ** 2)
         s[base + 2] = max(s[base + 2], force)
         s[base + 3] += force * dt
         s[base + 4] = max(s[base + 4], compression)

@@ -182,7 +182,11 @@ class Simulation:
             if list(m.jnt_qposadr[joints]) != list(range(q0, q0 + len(joints))):
                 raise RuntimeError("the bumpers' slide joints are not one block of qpos (see washer.xml)")
             dofs = m.jnt_dofadr[joints]
-            tables.set_bumpers(q0, v0, m.jnt_stiffness[joints], m.dof_damping[dofs])
+            sensors = [m.sensor(names.bumper_stop_force(b)) for b in names.BUMPERS]
+            stops = int(sensors[0].adr[0])
+            if [int(x.adr[0]) for x in sensors] != list(range(stops, stops + 3 * len(sensors), 3)):
+                raise RuntimeError("the bumpers' stop sensors are not one block (see washer.xml)")
+            tables.set_bumpers(q0, v0, m.jnt_stiffness[joints], m.dof_damping[dofs], stops=stops)
         b = bingham
         tables.set(fc_a=b.fc_a, fc_b=b.fc_b, c0_a=b.c0_a, c0_b=b.c0_b, f0=b.f0, b_eta=b.eta)
         return tables

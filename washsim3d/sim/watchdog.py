@@ -10,19 +10,22 @@ Faults detected:
   numerical instability creates energy long before it produces NaN;
 - the tub passing through the cabinet: its outline more than ``PASS_THROUGH_M`` beyond a
   wall's inner face, checked at every sample (:meth:`Watchdog.on_sample`). The bumpers
-  stop the tub 5 mm short of the walls; an outline beyond a face means a pad bottomed
-  out, or a contact failed.
+  stop the tub 5 mm short of the walls, their solid stops at the faces; an outline 2 mm
+  beyond a face means the tub struck faster than both can stop (the message gives the
+  wall, the strike speed and the damper actuators' force: the physical cause).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import mujoco
 import numpy as np
 
 from washsim3d.errors import SimulationDiverged
-from washsim3d.machine.geometry import tub_clearance
+from washsim3d.machine import names
+from washsim3d.machine.geometry import wall_clearances
 from washsim3d.machine.params import MachineParams
 from washsim3d.machine.physics import Washer
 
@@ -65,6 +68,7 @@ class Watchdog:
         self._power = 0.0
         self._time = self.data.time
         self.energy0 = self.energy()
+        self._clearances: np.ndarray | None = None  # m, per wall at the last sample
         self.last_good = self._state()
 
     def energy(self) -> float:
@@ -113,12 +117,23 @@ class Watchdog:
             "tub_displacement_m": w.tub_displacement()[None],
             "tub_rotation_rad": w.tub_rotation()[None],
         }
-        clearance = float(tub_clearance(sample, self.params)[0])
+        clearances = wall_clearances(sample, self.params)[0]
+        previous, self._clearances = self._clearances, clearances
+        wall = int(np.argmin(clearances))
+        clearance = float(clearances[wall])
         if clearance < -PASS_THROUGH_M:
+            # the physical cause: how fast the tub came at that wall since the last sample,
+            # and the force the damper actuators (active control, MR) put between tub and cabinet
+            dt = self.data.time - since
+            speed = (previous[wall] - clearance) / dt if previous is not None and dt > 0 else math.nan
+            actuators = [self.model.actuator(a).id for a in names.DAMPER_FORCES]
+            force = float(np.abs(self.data.actuator_force[actuators]).sum())
             raise SimulationDiverged(
                 since,
-                f"the tub passed through the cabinet ({-clearance * 1e3:.1f} mm beyond a wall's inner "
-                f"face at {self.data.time:.3f} s: a bumper bottomed out or its contact failed)",
+                f"the tub passed through the cabinet: {-clearance * 1e3:.1f} mm beyond the inner face of "
+                f"{names.WALLS[wall]} at {self.data.time:.3f} s, struck at {speed:.1f} m/s (the bumpers "
+                f"and their solid stops are overrun), with {force / 1e3:.1f} kN from the damper "
+                f"actuators (active or MR force) between tub and cabinet",
             )
 
     def _state(self) -> dict[str, Any]:
