@@ -52,6 +52,58 @@ def test_compiled_masses_equal_the_parameters(params, model):
     assert body(names.UNBALANCE) * radius == pytest.approx(0.7, rel=1e-12)
 
 
+def _composite(model: mujoco.MjModel, data: mujoco.MjData, bodies: list[int]):
+    """Mass, centre (3,) and inertia (3, 3) about it of rigidly joined bodies, world frame."""
+    mass = sum(float(model.body_mass[b]) for b in bodies)
+    centre = sum(model.body_mass[b] * data.xipos[b] for b in bodies) / mass
+    inertia = np.zeros((3, 3))
+    for b in bodies:
+        rot = data.ximat[b].reshape(3, 3)
+        r = data.xipos[b] - centre
+        inertia += rot @ np.diag(model.body_inertia[b]) @ rot.T
+        inertia += model.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
+    return mass, centre, inertia
+
+
+def test_bumper_pads_leave_the_tubs_mass_centre_and_inertia(params, model):
+    # The pads are taken out of the tub body's inertial: the tub with its 25 pads has the
+    # mass, centre of mass and inertia of its shell and counterweights alone (the machine
+    # without bumpers), so the pads move no mode and no walk. Reference: the same geoms on
+    # a bare body, compiled by MuJoCo (shellinertia included).
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    tub = model.body(names.TUB).id
+    bodies = [tub, *(model.body(b).id for b in names.BUMPERS)]
+    mass, centre, inertia = _composite(model, data, bodies)
+    bare = mujoco.MjSpec()
+    body = bare.worldbody.add_body(name="tub")
+    body.add_freejoint()
+    t = params.tub
+    body.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        size=[t.radius, 0, 0],
+        fromto=[t.rear_x, 0, 0, t.front_x, 0, 0],
+        mass=t.shell_mass,
+        typeinertia=mujoco.mjtGeomInertia.mjINERTIA_SHELL,
+    )
+    front = model.geom(names.TUB_COUNTERWEIGHT_FRONT)
+    top = model.geom(names.TUB_COUNTERWEIGHT_TOP)
+    for geom, geom_mass in ((front, t.counterweight_front_mass), (top, t.counterweight_top_mass)):
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=geom.size, pos=geom.pos, mass=geom_mass)
+    reference = bare.compile()
+    ref_data = mujoco.MjData(reference)
+    ref_data.qpos[:3] = data.xpos[tub]
+    ref_data.qpos[3:7] = data.xquat[tub]
+    mujoco.mj_forward(reference, ref_data)
+    ref_mass, ref_centre, ref_inertia = _composite(reference, ref_data, [1])
+    assert mass == pytest.approx(ref_mass, rel=1e-12)
+    np.testing.assert_allclose(centre, ref_centre, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(inertia, ref_inertia, rtol=0, atol=1e-10)
+    # the machine's centre of mass at home: that of the cabinet, the tub and its parts
+    assert float(model.body_subtreemass[model.body(names.CABINET).id]) == pytest.approx(77.0, rel=1e-12)
+
+
 def test_compiled_elements_equal_the_parameters(params, model):
     s = params.suspension
     tendon = lambda name: model.tendon(name).id  # noqa: E731

@@ -95,11 +95,11 @@
         <joint name="tub_y" type="slide" axis="0 1 0"/>
         <joint name="tub_z" type="slide" axis="0 0 1"/>
         <joint name="tub_rot" type="ball"/>
-        <!-- The shell and counterweights' inertial less the 21 bumper pads' (2.1 kg, their
+        <!-- The shell and counterweights' inertial less the 25 bumper pads' (2.5 kg, their
              centres and inertia; washsim3d.model._take_pads_from_tub): the tub with its
              pads has the mass (42 kg), centre and inertia of the tub without bumpers. -->
-        <inertial pos="0.0319298 0 0.0361153" mass="39.9"
-          fullinertia="2.28245 2.58478 1.64050 0 0.304411 0"/>
+        <inertial pos="0.0301266 0 0.036481" mass="39.5"
+          fullinertia="2.25788 2.55940 1.61565 0 0.301812 0"/>
         <geom name="tub_shell" type="cylinder" size="0.26" fromto="-0.25 0 0 0.22 0 0"
           shellinertia="true" mass="24" rgba="0.6 0.65 0.7 0.4"/>
         <!-- Concrete counterweights at the front and on top (thesis section 2.1). -->
@@ -108,28 +108,33 @@
         <geom name="tub_counterweight_top" type="box" size="0.12 0.06 0.03" pos="0 0 0.29"
           mass="10" rgba="0.5 0.5 0.45 1"/>
         <!-- Solid stops (progressive bumpers): where each pad is compressed to its thickness a
-             geom on the tub body itself meets the wall, a contact on the tub's mass (the
-             rubber gone solid: the housing does not let the tub through). Massless. -->
-        <geom name="bumper_back_0_stop" class="bumper_stop" pos="-0.234791 0.245 0"/>
-        <geom name="bumper_back_1_stop" class="bumper_stop" pos="-0.234791 0.173241 0.173241"/>
-        <geom name="bumper_back_2_stop" class="bumper_stop" pos="-0.234791 0 0.245"/>
-        <geom name="bumper_back_3_stop" class="bumper_stop" pos="-0.234791 -0.173241 0.173241"/>
-        <geom name="bumper_back_4_stop" class="bumper_stop" pos="-0.234791 -0.245 0"/>
-        <geom name="bumper_back_5_stop" class="bumper_stop" pos="-0.234791 -0.173241 -0.173241"/>
-        <geom name="bumper_back_6_stop" class="bumper_stop" pos="-0.234791 0 -0.245"/>
-        <geom name="bumper_back_7_stop" class="bumper_stop" pos="-0.234791 0.173241 -0.173241"/>
-        <geom name="bumper_front_0_stop" class="bumper_stop" pos="0.204832 0.245 0"/>
-        <geom name="bumper_front_1_stop" class="bumper_stop" pos="0.204832 0 0.245"/>
-        <geom name="bumper_front_2_stop" class="bumper_stop" pos="0.204832 -0.245 0"/>
-        <geom name="bumper_front_3_stop" class="bumper_stop" pos="0.204832 0 -0.245"/>
-        <geom name="bumper_left_rear_stop" class="bumper_stop" pos="-0.2425 0.244868 0"/>
-        <geom name="bumper_left_front_stop" class="bumper_stop" pos="0.2125 0.244868 0"/>
-        <geom name="bumper_right_rear_stop" class="bumper_stop" pos="-0.2425 -0.244868 0"/>
-        <geom name="bumper_right_front_stop" class="bumper_stop" pos="0.2125 -0.244868 0"/>
-        <geom name="bumper_top_0_stop" class="bumper_stop" pos="0.105 0.045 0.304832"/>
-        <geom name="bumper_top_1_stop" class="bumper_stop" pos="0.105 -0.045 0.304832"/>
-        <geom name="bumper_top_2_stop" class="bumper_stop" pos="-0.105 0.045 0.304832"/>
-        <geom name="bumper_top_3_stop" class="bumper_stop" pos="-0.105 -0.045 0.304832"/>
+             geom on the tub body itself (at the outline's corner next to the pad: the rim's,
+             the top block's) meets the wall, a contact on the tub's mass (the rubber gone
+             solid: the housing does not let the tub through). Massless. -->
+        <geom name="bumper_back_0_stop" class="bumper_stop" pos="-0.234791 0.26 0"/>
+        <geom name="bumper_back_1_stop" class="bumper_stop" pos="-0.234791 0.183848 0.183848"/>
+        <geom name="bumper_back_2_stop" class="bumper_stop" pos="-0.234791 0 0.26"/>
+        <geom name="bumper_back_3_stop" class="bumper_stop" pos="-0.234791 -0.183848 0.183848"/>
+        <geom name="bumper_back_4_stop" class="bumper_stop" pos="-0.234791 -0.26 0"/>
+        <geom name="bumper_back_5_stop" class="bumper_stop" pos="-0.234791 -0.183848 -0.183848"/>
+        <geom name="bumper_back_6_stop" class="bumper_stop" pos="-0.234791 0 -0.26"/>
+        <geom name="bumper_back_7_stop" class="bumper_stop" pos="-0.234791 0.183848 -0.183848"/>
+        <geom name="bumper_front_0_stop" class="bumper_stop" pos="0.204791 0.26 0"/>
+        <geom name="bumper_front_1_stop" class="bumper_stop" pos="0.204791 0.183848 0.183848"/>
+        <geom name="bumper_front_2_stop" class="bumper_stop" pos="0.204791 0 0.26"/>
+        <geom name="bumper_front_3_stop" class="bumper_stop" pos="0.204791 -0.183848 0.183848"/>
+        <geom name="bumper_front_4_stop" class="bumper_stop" pos="0.204791 -0.26 0"/>
+        <geom name="bumper_front_5_stop" class="bumper_stop" pos="0.204791 -0.183848 -0.183848"/>
+        <geom name="bumper_front_6_stop" class="bumper_stop" pos="0.204791 0 -0.26"/>
+        <geom name="bumper_front_7_stop" class="bumper_stop" pos="0.204791 0.183848 -0.183848"/>
+        <geom name="bumper_left_rear_stop" class="bumper_stop" pos="-0.25 0.244868 0"/>
+        <geom name="bumper_left_front_stop" class="bumper_stop" pos="0.22 0.244868 0"/>
+        <geom name="bumper_right_rear_stop" class="bumper_stop" pos="-0.25 -0.244868 0"/>
+        <geom name="bumper_right_front_stop" class="bumper_stop" pos="0.22 -0.244868 0"/>
+        <geom name="bumper_top_0_stop" class="bumper_stop" pos="0.12 0.06 0.304832"/>
+        <geom name="bumper_top_1_stop" class="bumper_stop" pos="0.12 -0.06 0.304832"/>
+        <geom name="bumper_top_2_stop" class="bumper_stop" pos="-0.12 0.06 0.304832"/>
+        <geom name="bumper_top_3_stop" class="bumper_stop" pos="-0.12 -0.06 0.304832"/>
         <geom name="bumper_base_stop" class="bumper_stop" pos="0 0 -0.244899"/>
         <site name="tub_imu" pos="0.22 0 0"/>
         <site name="spring_front_left_tub" pos="0.12 0.15 0.2124"/>
@@ -202,20 +207,36 @@
           <geom name="bumper_back_7_pad" class="bumper"/>
         </body>
         <body name="bumper_front_0" pos="0.21 0.245 0">
-          <joint name="bumper_front_0_slide" class="bumper" axis="1 0 0" damping="394.02"/>
+          <joint name="bumper_front_0_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_0_pad" class="bumper"/>
         </body>
-        <body name="bumper_front_1" pos="0.21 0 0.245">
-          <joint name="bumper_front_1_slide" class="bumper" axis="1 0 0" damping="394.02"/>
+        <body name="bumper_front_1" pos="0.21 0.173241 0.173241">
+          <joint name="bumper_front_1_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_1_pad" class="bumper"/>
         </body>
-        <body name="bumper_front_2" pos="0.21 -0.245 0">
-          <joint name="bumper_front_2_slide" class="bumper" axis="1 0 0" damping="394.02"/>
+        <body name="bumper_front_2" pos="0.21 0 0.245">
+          <joint name="bumper_front_2_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_2_pad" class="bumper"/>
         </body>
-        <body name="bumper_front_3" pos="0.21 0 -0.245">
-          <joint name="bumper_front_3_slide" class="bumper" axis="1 0 0" damping="394.02"/>
+        <body name="bumper_front_3" pos="0.21 -0.173241 0.173241">
+          <joint name="bumper_front_3_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_3_pad" class="bumper"/>
+        </body>
+        <body name="bumper_front_4" pos="0.21 -0.245 0">
+          <joint name="bumper_front_4_slide" class="bumper" axis="1 0 0" damping="278.62"/>
+          <geom name="bumper_front_4_pad" class="bumper"/>
+        </body>
+        <body name="bumper_front_5" pos="0.21 -0.173241 -0.173241">
+          <joint name="bumper_front_5_slide" class="bumper" axis="1 0 0" damping="278.62"/>
+          <geom name="bumper_front_5_pad" class="bumper"/>
+        </body>
+        <body name="bumper_front_6" pos="0.21 0 -0.245">
+          <joint name="bumper_front_6_slide" class="bumper" axis="1 0 0" damping="278.62"/>
+          <geom name="bumper_front_6_pad" class="bumper"/>
+        </body>
+        <body name="bumper_front_7" pos="0.21 0.173241 -0.173241">
+          <joint name="bumper_front_7_slide" class="bumper" axis="1 0 0" damping="278.62"/>
+          <geom name="bumper_front_7_pad" class="bumper"/>
         </body>
         <body name="bumper_left_rear" pos="-0.2425 0.25 0">
           <joint name="bumper_left_rear_slide" class="bumper" axis="0 1 0" damping="557.23"/>
@@ -322,6 +343,10 @@
     <pair name="bumper_front_1_pair" class="bumper" geom1="bumper_front_1_pad" geom2="cabinet_front"/>
     <pair name="bumper_front_2_pair" class="bumper" geom1="bumper_front_2_pad" geom2="cabinet_front"/>
     <pair name="bumper_front_3_pair" class="bumper" geom1="bumper_front_3_pad" geom2="cabinet_front"/>
+    <pair name="bumper_front_4_pair" class="bumper" geom1="bumper_front_4_pad" geom2="cabinet_front"/>
+    <pair name="bumper_front_5_pair" class="bumper" geom1="bumper_front_5_pad" geom2="cabinet_front"/>
+    <pair name="bumper_front_6_pair" class="bumper" geom1="bumper_front_6_pad" geom2="cabinet_front"/>
+    <pair name="bumper_front_7_pair" class="bumper" geom1="bumper_front_7_pad" geom2="cabinet_front"/>
     <pair name="bumper_left_rear_pair" class="bumper" geom1="bumper_left_rear_pad" geom2="cabinet_left"/>
     <pair name="bumper_left_front_pair" class="bumper" geom1="bumper_left_front_pad" geom2="cabinet_left"/>
     <pair name="bumper_right_rear_pair" class="bumper" geom1="bumper_right_rear_pad" geom2="cabinet_right"/>
@@ -343,6 +368,10 @@
     <pair name="bumper_front_1_stop_pair" class="bumper_stop" geom1="bumper_front_1_stop" geom2="cabinet_front"/>
     <pair name="bumper_front_2_stop_pair" class="bumper_stop" geom1="bumper_front_2_stop" geom2="cabinet_front"/>
     <pair name="bumper_front_3_stop_pair" class="bumper_stop" geom1="bumper_front_3_stop" geom2="cabinet_front"/>
+    <pair name="bumper_front_4_stop_pair" class="bumper_stop" geom1="bumper_front_4_stop" geom2="cabinet_front"/>
+    <pair name="bumper_front_5_stop_pair" class="bumper_stop" geom1="bumper_front_5_stop" geom2="cabinet_front"/>
+    <pair name="bumper_front_6_stop_pair" class="bumper_stop" geom1="bumper_front_6_stop" geom2="cabinet_front"/>
+    <pair name="bumper_front_7_stop_pair" class="bumper_stop" geom1="bumper_front_7_stop" geom2="cabinet_front"/>
     <pair name="bumper_left_rear_stop_pair" class="bumper_stop" geom1="bumper_left_rear_stop" geom2="cabinet_left"/>
     <pair name="bumper_left_front_stop_pair" class="bumper_stop" geom1="bumper_left_front_stop" geom2="cabinet_left"/>
     <pair name="bumper_right_rear_stop_pair" class="bumper_stop" geom1="bumper_right_rear_stop" geom2="cabinet_right"/>
@@ -394,6 +423,10 @@
     <contact name="bumper_front_1_stop_force" geom1="bumper_front_1_stop" data="force" reduce="netforce"/>
     <contact name="bumper_front_2_stop_force" geom1="bumper_front_2_stop" data="force" reduce="netforce"/>
     <contact name="bumper_front_3_stop_force" geom1="bumper_front_3_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_front_4_stop_force" geom1="bumper_front_4_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_front_5_stop_force" geom1="bumper_front_5_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_front_6_stop_force" geom1="bumper_front_6_stop" data="force" reduce="netforce"/>
+    <contact name="bumper_front_7_stop_force" geom1="bumper_front_7_stop" data="force" reduce="netforce"/>
     <contact name="bumper_left_rear_stop_force" geom1="bumper_left_rear_stop" data="force" reduce="netforce"/>
     <contact name="bumper_left_front_stop_force" geom1="bumper_left_front_stop" data="force" reduce="netforce"/>
     <contact name="bumper_right_rear_stop_force" geom1="bumper_right_rear_stop" data="force" reduce="netforce"/>

@@ -108,29 +108,44 @@ def bumper_layout(params: MachineParams) -> dict[str, dict[str, np.ndarray]]:
     """Where each bumper of names.BUMPERS sits, tub frame: ``point`` (3,) m, the spot of
     the tub's outline it guards; ``normal`` (3,), its outward axis (towards its wall);
     ``centre`` (3,) m, its sphere's centre at rest, so that the pad stands ``thickness``
-    proud of that spot. Rims: eight on the rear rim (every 45 deg), four on the front rim,
-    one near each rim at either side; one at each corner of the top counterweight, one under
-    the tub."""
+    proud of that spot; ``guard`` (3,) m, the point of the tub's outline (:func:`tub_outline`)
+    next to it that its solid stop holds off the wall (the rim's or the block's corner:
+    under tilt it leads the pad's spot). Rims: eight on the rear and eight on the front rim (every
+    45 deg: under tilt a rim leads between its stops by R theta (1 - cos 22.5 deg)), one near each rim at either side; one at each corner of the top
+    counterweight, one under the tub."""
     t, b = params.tub, params.bumpers
     inset = t.radius - b.radius  # on the rims, inside the cylinder's radius
-    spots: list[tuple[np.ndarray, np.ndarray]] = []
-    for count, x, normal in ((8, t.rear_x, -1.0), (4, t.front_x, 1.0)):
+    spots: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    for count, x, normal in ((8, t.rear_x, -1.0), (8, t.front_x, 1.0)):
         for i in range(count):
-            a = 2 * math.pi * i / count
-            spots.append((np.array([x, inset * math.cos(a), inset * math.sin(a)]), np.array([normal, 0, 0])))
+            c, s = math.cos(2 * math.pi * i / count), math.sin(2 * math.pi * i / count)
+            spots.append(
+                (
+                    np.array([x, inset * c, inset * s]),
+                    np.array([normal, 0, 0]),
+                    np.array([x, t.radius * c, t.radius * s]),
+                )
+            )
     for side in (1.0, -1.0):
         # half a radius in from each rim: near enough to guard the rim's corner under yaw
-        for x in (t.rear_x + b.radius / 2, t.front_x - b.radius / 2):
-            spots.append((np.array([x, side * t.radius, 0.0]), np.array([0.0, side, 0.0])))
+        for x, rim in ((t.rear_x + b.radius / 2, t.rear_x), (t.front_x - b.radius / 2, t.front_x)):
+            spots.append(
+                (
+                    np.array([x, side * t.radius, 0.0]),
+                    np.array([0.0, side, 0.0]),
+                    np.array([rim, side * t.radius, 0.0]),
+                )
+            )
     hx, hy, hz = t.counterweight_top_half_size
     top = t.counterweight_top_z + hz
     for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1)):  # its corners: roll and pitch raise them
         corner = [sx * (hx - b.radius), sy * (hy - b.radius), top]
-        spots.append((np.array(corner), np.array([0.0, 0.0, 1.0])))
-    spots.append((np.array([0.0, 0.0, -t.radius]), np.array([0.0, 0.0, -1.0])))
+        spots.append((np.array(corner), np.array([0.0, 0.0, 1.0]), np.array([sx * hx, sy * hy, top])))
+    under = np.array([0.0, 0.0, -t.radius])
+    spots.append((under, np.array([0.0, 0.0, -1.0]), under))
     return {
-        name: {"point": p, "normal": n, "centre": p + (b.thickness - b.radius) * n}
-        for name, (p, n) in zip(names.BUMPERS, spots, strict=True)
+        name: {"point": p, "normal": n, "centre": p + (b.thickness - b.radius) * n, "guard": g}
+        for name, (p, n, g) in zip(names.BUMPERS, spots, strict=True)
     }
 
 

@@ -279,18 +279,21 @@ def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
         pair.solref = [timeconst, 1.0]
         pair.solimp = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
         # the solid stop: a sphere on the tub body that meets the wall where the pad is
-        # compressed to its thickness (its tip the guarded spot, less the pad contact's own
-        # give under the pad's solid force k t); the same contact law, on the tub's mass
-        # (mass-scaled: hundreds of times stiffer than on the pad)
+        # compressed to its thickness (its tip the outline's corner next to the pad, less
+        # the pad contact's own give under the pad's solid force k t); the same contact
+        # law, on the tub's mass (mass-scaled: hundreds of times stiffer than on the pad);
+        # paired with its wall only, so it may stand beyond the outline elsewhere
         give = pad_contact_give(
             params, force=b.stiffness * b.thickness, damping=joint.damping[0], timeconst=timeconst
         )
         stop = spec.geom(names.bumper_stop(name))
         stop.size = [b.radius, 0.0, 0.0]
-        stop.pos = spot["point"] - (b.radius + give) * spot["normal"]
+        stop.pos = spot["guard"] - (b.radius + give) * spot["normal"]
         stop_pair = spec.pair(names.bumper_stop_pair(name))
         stop_pair.friction = pair.friction
-        stop_pair.solref = pair.solref
+        # solid: the stiffest contact MuJoCo allows at this step (refsafe: 2 steps; at the
+        # 0.5 ms machine step the pads' own 1 ms, at the active controllers' 0.05 ms 0.1 ms)
+        stop_pair.solref = [2.0 * params.physics.timestep, 1.0]
         stop_pair.solimp = pair.solimp
     if params.physics.integrator == "RK4":
         # RK4 integrates joint damping explicitly: a pad's damping rate c/m (about 2e4 1/s)

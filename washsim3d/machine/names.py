@@ -39,7 +39,7 @@ WALLS = ("cabinet_back", "cabinet_front", "cabinet_left", "cabinet_right", "cabi
 # consecutive in qpos and qvel.
 BUMPERS = (
     *(f"bumper_back_{i}" for i in range(8)),
-    *(f"bumper_front_{i}" for i in range(4)),
+    *(f"bumper_front_{i}" for i in range(8)),
     "bumper_left_rear",
     "bumper_left_front",
     "bumper_right_rear",

@@ -69,6 +69,9 @@ class Watchdog:
         self._time = self.data.time
         self.energy0 = self.energy()
         self._clearances: np.ndarray | None = None  # m, per wall at the last sample
+        self._dampers = [self.model.actuator(a).id for a in names.DAMPER_FORCES]
+        self.damper_work = 0.0  # J, the damper actuators' (active or MR force) net work
+        self._damper_power = 0.0
         self.last_good = self._state()
 
     def energy(self) -> float:
@@ -91,6 +94,9 @@ class Watchdog:
         power = float(d.actuator_force @ d.actuator_velocity)
         dt = d.time - self._time
         self.work += 0.5 * (power + self._power) * dt
+        damper_power = float(d.actuator_force[self._dampers] @ d.actuator_velocity[self._dampers])
+        self.damper_work += 0.5 * (damper_power + self._damper_power) * dt
+        self._damper_power = damper_power
         self.gross_work += 0.5 * (abs(power) + abs(self._power)) * dt
         self._power, self._time = power, d.time
 
@@ -126,14 +132,14 @@ class Watchdog:
             # and the force the damper actuators (active control, MR) put between tub and cabinet
             dt = self.data.time - since
             speed = (previous[wall] - clearance) / dt if previous is not None and dt > 0 else math.nan
-            actuators = [self.model.actuator(a).id for a in names.DAMPER_FORCES]
-            force = float(np.abs(self.data.actuator_force[actuators]).sum())
+            force = float(np.abs(self.data.actuator_force[self._dampers]).sum())
             raise SimulationDiverged(
                 since,
                 f"the tub passed through the cabinet: {-clearance * 1e3:.1f} mm beyond the inner face of "
                 f"{names.WALLS[wall]} at {self.data.time:.3f} s, struck at {speed:.1f} m/s (the bumpers "
                 f"and their solid stops are overrun), with {force / 1e3:.1f} kN from the damper "
-                f"actuators (active or MR force) between tub and cabinet",
+                f"actuators (active or MR force) between tub and cabinet, whose net work on the "
+                f"suspension so far is {self.damper_work:+.0f} J (> 0: they drive the tub)",
             )
 
     def _state(self) -> dict[str, Any]:
