@@ -110,9 +110,10 @@ def bumper_layout(params: MachineParams) -> dict[str, dict[str, np.ndarray]]:
     ``centre`` (3,) m, its sphere's centre at rest, so that the pad stands ``thickness``
     proud of that spot; ``guard`` (3,) m, the point of the tub's outline (:func:`tub_outline`)
     next to it that its solid stop holds off the wall (the rim's or the block's corner:
-    under tilt it leads the pad's spot). Rims: eight on the rear and eight on the front rim (every
-    45 deg: under tilt a rim leads between its stops by R theta (1 - cos 22.5 deg)), one near each rim at either side; one at each corner of the top
-    counterweight, one under the tub."""
+    under tilt it leads the pad's spot). Rims: eight on the rear and eight on the front rim
+    (every 45 deg: under tilt a rim leads between its stops by R theta (1 - cos 22.5 deg)),
+    one near each rim at either side; one at each corner of the top counterweight, one under
+    the tub."""
     t, b = params.tub, params.bumpers
     inset = t.radius - b.radius  # on the rims, inside the cylinder's radius
     spots: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
