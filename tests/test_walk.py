@@ -28,12 +28,14 @@ EXPERIMENTS = Path(__file__).resolve().parent.parent / "experiments"
 def _push(
     mu: float, ratio: float, *, freq_hz: float = 2.0, duration_s: float = 4.0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The rigid machine (tub and drum locked) pushed by P cos(wt), P = ratio mu N, at floor
-    level under its centre of mass (a rigid block does not rock). Starts at the steady
-    no-drift velocity of the Den Hartog solution. Returns time and cabinet x."""
+    """The rigid machine (tub, drum and bumper pads locked) pushed by P cos(wt), P = ratio
+    mu N, at floor level under its centre of mass (a rigid block does not rock). Starts at
+    the steady no-drift velocity of the Den Hartog solution. Returns time and cabinet x."""
+    # the pads are locked too: a rigid block has no internal DOFs (free, their 225 Hz
+    # slides shift the stick-slip amplitude at ratio 5 from +4.7 % to +5.3 %)
     model = build_model(
         override(thesis_2002(), {"floor.friction": mu}),
-        constraints=Constraints(tub_dofs=(), drum_locked=True),
+        constraints=Constraints(tub_dofs=(), drum_locked=True, pads_locked=True),
     )
     washer = Washer(model)
     washer.reset_home()
