@@ -275,6 +275,22 @@ def _path(flag: str, text: str) -> Path:
     return Path(text)
 
 
+def cmd_rig(args: argparse.Namespace) -> None:
+    from washsim3d.studies import rigs
+
+    if not (0.0 < args.speed_m_s <= rigs.MAX_SPEED_M_S):
+        allowed = f"a speed > 0 m/s, at most {rigs.MAX_SPEED_M_S:g} m/s"
+        raise InputError("--speed-m-s", args.speed_m_s, allowed)
+    if not (0.0 < args.force_n <= rigs.MAX_FORCE_N):
+        raise InputError("--force-n", args.force_n, f"a push > 0 N, at most {rigs.MAX_FORCE_N:g} N")
+    params = machine(args)
+    if args.rig == "bumper":
+        result = rigs.bumper_impact(params, speed_m_s=args.speed_m_s, wall=args.wall)
+    else:
+        result = rigs.bumper_static(params, force_n=args.force_n)
+    _emit(args, result, rigs.table(result))
+
+
 def _crash(args: argparse.Namespace, err: Exception) -> str:
     """Write the traceback to ``crash-<time>.log`` (in the command's directory if it has one,
     else the working directory); the line to print."""

@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from washsim3d.errors import InputError
-from washsim3d.machine import names
+from washsim3d.machine import geometry, names
 from washsim3d.machine.params import MachineParams
 
 TUB_DOFS = ("x", "y", "z", "rot")
@@ -28,12 +28,18 @@ class Constraints:
 
     ``tub_dofs`` lists the tub joints kept: ``"x"``, ``"y"``, ``"z"`` (slides) and
     ``"rot"`` (the ball joint). ``cabinet_fixed`` welds the cabinet to the floor;
-    ``drum_locked`` welds the drum to the tub (for modal analysis).
+    ``drum_locked`` welds the drum to the tub (for modal analysis); ``contacts`` False
+    removes the bumpers' contact pairs (the free suspension: the tub passes through the
+    cabinet, e.g. for a lossless energy check); ``pads_locked`` welds the bumper pads to
+    the tub (their slide joints removed: for modal analysis, where the pads are off their
+    walls and their own stiff, overdamped modes are local).
     """
 
     cabinet_fixed: bool = False
     tub_dofs: tuple[str, ...] = TUB_DOFS
     drum_locked: bool = False
+    contacts: bool = True
+    pads_locked: bool = False
 
     def __post_init__(self) -> None:
         for dof in self.tub_dofs:
@@ -143,19 +149,10 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     cabinet.ipos = [0.0, 0.0, c.height / 2 + c.foot_radius]
     cabinet.inertia = box_shell_inertia(c.mass, (c.depth, c.width, c.height - 2 * c.foot_radius))
     cabinet.explicitinertial = True
-    hx, hy = c.depth / 2, c.width / 2
-    zc = c.height / 2 + c.foot_radius
-    hz = c.height / 2 - c.foot_radius
-    walls = {
-        "cabinet_base": ([hx, hy, 0.01], [0, 0, 2.5 * c.foot_radius]),
-        "cabinet_top": ([hx, hy, 0.01], [0, 0, c.height]),
-        "cabinet_left": ([hx, 0.005, hz], [0, hy, zc]),
-        "cabinet_right": ([hx, 0.005, hz], [0, -hy, zc]),
-        "cabinet_back": ([0.005, hy, hz], [-hx, 0, zc]),
-    }
-    for name, (size, pos) in walls.items():
+    for name, (size, pos) in geometry.cabinet_walls(params).items():
         spec.geom(name).size = size
         spec.geom(name).pos = pos
+    hx, hy = c.depth / 2, c.width / 2
     for index, foot in enumerate(names.FEET):
         geom = spec.geom(foot)
         sx = 1.0 if "front" in foot else -1.0
@@ -174,9 +171,23 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     shell = spec.geom(names.TUB_SHELL)
     shell.size = [t.radius, 0, 0]
     shell.fromto = [t.rear_x, 0, 0, t.front_x, 0, 0]
+    pads = len(names.BUMPERS) * params.bumpers.pad_mass
+    if pads >= t.shell_mass:
+        raise InputError(
+            "bumpers.pad_mass",
+            params.bumpers.pad_mass,
+            f"< {t.shell_mass / len(names.BUMPERS):g} kg (tub.shell_mass / bumpers)",
+        )
+    # the pads are part of the shell: build_spec takes their mass, centre and inertia
+    # out of the tub body (_take_pads_from_tub), so the tub with its pads is the tub
+    # without bumpers
     shell.mass = t.shell_mass
     spec.geom(names.TUB_COUNTERWEIGHT_FRONT).mass = t.counterweight_front_mass
-    spec.geom(names.TUB_COUNTERWEIGHT_TOP).mass = t.counterweight_top_mass
+    top = spec.geom(names.TUB_COUNTERWEIGHT_TOP)
+    top.mass = t.counterweight_top_mass
+    top.size = list(t.counterweight_top_half_size)
+    top.pos = [0.0, 0.0, t.counterweight_top_z]
+    _apply_bumpers(spec, params)
 
     drum = spec.geom(names.DRUM_SHELL)
     drum.size = [d.radius, 0, 0]
@@ -224,6 +235,85 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     servo.biasprm[2] = -d.servo_gain
 
 
+def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
+    """Place every bumper pad and set its law (params.BumperParams) and its contact pair."""
+    b = params.bumpers
+    # MuJoCo's refsafe raises a time constant below 2 steps to 2 steps: say so in the model
+    timeconst = max(b.contact_timeconst, 2 * params.physics.timestep)
+    # the pad's spring is integrated explicitly (its damper implicitly): stable for
+    # omega dt < 2, omega = sqrt(k / m) of the free pad on the tub
+    lightest = b.stiffness * (params.physics.timestep / 2.0) ** 2
+    if b.pad_mass <= lightest:
+        raise InputError(
+            "bumpers.pad_mass",
+            b.pad_mass,
+            f"> {lightest:g} kg (sqrt(k / m) * timestep < 2 at {params.physics.timestep:g} s)",
+        )
+    for name, gap in geometry.bumper_free_clearance(params).items():
+        if gap <= 0:
+            raise InputError(
+                "bumpers.thickness",
+                b.thickness,
+                f"a pad clear of its wall at rest ({name}: {gap * 1e3:.1f} mm)",
+            )
+    facing = {wall: sum(names.bumper_wall(n) == wall for n in names.BUMPERS) for wall in names.WALLS}
+    for name, spot in geometry.bumper_layout(params).items():
+        wall = names.bumper_wall(name)
+        spec.body(name).pos = spot["centre"]
+        joint = spec.joint(names.bumper_joint(name))
+        joint.axis = spot["normal"]
+        joint.stiffness = [b.stiffness, 0.0, 0.0]
+        # the rig: the suspended mass launched squarely at the wall, stopped by all its pads
+        joint.damping = [b.damping(params.suspended_mass / facing[wall]), 0.0, 0.0]
+        # compressed to its thickness the pad is solid: its stop (below) meets the wall, so
+        # the joint's limit lies beyond (for a pad in free flight only)
+        joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        joint.range = [-2.0 * b.thickness, b.thickness]
+        joint.solref_limit = [timeconst, 1.0]
+        joint.solimp_limit = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
+        pad = spec.geom(names.bumper_pad(name))
+        pad.size = [b.radius, 0.0, 0.0]
+        pad.mass = b.pad_mass
+        pair = spec.pair(names.bumper_pair(name))
+        pair.friction = [b.friction, b.friction, 0.005, 0.0001, 0.0001]
+        pair.solref = [timeconst, 1.0]
+        pair.solimp = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
+        # the solid stop: a sphere on the tub body that meets the wall where the pad is
+        # compressed to its thickness (its tip the outline's corner next to the pad, less
+        # the pad contact's own give under the pad's solid force k t); the same contact
+        # law, on the tub's mass (mass-scaled: hundreds of times stiffer than on the pad);
+        # paired with its wall only, so it may stand beyond the outline elsewhere
+        give = pad_contact_give(
+            params, force=b.stiffness * b.thickness, damping=joint.damping[0], timeconst=timeconst
+        )
+        stop = spec.geom(names.bumper_stop(name))
+        stop.size = [b.radius, 0.0, 0.0]
+        stop.pos = spot["guard"] - (b.radius + give) * spot["normal"]
+        stop_pair = spec.pair(names.bumper_stop_pair(name))
+        stop_pair.friction = pair.friction
+        # solid: the stiffest contact MuJoCo allows at this step (refsafe: 2 steps; at the
+        # 0.5 ms machine step the pads' own 1 ms, at the active controllers' 0.05 ms 0.1 ms)
+        stop_pair.solref = [2.0 * params.physics.timestep, 1.0]
+        stop_pair.solimp = pair.solimp
+    if params.physics.integrator == "RK4":
+        # RK4 integrates joint damping explicitly: a pad's damping rate c/m (about 2e4 1/s)
+        # would need steps under 0.1 ms, so its pads ride rigidly on the tub (only the
+        # contact's solref remains); the other integrators take the damping implicitly
+        for name in names.BUMPERS:
+            spec.delete(spec.joint(names.bumper_joint(name)))
+
+
+def pad_contact_give(params: MachineParams, *, force: float, damping: float, timeconst: float) -> float:
+    """How deep a bumper pad's soft contact sinks into its wall at rest under ``force``
+    (N), m. MuJoCo's soft contact (solimp d0 = d_width = d, solref (timeconst, 1)) rests
+    where d k r = (1 - d) a0 with k = 1 / (d tau^2): r = (1 - d) tau^2 F / m_eff, m_eff the
+    pad's mass plus dt c (the implicit integrators add the joint damping c to the mass
+    matrix). Measured on the machine (top pads, 6 kN lift): 0.167 mm at 999 N, this 0.168 mm."""
+    b = params.bumpers
+    mass = b.pad_mass + params.physics.timestep * damping
+    return (1.0 - b.contact_impedance) * timeconst**2 * force / mass
+
+
 def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
     if constraints.cabinet_fixed:
         spec.delete(spec.joint(names.CABINET_FREE))
@@ -232,6 +322,13 @@ def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
             spec.delete(spec.joint(joint))
     if "rot" not in constraints.tub_dofs:
         spec.delete(spec.joint(names.TUB_ROT))
+    if constraints.pads_locked and spec.joint(names.bumper_joint(names.BUMPERS[0])) is not None:
+        for name in names.BUMPERS:
+            spec.delete(spec.joint(names.bumper_joint(name)))
+    if not constraints.contacts:
+        for name in names.BUMPERS:
+            spec.delete(spec.pair(names.bumper_pair(name)))
+            spec.delete(spec.pair(names.bumper_stop_pair(name)))
     if constraints.drum_locked:
         # MjSpec.delete leaves the actuators and sensors that name the joint: drop them too
         for actuator in spec.actuators:
@@ -304,11 +401,108 @@ def _has_joint(model: mujoco.MjModel, name: str) -> bool:
 
 
 def build_spec(params: MachineParams, *, constraints: Constraints = FULL) -> mujoco.MjSpec:
-    """The MjSpec of the machine with these values and constraints (not yet equilibrated)."""
+    """The MjSpec of the machine with these values and constraints (not yet equilibrated:
+    no keyframe)."""
     spec = mujoco.MjSpec.from_file(str(names.SCENE_XML))
     _apply_values(spec, params)
     _apply_constraints(spec, constraints)
+    for key in list(spec.keys):  # the file's home suits only its own values and joints
+        spec.delete(key)
+    _take_pads_from_tub(spec)
     return spec
+
+
+def _take_pads_from_tub(spec: mujoco.MjSpec) -> None:
+    """Give the tub body an explicit inertial: its geoms' (shell and counterweights) less
+    the bumper pads' (mass, centre and inertia), so that the tub body and its pad bodies
+    together have the mass, centre of mass and inertia of the tub without bumpers.
+
+    The geoms' and pads' inertials are those MuJoCo computes (the shell's shellinertia
+    included), from a probe spec holding copies of the tub's and the pads' geoms (the tub
+    body itself carries the file's explicit inertial, which the compiler would keep);
+    pads welded or on slide joints count alike (at rest).
+    """
+    probe = mujoco.MjSpec()
+    tub = probe.worldbody.add_body(name=names.TUB)
+    tub.add_freejoint()
+    for geom in spec.body(names.TUB).geoms:
+        _copy_geom(geom, tub)
+    for name in names.BUMPERS:
+        source = spec.body(name)
+        pad = tub.add_body(name=name, pos=source.pos, quat=source.quat)
+        for geom in source.geoms:
+            _copy_geom(geom, pad)
+    model = probe.compile()
+    b = model.body(names.TUB).id
+    mass = float(model.body_mass[b])
+    com = model.body_ipos[b].copy()
+    inertia = _rotated_inertia(model.body_iquat[b], model.body_inertia[b])
+    pads = []
+    for name in names.BUMPERS:
+        p = model.body(name).id
+        centre = model.body_pos[p] + _quat_rotate(model.body_quat[p], model.body_ipos[p])
+        rot = _quat_mul(model.body_quat[p], model.body_iquat[p])
+        pads.append((float(model.body_mass[p]), centre, _rotated_inertia(rot, model.body_inertia[p])))
+    rest = mass - sum(m for m, _, _ in pads)
+    rest_com = (mass * com - sum(m * c for m, c, _ in pads)) / rest
+    # about rest_com: the geoms' inertia (moved there) less each pad's (moved there)
+    rest_inertia = inertia + _parallel_axis(mass, com - rest_com)
+    for m, c, i in pads:
+        rest_inertia -= i + _parallel_axis(m, c - rest_com)
+    principal = np.linalg.eigvalsh(rest_inertia)
+    if principal[0] <= 0 or principal[0] + principal[1] < principal[2]:
+        raise InputError("bumpers.pad_mass", pads[0][0], "pads light enough to take from the tub's inertia")
+    body = spec.body(names.TUB)
+    body.explicitinertial = True
+    body.mass = rest
+    body.ipos = rest_com
+    body.fullinertia = [
+        rest_inertia[0, 0],
+        rest_inertia[1, 1],
+        rest_inertia[2, 2],
+        rest_inertia[0, 1],
+        rest_inertia[0, 2],
+        rest_inertia[1, 2],
+    ]
+
+
+def _copy_geom(source: mujoco.MjsGeom, body: mujoco.MjsBody) -> None:
+    """A copy of ``source``'s shape, placement and mass on ``body`` (no contact, no visuals)."""
+    body.add_geom(
+        type=source.type,
+        size=source.size,
+        fromto=source.fromto,
+        pos=source.pos,
+        quat=source.quat,
+        mass=source.mass,
+        density=source.density,
+        typeinertia=source.typeinertia,
+    )
+
+
+def _quat_rotate(quat: np.ndarray, vec: np.ndarray) -> np.ndarray:
+    out = np.zeros(3)
+    mujoco.mju_rotVecQuat(out, np.asarray(vec, dtype=float), np.asarray(quat, dtype=float))
+    return out
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    return out
+
+
+def _rotated_inertia(quat: np.ndarray, diag: np.ndarray) -> np.ndarray:
+    """Inertia (3, 3) kg m^2 in the parent frame of a principal frame ``quat`` (4,)."""
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
+    r = mat.reshape(3, 3)
+    return r @ np.diag(diag) @ r.T
+
+
+def _parallel_axis(mass: float, offset: np.ndarray) -> np.ndarray:
+    """(3, 3) kg m^2: a point mass at ``offset`` (3,) m, about the origin (Steiner)."""
+    return mass * (float(offset @ offset) * np.eye(3) - np.outer(offset, offset))
 
 
 def build_model(params: MachineParams, *, constraints: Constraints = FULL) -> mujoco.MjModel:
@@ -329,8 +523,6 @@ def check_buildable(params: MachineParams) -> None:
 def _sprung_spec(params: MachineParams, constraints: Constraints) -> mujoco.MjSpec:
     """The spec with its springs' rest lengths set for equilibrium (no keyframe yet)."""
     spec = build_spec(params, constraints=constraints)
-    for key in list(spec.keys):
-        spec.delete(key)
     model = spec.compile()
     front, rear = spring_preloads(params, _suspended_com_x(model))
     k = params.suspension.spring_stiffness
