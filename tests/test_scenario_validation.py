@@ -316,6 +316,7 @@ KIND_CONFIG: dict[str, dict[str, Any]] = {
     "clipped_optimal": {"q_x": 1e6, "q_v": 10.0, "r": 1e-2},
     "acceleration_feedback": {"gain": 100.0, "tau": 0.0003, "ctrl_dt_s": 1e-4},
     "repetitive": {"gain": 150.0, "q_tau": 0.002},
+    "spin_supervisor": {"measure_s": 4.0, "unbalance_kg_m": [0.1, 0.5], "spin_rpm": [1200.0, 600.0]},
 }
 
 
@@ -336,7 +337,8 @@ def test_every_controller_kind_has_a_table_with_its_gains():
     for kind, section in CONTROLLER_SECTIONS.items():
         keys = set(section.model_fields) - {"kind", "ctrl_dt_s"}
         assert keys == set(controller_gains(kind)), kind
-        assert ("ctrl_dt_s" in section.model_fields) == (kind not in ("passive", "mr_constant"))
+        no_period = ("passive", "mr_constant", "spin_supervisor")
+        assert ("ctrl_dt_s" in section.model_fields) == (kind not in no_period)
     assert all(
         key in scenario_keys() for k in KIND_CONFIG for key in (f"controller.{g}" for g in KIND_CONFIG[k])
     )

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from washsim3d.control import controllers as ctl
+from washsim3d.control.supervision import SpinSupervisor
 from washsim3d.errors import InputError
 from washsim3d.machine.dampers import VOLTAGE_RANGE
 from washsim3d.machine.drive import MAX_SPEED_RPM
@@ -58,6 +59,7 @@ class Kind:
     gains: dict[str, Range] = field(default_factory=dict)
     ctrl_dt: bool = True
     default_ctrl_dt: float | None = None
+    supervises: bool = False  # it also rewrites the program at sample times (washsim3d.sim.supervisor)
 
     @property
     def semi_active(self) -> bool:
@@ -71,7 +73,8 @@ class Kind:
 
     @property
     def passive(self) -> bool:
-        return self.law == ctl.LAW_PASSIVE
+        """No controller at all (a supervisor with a passive damper law is one)."""
+        return self.law == ctl.LAW_PASSIVE and not self.supervises
 
     @property
     def constant_voltage(self) -> bool:
@@ -81,7 +84,7 @@ class Kind:
     @property
     def needs_mr(self) -> bool:
         """It commands the MR damper voltage (semi-active, not passive)."""
-        return self.semi_active and not self.passive
+        return self.semi_active and self.law != ctl.LAW_PASSIVE
 
 
 def _kinds(*kinds: Kind) -> dict[str, Kind]:
@@ -136,6 +139,23 @@ KINDS: dict[str, Kind] = _kinds(
         None,  # the delay line exists in Python only
         {**_ACTIVE_GAINS, "q_tau": Range(gt=0.0, unit="s")},
         default_ctrl_dt=ACTIVE_DT,
+    ),
+    Kind(
+        "spin_supervisor",
+        SpinSupervisor,
+        ctl.LAW_PASSIVE,  # the damper law; the supervision rewrites the program (sim.supervisor)
+        {
+            "plateau_rpm": Range(gt=0.0, le=MAX_SPEED_RPM, unit="rpm"),
+            "settle_s": Range(ge=0.0, unit="s"),
+            "measure_s": Range(gt=0.0, unit="s"),
+            "cut_plateau": Range(ge=0.0, le=1.0),
+            "calibration_std_rpm": Range(ge=0.0, unit="rpm", items=True),
+            "calibration_unbalance_kg_m": Range(ge=0.0, unit="kg m", items=True),
+            "unbalance_kg_m": Range(ge=0.0, unit="kg m", items=True),
+            "spin_rpm": Range(gt=0.0, le=MAX_SPEED_RPM, unit="rpm", items=True),
+        },
+        ctrl_dt=False,
+        supervises=True,
     ),
 )
 """Every controller kind, in the order the CLI and the comparison list them."""

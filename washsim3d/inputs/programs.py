@@ -84,6 +84,25 @@ class Program:
         return None if math.isnan(value) else value
 
 
+def program_from_table(name: str, table: np.ndarray) -> Program:
+    """The program whose :attr:`Program.table` is ``table`` (e.g. one a supervisor rewrote
+    during a run: washsim3d.sim.supervisor)."""
+    return Program(
+        name=name,
+        segments=tuple(
+            Segment(
+                kind=KINDS[int(row[1])],
+                duration_s=float(row[2]),
+                speed_rpm=float(row[3]),
+                to_rpm=float(row[4]),
+                turn_s=float(row[5]),
+                pause_s=float(row[6]),
+            )
+            for row in np.asarray(table, float).reshape(-1, 8)
+        ),
+    )
+
+
 def _end_speed(seg: Segment, speed0: float) -> float:
     return {"tumble": 0.0, "hold": seg.speed_rpm, "ramp": seg.to_rpm, "coast": 0.0}[seg.kind]
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from washsim3d.control.controllers import Controller, Measurements, compiled_law
 from washsim3d.errors import InputError, SimulationInterrupted
-from washsim3d.inputs.programs import Program
+from washsim3d.inputs.programs import Program, program_from_table, reference_from_table
 from washsim3d.machine import names
 from washsim3d.machine.dampers import BinghamParams, check_voltage, mr_parameter_set, substep_coefficients
 from washsim3d.machine.drive import MotorParams, PIParams, kernel_args
@@ -43,6 +43,7 @@ from washsim3d.sim.element_step import (
     Slot,
     State,
 )
+from washsim3d.sim.supervisor import Supervisor, supervisor_for
 from washsim3d.sim.watchdog import Watchdog
 from washsim3d.trajectory import SIGNAL_UNITS, Trajectory
 
@@ -134,6 +135,10 @@ class Simulation:
             drive=(motor or MotorParams(), pi or PIParams()) if program is not None else None,
             bingham=bingham or BinghamParams(),
         )
+        self.supervisor: Supervisor | None = None
+        if program is not None:  # a supervisor rewrites the run's own copy of the table
+            self.tables.set_program(self.program.table.copy())
+            self.supervisor = supervisor_for(controller, self.tables.program)
         if law is not None:
             self.tables.set_law(*law, every=ctrl_every)
         elif controller is not None:  # its law exists only in Python: the binding calls it
@@ -167,7 +172,6 @@ class Simulation:
         if drive is not None:
             constants = ("r", "ell", "k_m", "k_t", "i_max", "kp", "ki")
             tables.set(**dict(zip(constants, kernel_args(*drive), strict=True)))
-            tables.set_program(self.program.table)
         if kind == "mr":
             p = mr_parameter_set(self.params.suspension.damper_mr_set)
             tables.set(**dict(zip(SPENCER_COEFFICIENTS, p.kernel_args(), strict=True)))
@@ -190,6 +194,13 @@ class Simulation:
         b = bingham
         tables.set(fc_a=b.fc_a, fc_b=b.fc_b, c0_a=b.c0_a, c0_b=b.c0_b, f0=b.f0, b_eta=b.eta)
         return tables
+
+    @property
+    def program_as_run(self) -> Program | None:
+        """The program the drive followed (a supervisor may have rewritten it), None: held speed."""
+        if self.program is None:
+            return None
+        return program_from_table(self.program.name, self.tables.program)
 
     @property
     def volts(self) -> float:
@@ -271,7 +282,8 @@ class Simulation:
         if w.servo >= 0:
             torque = torque + frames.actuator_force[:, w.servo]
         if self.program is not None:
-            reference = np.array([self.program.reference(t) for t in frames.time], dtype=float)
+            table = self.tables.program  # as run (a supervisor may have rewritten its future)
+            reference = np.array([reference_from_table(table, t) for t in frames.time], dtype=float)
         else:
             reference = np.full(len(frames.time), self.hold_rpm, dtype=float)
         pos, quat = w.body_poses(frames)
@@ -347,6 +359,8 @@ class Simulation:
                     mujoco.mj_step(m, d, chunk)  # the callback runs at every step
                     done += chunk
                     watchdog.on_sample()
+                    if self.supervisor is not None:
+                        self.supervisor.on_sample(d.time, self.washer.drum_speed() / RPM)
                     if recorder.count % health_every == 0 or done == steps:
                         watchdog.check()
                         self.tables.check_clock()

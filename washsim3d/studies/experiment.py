@@ -106,7 +106,10 @@ def summarise(
         summary["baseline_walk_yaw_rad"] = base["walk_yaw_rad"]
     else:
         summary["baseline_walk_m"] = None
-    summary["walk_by_segment"] = metrics.by_segment(trajectory, scenario.program)
+    as_run = getattr(sim, "program_as_run", None) or scenario.program  # a supervisor may rewrite it
+    summary["walk_by_segment"] = metrics.by_segment(trajectory, as_run)
+    supervisor = getattr(sim, "supervisor", None)
+    summary["supervisor"] = None if supervisor is None else supervisor.decision()
     moving = max(summary["walk_by_segment"], key=lambda r: r["path_m"], default=None)
     summary["walked_most_in"] = moving
     summary["sdof_vs_3d"] = metrics.explain(summary)

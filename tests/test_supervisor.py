@@ -1,0 +1,165 @@
+"""The speed ripple at the 100 rpm plateau (thesis ch. 3) and the spin supervisor (issue 16)."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from washsim3d.control.supervision import SpinSupervisor
+from washsim3d.errors import InputError
+from washsim3d.inputs.programs import Program, Segment
+from washsim3d.inputs.scenario import scenario_from_dict
+from washsim3d.machine.drive import PIParams
+from washsim3d.machine.params import override, thesis_2002_friction
+from washsim3d.sim.simulation import Simulation
+from washsim3d.sim.supervisor import SpinSupervision
+from washsim3d.studies import ripple
+
+NOMINAL = override(thesis_2002_friction(), {"floor.friction": 0.3, "physics.timestep": 0.00025})
+"""walk_nominal's machine and floor (experiments/walk_nominal.toml)."""
+
+
+def test_linear_drive_ripple_matches_the_drum_only_machine():
+    # Reference: the linearised drive of thesis eqs. 3.14-3.23 and 3.30 (washsim3d.studies.ripple):
+    # std = |H(j w0)| m g r / sqrt(2) for the 1-DOF drum under PI control at 100 rpm, 800 g
+    # at 198 mm (section 3.3.2). Tolerance 2 %: the run is the nonlinear drum (the torque is
+    # m g r cos(theta) with theta modulated by the ripple itself, 3 % of w0) read by the
+    # supervisor's 5 s window 3 s after the plateau starts (the loop's slowest pole, -4.2 1/s,
+    # leaves < 1e-5 of the start transient); measured 0.7 %.
+    case = ripple.thesis_case(NOMINAL)
+    torque = ripple.THESIS_800G_KG * 9.81 * ripple.THESIS_RADIUS_M
+    linear = ripple.Drive.of(case).ripple_std_rpm(torque)
+    simulated = ripple.measured_ripple(case, constraints=ripple.DRUM_ONLY)
+    assert simulated == pytest.approx(linear, rel=0.02)
+
+
+def test_no_pi_gains_reach_the_thesis_measured_ripple():
+    # Reference: Re Z >= B + K_T K_m R / (R^2 + w0^2 L^2) (the back-EMF's damping, thesis
+    # eqs. 3.15-3.19): no gains K_p, K_I >= 0 exceed the bound; and the bound itself stays
+    # below the thesis's 10.37 rpm at 800 g (section 3.2) with the thesis's motor. Exact
+    # algebra on a grid (no tolerance beyond round-off).
+    case = ripple.thesis_case(NOMINAL)
+    torque = ripple.THESIS_800G_KG * 9.81 * ripple.THESIS_RADIUS_M
+    drive = ripple.Drive.of(case)
+    bound = drive.bound_any_gains_rpm(torque)
+    for kp in np.linspace(0.0, 20.0, 21):
+        for ki in np.linspace(0.0, 400.0, 41):
+            value = ripple.Drive.of(case, pi=PIParams(kp=float(kp), ki=float(ki))).ripple_std_rpm(torque)
+            assert value <= bound * (1 + 1e-12)
+    assert bound < ripple.THESIS_800G_STD_RPM
+    assert drive.open_loop_rpm(torque) < ripple.THESIS_800G_STD_RPM  # the drum's inertia alone
+
+
+@pytest.mark.parametrize("unbalance_kg_m", [0.25, 0.55])
+def test_the_estimator_reads_the_unbalance_within_its_stated_error(unbalance_kg_m):
+    # The calibration (washsim3d.control.supervision, measured on this machine at 0.1 kg m
+    # steps) read at unbalances between its knots; the stated error (README "Spin
+    # supervisor": at most 0.03 kg m on held-out unbalances 0.15-0.65 kg m) is the tolerance.
+    params = override(NOMINAL, {"load.unbalance_mass": unbalance_kg_m / NOMINAL.load.unbalance_radius})
+    estimate = SpinSupervisor().estimate(ripple.measured_ripple(params))
+    assert estimate == pytest.approx(unbalance_kg_m, abs=0.03)
+
+
+SHORT = Program(
+    name="supervisor_test",
+    segments=(
+        Segment(kind="ramp", to_rpm=100.0, duration_s=3.0),
+        Segment(kind="hold", speed_rpm=100.0, duration_s=5.0),
+        Segment(kind="ramp", to_rpm=400.0, duration_s=4.0),
+        Segment(kind="hold", speed_rpm=400.0, duration_s=2.0),
+        Segment(kind="coast", duration_s=1.0),
+    ),
+)
+GAINS = {"settle_s": 1.0, "measure_s": 2.0, "unbalance_kg_m": [0.0, 0.3], "spin_rpm": [1000.0, 200.0]}
+
+
+@pytest.mark.parametrize(("unbalance_kg_m", "capped"), [(0.7, True), (0.1, False)])
+def test_the_supervisor_caps_the_spin_for_a_large_unbalance_only(unbalance_kg_m, capped):
+    # a short run on the nominal machine: the cap table allows 1000 rpm at 0 and 200 rpm
+    # from 0.3 kg m, so 0.7 kg m is capped below the program's 400 rpm and 0.1 kg m is not
+    params = override(NOMINAL, {"load.unbalance_mass": unbalance_kg_m / 0.2})
+    sim = Simulation(params, program=SHORT, controller=SpinSupervisor(**GAINS), sample_dt=0.01)
+    table = sim.tables.program
+    assert sim.compiled and table is not SHORT.table  # the native path, on the run's own copy
+    trajectory = sim.run()
+    decision = sim.supervisor.decision()
+    assert sim.tables.program is table  # rewritten in place: the callback's pointer holds
+    assert decision["time_s"] == pytest.approx(3.0 + 1.0 + 2.0, abs=0.011)
+    assert decision["program_top_rpm"] == 400.0
+    spin = trajectory["reference_rpm"][(trajectory["time"] > 9.5) & (trajectory["time"] < 11.0)]
+    if capped:
+        assert decision["estimated_unbalance_kg_m"] > 0.3
+        assert decision["spin_rpm"] == 200.0 and np.all(spin == 200.0)
+    else:
+        assert decision["estimated_unbalance_kg_m"] < 0.2
+        assert decision["spin_rpm"] == 400.0 and np.all(spin == 400.0)
+    assert decision["plateau_cut_s"] == pytest.approx(2.0, abs=0.011)  # left as soon as decided
+    assert SHORT.table[1, 2] == 5.0  # the scenario's program is untouched
+    assert sim.program_as_run.duration_s == pytest.approx(SHORT.duration_s)  # the coast took the cut
+
+
+def _table(program: Program) -> np.ndarray:
+    return program.table.copy()
+
+
+def test_the_program_rewrite_is_exact():
+    # no MuJoCo: samples of a 10 rpm ripple (amplitude 10 sqrt 2, so eq. 3.13 reads 10 rpm)
+    table = _table(SHORT)
+    gains = SpinSupervisor(
+        **{**GAINS, "calibration_std_rpm": [0.0, 20.0], "calibration_unbalance_kg_m": [0.0, 0.6]}
+    )
+    sup = SpinSupervision(gains, table)
+    for k in range(0, 801):
+        t = k * 0.01
+        sup.on_sample(t, 100.0 + 10.0 * math.sqrt(2.0) * math.sin(2 * math.pi * 1.37 * t))
+    d = sup.decision()
+    assert d["ripple_std_rpm"] == pytest.approx(10.0, rel=0.01)  # 2 s of a 1.37 Hz sine: not whole periods
+    assert d["estimated_unbalance_kg_m"] == pytest.approx(0.3, rel=0.01)
+    assert d["spin_cap_rpm"] == pytest.approx(200.0, rel=0.02)
+    # rows after the plateau: ramp to the cap, hold at the cap, coast; starts moved 2 s earlier
+    assert table[1, 2] == pytest.approx(3.0) and table[2, 0] == pytest.approx(6.0)
+    assert table[2, 4] == pytest.approx(d["spin_cap_rpm"]) and table[3, 3] == pytest.approx(d["spin_cap_rpm"])
+    assert table[2, 7] == 100.0 and table[3, 7] == pytest.approx(d["spin_cap_rpm"])
+    assert table[4, 2] == pytest.approx(3.0)
+
+
+def _scenario(**controller):  # noqa: ANN003, ANN202
+    data = {
+        "name": "t",
+        "machine": {"params": "thesis_2002_friction"},
+        "program": {
+            "segment": [{"kind": s.kind, "duration_s": s.duration_s, **_speed(s)} for s in SHORT.segments]
+        },
+        "controller": {"kind": "spin_supervisor", **controller},
+        "physics": {"timestep_s": 0.00025},
+        "run": {"baseline": False},
+        "outputs": {"trajectory": False, "recording": False},
+    }
+    return copy.deepcopy(data)
+
+
+def _speed(s: Segment) -> dict:
+    return {"hold": {"speed_rpm": s.speed_rpm}, "ramp": {"to_rpm": s.to_rpm}}.get(s.kind, {})
+
+
+def test_scenario_validation_of_the_spin_supervisor():
+    scenario = scenario_from_dict(_scenario(settle_s=1.0, measure_s=2.0), where="t", base_dir=None)
+    controller = scenario.controller()
+    assert isinstance(controller, SpinSupervisor) and controller.measure_s == 2.0
+    assert not scenario.kind.passive and not scenario.kind.needs_mr  # a controller, on friction dampers
+    with pytest.raises(InputError, match="spin_supervisor.spin_rpm"):
+        scenario_from_dict(
+            _scenario(unbalance_kg_m=[0.1, 0.5], spin_rpm=[600.0, 1200.0]), where="t", base_dir=None
+        )
+    with pytest.raises(InputError, match="calibration_unbalance_kg_m"):
+        scenario_from_dict(_scenario(calibration_std_rpm=[0.0, 1.0, 2.0]), where="t", base_dir=None)
+    with pytest.raises(InputError, match="controller.cut_plateau"):
+        scenario_from_dict(_scenario(cut_plateau=2.0), where="t", base_dir=None)
+    with pytest.raises(InputError, match="controller.measure_s"):  # settle + measure past the 5 s plateau
+        Simulation(NOMINAL, program=SHORT, controller=SpinSupervisor(settle_s=3.0, measure_s=5.0))
+    no_plateau = Program(name="p", segments=(Segment(kind="hold", speed_rpm=400.0, duration_s=2.0),))
+    with pytest.raises(InputError, match="plateau_rpm"):
+        Simulation(NOMINAL, program=no_plateau, controller=SpinSupervisor())

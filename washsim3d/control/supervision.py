@@ -1,0 +1,128 @@
+"""The spin supervisor's gains: unbalance from the 100 rpm speed ripple, then a spin cap.
+
+What production washers do (thesis section 3.4: "the controlling unit determines the spin
+profile to be followed"): on the distribution plateau the drum runs at 100 rpm under PI
+control; the unbalance's gravity torque m g r cos(w t) (eq. 3.12) ripples its speed, and
+the ripple's deviation about the reference (eq. 3.13) is read as an unbalance through a
+calibration table; a second table turns that estimate into the fastest spin allowed.
+
+:class:`SpinSupervisor` is a controller kind (washsim3d.control.registry): its damper law
+is passive (compiled, so the native element step keeps its speed), and the program
+supervision itself, Python called at the sample times, lives in washsim3d.sim.supervisor.
+
+The default tables are measured on the nominal machine (``thesis_2002_friction``, 4.5 kg
+balanced, unbalance at 0.2 m, mu = 0.3; README "Spin supervisor"):
+
+- calibration ``calibration_std_rpm`` -> ``calibration_unbalance_kg_m``: the ripple that the
+  supervisor's own measurement (``settle_s`` after the plateau starts, ``measure_s`` long)
+  reads on that machine at each unbalance (washsim3d.studies.ripple.calibrate);
+- caps ``unbalance_kg_m`` -> ``spin_rpm``: the fastest spin of the short supervisor
+  program (experiments/programs/supervisor_short.toml) whose walk after the plateau (ramp
+  and spin) stays under the walk target on that machine, with the estimator's error as
+  margin (washsim3d.studies.ripple.cap_table).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from washsim3d.control.controllers import LAW_PASSIVE, Command, Controller, Measurements
+from washsim3d.errors import InputError
+
+# measured on thesis_2002_friction (README "Spin supervisor"; washsim3d.studies.ripple.calibrate)
+CALIBRATION_UNBALANCE_KG_M = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
+CALIBRATION_STD_RPM = (0.0, 1.374, 3.378, 5.220, 6.489, 7.864, 8.991, 10.082)
+CAP_UNBALANCE_KG_M = (0.0, 0.7)
+CAP_SPIN_RPM = (1600.0, 1600.0)
+
+
+def _increasing(name: str, values: np.ndarray, *, strict: bool = True) -> None:
+    steps = np.diff(values)
+    if values.size < 2 or np.any(steps <= 0 if strict else steps < 0) or not np.all(np.isfinite(values)):
+        raise InputError(f"spin_supervisor.{name}", values.tolist(), "at least two finite, increasing values")
+
+
+@dataclass
+class SpinSupervisor(Controller):
+    """Estimate the unbalance on the plateau and cap the spin (see the module docstring).
+
+    ``plateau_rpm``: the distribution plateau's speed (a ``hold`` of the program at this
+    speed followed by a faster segment); ``settle_s``: from the hold's start to the first
+    speed sample; ``measure_s``: the sampling window (the thesis: 20 s of 77 ms samples;
+    the 3D machine's ripple is steady after 1 s, README); ``cut_plateau``: 1 leaves the
+    plateau as soon as the estimate is made (the rest of the program moves earlier, the
+    final coast is longer by as much), 0 keeps its full length. Units: rpm, s, kg m.
+    """
+
+    plateau_rpm: float = 100.0
+    settle_s: float = 3.0
+    measure_s: float = 5.0
+    cut_plateau: float = 1.0
+    calibration_std_rpm: list[float] = field(default_factory=lambda: list(CALIBRATION_STD_RPM))
+    calibration_unbalance_kg_m: list[float] = field(default_factory=lambda: list(CALIBRATION_UNBALANCE_KG_M))
+    unbalance_kg_m: list[float] = field(default_factory=lambda: list(CAP_UNBALANCE_KG_M))
+    spin_rpm: list[float] = field(default_factory=lambda: list(CAP_SPIN_RPM))
+    name: str = "spin_supervisor"
+
+    def __post_init__(self) -> None:
+        for key in ("plateau_rpm", "measure_s"):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and value > 0):
+                raise InputError(f"spin_supervisor.{key}", value, "a finite number > 0")
+        if not (math.isfinite(self.settle_s) and self.settle_s >= 0):
+            raise InputError("spin_supervisor.settle_s", self.settle_s, "a finite number >= 0")
+        if self.cut_plateau not in (0, 1):
+            raise InputError(
+                "spin_supervisor.cut_plateau", self.cut_plateau, "0 (keep the plateau) or 1 (cut it)"
+            )
+        std, mu = (
+            np.asarray(self.calibration_std_rpm, float),
+            np.asarray(self.calibration_unbalance_kg_m, float),
+        )
+        if std.shape != mu.shape:
+            raise InputError(
+                "spin_supervisor.calibration_unbalance_kg_m",
+                mu.tolist(),
+                f"{std.size} values, one per calibration_std_rpm",
+            )
+        _increasing("calibration_std_rpm", std)
+        _increasing("calibration_unbalance_kg_m", mu)
+        knots, caps = np.asarray(self.unbalance_kg_m, float), np.asarray(self.spin_rpm, float)
+        if knots.shape != caps.shape:
+            raise InputError(
+                "spin_supervisor.spin_rpm", caps.tolist(), f"{knots.size} speeds, one per unbalance_kg_m"
+            )
+        _increasing("unbalance_kg_m", knots)
+        if np.any(np.diff(caps) > 0) or np.any(caps <= 0):
+            raise InputError(
+                "spin_supervisor.spin_rpm", caps.tolist(), "speeds > 0 that never rise with the unbalance"
+            )
+
+    # the damper law: passive (compiled; the supervision works on the program, at samples)
+    def __call__(self, m: Measurements) -> Command:
+        return Command()
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_PASSIVE, np.zeros(0)
+
+    def estimate(self, std_rpm: float) -> float:
+        """The unbalance (kg m) the calibration reads from a ripple deviation (rpm): linear
+        between the knots, continued with the last interval's slope above the table (a
+        larger ripple than calibrated must not read as the table's largest unbalance), and
+        never below 0."""
+        std, mu = (
+            np.asarray(self.calibration_std_rpm, float),
+            np.asarray(self.calibration_unbalance_kg_m, float),
+        )
+        if std_rpm > std[-1]:
+            slope = (mu[-1] - mu[-2]) / (std[-1] - std[-2])
+            return float(mu[-1] + slope * (std_rpm - std[-1]))
+        return max(0.0, float(np.interp(std_rpm, std, mu)))
+
+    def cap_rpm(self, unbalance_kg_m: float) -> float:
+        """The fastest spin allowed for an estimated unbalance (kg m), rpm: linear between
+        the knots, the end values outside."""
+        return float(np.interp(unbalance_kg_m, self.unbalance_kg_m, self.spin_rpm))

@@ -1,0 +1,139 @@
+"""Supervisors: Python called at sample times that rewrites the rest of the program.
+
+The element step reads the drive's reference from the program table
+(``reference_from_table(program, time)``, washsim3d.sim.element_step) through a pointer the
+native callback holds. A :class:`Supervisor` is called by the run loop
+(washsim3d.sim.simulation) after every sample block, between ``mj_step`` calls, and may
+rewrite the rows of that table *in place* (same shape, same array: the pointer stays valid)
+for the time still to come. So a supervisor costs one Python call per sample, never one per
+physics step, and the compiled path keeps its speed.
+
+:class:`SpinSupervision` is the ``spin_supervisor`` kind's (washsim3d.control.supervision):
+speed samples on the distribution plateau -> ripple deviation (thesis eq. 3.13) -> unbalance
+(the calibration table) -> spin cap (the cap table) -> the program after the plateau is
+capped (and the plateau cut short, if asked). Its decision goes to ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Protocol
+
+import numpy as np
+
+from washsim3d.control.controllers import Controller
+from washsim3d.control.supervision import SpinSupervisor
+from washsim3d.errors import InputError
+from washsim3d.inputs.programs import KINDS as SEGMENT_KINDS
+
+START, KIND, DURATION, SPEED, TO, TURN, PAUSE, SPEED0 = range(8)  # program table columns
+_TUMBLE, _HOLD, _RAMP, _COAST = (float(SEGMENT_KINDS.index(k)) for k in ("tumble", "hold", "ramp", "coast"))
+
+
+class Supervisor(Protocol):
+    """What the run loop calls: ``on_sample(time s, drum speed rpm)`` after each sample block;
+    it may rewrite the rows of ``program`` (given at construction) that lie in the future.
+    ``decision()``: what it decided, for the summary (None: nothing yet)."""
+
+    def on_sample(self, time_s: float, drum_speed_rpm: float) -> None: ...
+
+    def decision(self) -> dict[str, Any] | None: ...
+
+
+def supervisor_for(controller: Controller | None, program: np.ndarray) -> Supervisor | None:
+    """The supervisor a controller brings (None: it brings none) over this program table,
+    which it will rewrite in place."""
+    if isinstance(controller, SpinSupervisor):
+        return SpinSupervision(controller, program)
+    return None
+
+
+def end_speed(row: np.ndarray) -> float:
+    """The reference at the end of a table row (rpm): a hold's speed, a ramp's target, 0 else."""
+    if row[KIND] == _HOLD:
+        return float(row[SPEED])
+    if row[KIND] == _RAMP:
+        return float(row[TO])
+    return 0.0
+
+
+class SpinSupervision:
+    """The spin supervisor over one run's program table (rewritten in place)."""
+
+    def __init__(self, gains: SpinSupervisor, program: np.ndarray) -> None:
+        self.gains, self.program = gains, program
+        self.plateau = self._find_plateau()
+        start, duration = program[self.plateau, START], program[self.plateau, DURATION]
+        self.window = (start + gains.settle_s, start + gains.settle_s + gains.measure_s)
+        if self.window[1] > start + duration + 1e-9:
+            raise InputError(
+                "controller.measure_s",
+                gains.measure_s,
+                f"a window that fits the {gains.plateau_rpm:g} rpm plateau: settle_s + measure_s "
+                f"<= its {duration:g} s",
+            )
+        self._samples: list[float] = []
+        self._decision: dict[str, Any] | None = None
+
+    def _find_plateau(self) -> int:
+        """The first hold at plateau_rpm that a faster segment follows."""
+        p, target = self.program, self.gains.plateau_rpm
+        for i in range(p.shape[0] - 1):
+            if p[i, KIND] == _HOLD and abs(p[i, SPEED] - target) < 1e-6:
+                later = [max(abs(p[j, SPEED]), abs(p[j, TO])) for j in range(i + 1, p.shape[0])]
+                if max(later) > target:
+                    return i
+        raise InputError(
+            "program",
+            "(its segments)",
+            f"a hold at controller.plateau_rpm = {target:g} rpm followed by a faster segment "
+            "(the spin_supervisor measures the ripple there)",
+        )
+
+    def on_sample(self, time_s: float, drum_speed_rpm: float) -> None:
+        if self._decision is not None:
+            return
+        begin, end = self.window
+        if time_s < begin - 1e-9:
+            return
+        if time_s < end - 1e-9:
+            self._samples.append(drum_speed_rpm)
+            return
+        self._decide(time_s)
+
+    def ripple_std_rpm(self) -> float:
+        """Eq. 3.13: the deviation of |w| about the reference, rpm, over the samples so far."""
+        w = np.abs(np.asarray(self._samples, float))
+        return float(np.sqrt(np.mean((w - self.gains.plateau_rpm) ** 2))) if w.size else math.nan
+
+    def _decide(self, now: float) -> None:
+        g, p, i = self.gains, self.program, self.plateau
+        std = self.ripple_std_rpm()
+        estimate = g.estimate(std)
+        cap = g.cap_rpm(estimate)
+        top = max(end_speed(p[j]) for j in range(i + 1, p.shape[0]))
+        cut = 0.0
+        if g.cut_plateau:
+            end = p[i, START] + p[i, DURATION]
+            cut = float(max(0.0, end - now))
+            p[i, DURATION] = now - p[i, START]
+            p[i + 1 :, START] -= cut
+            if p[-1, KIND] == _COAST:
+                p[-1, DURATION] += cut  # the program keeps its length: the drum coasts longer
+        for j in range(i + 1, p.shape[0]):
+            p[j, SPEED] = math.copysign(min(abs(p[j, SPEED]), cap), p[j, SPEED])
+            p[j, TO] = math.copysign(min(abs(p[j, TO]), cap), p[j, TO])
+            p[j, SPEED0] = end_speed(p[j - 1])
+        self._decision = {
+            "time_s": float(now),
+            "samples": len(self._samples),
+            "ripple_std_rpm": float(std),
+            "estimated_unbalance_kg_m": estimate,
+            "spin_cap_rpm": cap,
+            "program_top_rpm": top,
+            "spin_rpm": min(top, cap),
+            "plateau_cut_s": cut,
+        }
+
+    def decision(self) -> dict[str, Any] | None:
+        return None if self._decision is None else dict(self._decision)
