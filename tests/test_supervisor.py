@@ -12,7 +12,7 @@ from washsim3d.control.supervision import SpinSupervisor
 from washsim3d.errors import InputError
 from washsim3d.inputs.programs import Program, Segment
 from washsim3d.inputs.scenario import scenario_from_dict
-from washsim3d.machine.drive import PIParams
+from washsim3d.machine.drive import MotorParams, PIParams
 from washsim3d.machine.params import override, thesis_2002_friction
 from washsim3d.sim.simulation import Simulation
 from washsim3d.sim.supervisor import SpinSupervision
@@ -36,20 +36,23 @@ def test_linear_drive_ripple_matches_the_drum_only_machine():
     assert simulated == pytest.approx(linear, rel=0.02)
 
 
-def test_no_pi_gains_reach_the_thesis_measured_ripple():
-    # Reference: Re Z >= B + K_T K_m R / (R^2 + w0^2 L^2) (the back-EMF's damping, thesis
-    # eqs. 3.15-3.19): no gains K_p, K_I >= 0 exceed the bound; and the bound itself stays
-    # below the thesis's 10.37 rpm at 800 g (section 3.2) with the thesis's motor. Exact
-    # algebra on a grid (no tolerance beyond round-off).
+def test_no_stable_pi_gains_reach_the_thesis_measured_ripple_with_this_motor():
+    # Reference: the linearised drive (thesis eqs. 3.14-3.23, 3.30). With L = 0 the
+    # back-EMF's damping bounds the ripple for any gains: Re Z >= B + K_T K_m / R (exact
+    # algebra, checked on a grid to round-off). With the machine's L = 50 mH no stable
+    # gains on a grid of K_p 0-20 V s/rad, K_I 0-600 V/rad reach the thesis's 10.37 rpm at
+    # 800 g (section 3.2): the largest (K_p = 0, K_I near J w0^2 R / K_T = 85 V/rad, a loop
+    # resonant at the rotation frequency) is 8.2 rpm; nor does the undriven drum.
     case = ripple.thesis_case(NOMINAL)
     torque = ripple.THESIS_800G_KG * 9.81 * ripple.THESIS_RADIUS_M
+    kp, ki = np.linspace(0.0, 20.0, 41), np.linspace(0.0, 600.0, 121)
+    no_l = ripple.Drive.of(case, MotorParams(inductance=1e-12))
+    m = no_l.motor
+    bound = torque / (no_l.bearing + m.torque_constant * m.back_emf / m.resistance) / math.sqrt(2.0) / ripple.RPM
+    assert no_l.largest_over_gains(torque, kp=kp, ki=ki)[0] <= bound * (1 + 1e-9)
     drive = ripple.Drive.of(case)
-    bound = drive.bound_any_gains_rpm(torque)
-    for kp in np.linspace(0.0, 20.0, 21):
-        for ki in np.linspace(0.0, 400.0, 41):
-            value = ripple.Drive.of(case, pi=PIParams(kp=float(kp), ki=float(ki))).ripple_std_rpm(torque)
-            assert value <= bound * (1 + 1e-12)
-    assert bound < ripple.THESIS_800G_STD_RPM
+    largest, best_kp, best_ki = drive.largest_over_gains(torque, kp=kp, ki=ki)
+    assert largest < ripple.THESIS_800G_STD_RPM and best_kp == 0.0 and 80.0 <= best_ki <= 90.0
     assert drive.open_loop_rpm(torque) < ripple.THESIS_800G_STD_RPM  # the drum's inertia alone
 
 
@@ -57,10 +60,11 @@ def test_no_pi_gains_reach_the_thesis_measured_ripple():
 def test_the_estimator_reads_the_unbalance_within_its_stated_error(unbalance_kg_m):
     # The calibration (washsim3d.control.supervision, measured on this machine at 0.1 kg m
     # steps) read at unbalances between its knots; the stated error (README "Spin
-    # supervisor": at most 0.03 kg m on held-out unbalances 0.15-0.65 kg m) is the tolerance.
+    # supervisor": at most 0.009 kg m on held-out unbalances 0.15-0.65 kg m); tolerance 0.02 kg m,
+    # twice that, as 0.55 kg m lies between other knots than the held-out points.
     params = override(NOMINAL, {"load.unbalance_mass": unbalance_kg_m / NOMINAL.load.unbalance_radius})
     estimate = SpinSupervisor().estimate(ripple.measured_ripple(params))
-    assert estimate == pytest.approx(unbalance_kg_m, abs=0.03)
+    assert estimate == pytest.approx(unbalance_kg_m, abs=0.02)
 
 
 SHORT = Program(
@@ -78,7 +82,8 @@ GAINS = {"settle_s": 1.0, "measure_s": 2.0, "unbalance_kg_m": [0.0, 0.3], "spin_
 
 @pytest.mark.parametrize(("unbalance_kg_m", "capped"), [(0.7, True), (0.1, False)])
 def test_the_supervisor_caps_the_spin_for_a_large_unbalance_only(unbalance_kg_m, capped):
-    # a short run on the nominal machine: the cap table allows 1000 rpm at 0 and 200 rpm
+    # a short run on the nominal machine: decided at 6 s, the plateau cut there, the ramp
+    # 6-10 s and the spin 10-12 s. The cap table allows 1000 rpm at 0 and 200 rpm
     # from 0.3 kg m, so 0.7 kg m is capped below the program's 400 rpm and 0.1 kg m is not
     params = override(NOMINAL, {"load.unbalance_mass": unbalance_kg_m / 0.2})
     sim = Simulation(params, program=SHORT, controller=SpinSupervisor(**GAINS), sample_dt=0.01)
@@ -89,7 +94,7 @@ def test_the_supervisor_caps_the_spin_for_a_large_unbalance_only(unbalance_kg_m,
     assert sim.tables.program is table  # rewritten in place: the callback's pointer holds
     assert decision["time_s"] == pytest.approx(3.0 + 1.0 + 2.0, abs=0.011)
     assert decision["program_top_rpm"] == 400.0
-    spin = trajectory["reference_rpm"][(trajectory["time"] > 9.5) & (trajectory["time"] < 11.0)]
+    spin = trajectory["reference_rpm"][(trajectory["time"] > 10.005) & (trajectory["time"] < 11.995)]
     if capped:
         assert decision["estimated_unbalance_kg_m"] > 0.3
         assert decision["spin_rpm"] == 200.0 and np.all(spin == 200.0)
@@ -114,9 +119,10 @@ def test_the_program_rewrite_is_exact():
     sup = SpinSupervision(gains, table)
     for k in range(0, 801):
         t = k * 0.01
-        sup.on_sample(t, 100.0 + 10.0 * math.sqrt(2.0) * math.sin(2 * math.pi * 1.37 * t))
+        sup.on_sample(t, 100.0 + 10.0 * math.sqrt(2.0) * math.sin(2 * math.pi * 1.5 * (t - 4.0)))
     d = sup.decision()
-    assert d["ripple_std_rpm"] == pytest.approx(10.0, rel=0.01)  # 2 s of a 1.37 Hz sine: not whole periods
+    # 200 samples over 3 whole periods: the mean of sin^2 is 1/2 exactly (round-off only)
+    assert d["ripple_std_rpm"] == pytest.approx(10.0, rel=1e-9)
     assert d["estimated_unbalance_kg_m"] == pytest.approx(0.3, rel=0.01)
     assert d["spin_cap_rpm"] == pytest.approx(200.0, rel=0.02)
     # rows after the plateau: ramp to the cap, hold at the cap, coast; starts moved 2 s earlier
@@ -150,11 +156,11 @@ def test_scenario_validation_of_the_spin_supervisor():
     controller = scenario.controller()
     assert isinstance(controller, SpinSupervisor) and controller.measure_s == 2.0
     assert not scenario.kind.passive and not scenario.kind.needs_mr  # a controller, on friction dampers
-    with pytest.raises(InputError, match="spin_supervisor.spin_rpm"):
+    with pytest.raises(InputError, match="controller.spin_rpm"):
         scenario_from_dict(
             _scenario(unbalance_kg_m=[0.1, 0.5], spin_rpm=[600.0, 1200.0]), where="t", base_dir=None
         )
-    with pytest.raises(InputError, match="calibration_unbalance_kg_m"):
+    with pytest.raises(InputError, match="controller.calibration_unbalance_kg_m"):
         scenario_from_dict(_scenario(calibration_std_rpm=[0.0, 1.0, 2.0]), where="t", base_dir=None)
     with pytest.raises(InputError, match="controller.cut_plateau"):
         scenario_from_dict(_scenario(cut_plateau=2.0), where="t", base_dir=None)

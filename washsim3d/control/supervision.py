@@ -16,10 +16,11 @@ balanced, unbalance at 0.2 m, mu = 0.3; README "Spin supervisor"):
 - calibration ``calibration_std_rpm`` -> ``calibration_unbalance_kg_m``: the ripple that the
   supervisor's own measurement (``settle_s`` after the plateau starts, ``measure_s`` long)
   reads on that machine at each unbalance (washsim3d.studies.ripple.calibrate);
-- caps ``unbalance_kg_m`` -> ``spin_rpm``: the fastest spin of the short supervisor
-  program (experiments/programs/supervisor_short.toml) whose walk after the plateau (ramp
-  and spin) stays under the walk target on that machine, with the estimator's error as
-  margin (washsim3d.studies.ripple.cap_table).
+- caps ``unbalance_kg_m`` -> ``spin_rpm``: from the nominal machine's walk map (see
+  :data:`CAP_SPIN_RPM`). Not from the SDOF dynamic sliding criterion
+  (washsim3d.sdof.dynamic_sliding_margin): the friction twin of this machine never slides at
+  any spin up to 1600 rpm for m_u <= 0.7 kg m at mu = 0.3 (margin >= 77 N), so it would
+  cap nothing, while the 3D machine walks more at 1400 rpm from 0.4 kg m.
 """
 
 from __future__ import annotations
@@ -35,8 +36,13 @@ from washsim3d.errors import InputError
 # measured on thesis_2002_friction (README "Spin supervisor"; washsim3d.studies.ripple.calibrate)
 CALIBRATION_UNBALANCE_KG_M = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 CALIBRATION_STD_RPM = (0.0, 1.374, 3.378, 5.220, 6.489, 7.864, 8.991, 10.082)
-CAP_UNBALANCE_KG_M = (0.0, 0.7)
-CAP_SPIN_RPM = (1600.0, 1600.0)
+CAP_UNBALANCE_KG_M = (0.15, 0.35)
+CAP_SPIN_RPM = (1600.0, 1000.0)
+"""The walk map of the nominal machine (README "Walk map", the main job's program, mu = 0.3): up
+to 0.2 kg m a 1400 rpm spin walks as little as 1000 rpm (18.3 against 17.1 mm, all of it
+from the plateau); from 0.4 kg m 1400 rpm walks 3.4x (555 against 161 mm) and 2.4x (0.7 kg m)
+more, and 700 rpm no less than 1000 rpm (170, 653 mm): 1000 rpm is the best cap there. Knots
+moved down by the estimator's error (0.03 kg m, README) and rounded."""
 
 
 def _increasing(name: str, values: np.ndarray, *, strict: bool = True) -> None:

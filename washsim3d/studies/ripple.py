@@ -8,9 +8,11 @@ speed obey (J s + B) w = K_T I - T_L with (L s + R) I = -(K_p + K_I / s) w - K_m
     w / (-T_L) = H(s) = 1 / Z(s),   Z(s) = J s + B + K_T (K_p + K_m + K_I / s) / (L s + R)
 
 and the steady ripple is a sinusoid of amplitude |H(j w0)| m g r: its deviation about the
-reference (eq. 3.13) is |H(j w0)| m g r / sqrt(2). Whatever the gains, Re Z >= B + K_T K_m R
-/ (R^2 + w0^2 L^2) (the back-EMF's damping), and with no loop at all (the drum coasting
-with its inertia) |Z| = |J j w0 + B|: two bounds on what any PI gains can give.
+reference (eq. 3.13) is |H(j w0)| m g r / sqrt(2). With L = 0, Re Z >= B + K_T K_m / R
+(the back-EMF's damping) whatever the gains; with L > 0 the integral term lowers Re Z by
+K_T K_I L / (R^2 + w0^2 L^2), so the largest ripple stable gains can give grows with L
+(:meth:`Drive.largest_over_gains`). With no drive at all (the drum coasting with its
+inertia) |Z| = |J j w0 + B|.
 
 :func:`candidate_table` varies each parameter that sets the ripple; :func:`calibrate` and
 :func:`cap_runs` measure, on the 3D machine, the tables of washsim3d.control.supervision.
@@ -74,14 +76,25 @@ class Drive:
         ``torque_nm`` (m g r) at ``speed_rpm``: |H(j w0)| m g r / sqrt(2), rpm."""
         return torque_nm / abs(self.impedance(speed_rpm * RPM)) / math.sqrt(2.0) / RPM
 
-    def bound_any_gains_rpm(self, torque_nm: float, speed_rpm: float = 100.0) -> float:
-        """The largest deviation any PI gains (K_p, K_I >= 0) can give: |Z| >= Re Z >= B + the
-        back-EMF's damping K_T K_m R / (R^2 + w0^2 L^2), rpm."""
-        w0, m = speed_rpm * RPM, self.motor
-        floor = self.bearing + m.torque_constant * m.back_emf * m.resistance / (
-            m.resistance**2 + (w0 * m.inductance) ** 2
-        )
-        return torque_nm / floor / math.sqrt(2.0) / RPM
+    def stable(self) -> bool:
+        """The closed loop's characteristic polynomial J L s^3 + (J R + B L) s^2 +
+        (B R + K_T (K_p + K_m)) s + K_T K_I has all roots in the left half-plane (Routh-Hurwitz)."""
+        m, pi, j, b = self.motor, self.pi, self.inertia, self.bearing
+        a3, a2 = j * m.inductance, j * m.resistance + b * m.inductance
+        a1, a0 = b * m.resistance + m.torque_constant * (pi.kp + m.back_emf), m.torque_constant * pi.ki
+        return min(a3, a2, a1) > 0 and a0 >= 0 and a2 * a1 > a3 * a0
+
+    def largest_over_gains(
+        self, torque_nm: float, *, kp: np.ndarray, ki: np.ndarray, speed_rpm: float = 100.0
+    ) -> tuple[float, float, float]:
+        """(std rpm, K_p, K_I): the largest deviation any stable gains of the grids give."""
+        best = (0.0, math.nan, math.nan)
+        for p in kp:
+            for i in ki:
+                drive = replace(self, pi=PIParams(kp=float(p), ki=float(i)))
+                if drive.stable():
+                    best = max(best, (drive.ripple_std_rpm(torque_nm, speed_rpm), float(p), float(i)))
+        return best
 
     def open_loop_rpm(self, torque_nm: float, speed_rpm: float = 100.0) -> float:
         """The deviation with no drive at all (the drum's inertia and bearings alone), rpm."""
@@ -173,8 +186,11 @@ def candidate_table(params: MachineParams, *, simulate: bool = False) -> list[di
         row("load.balanced_mass", mb, "kg", override(base, {"load.balanced_mass": mb}), motor0, pi0)
     for i_max in (1.0,):
         row("motor.current_limit", i_max, "A", base, replace(motor0, current_limit=i_max), pi0)
-    for ell in (0.5,):
+    for ell in (0.5, 2.0):
         row("motor.inductance", ell, "H", base, replace(motor0, inductance=ell), pi0)
+    for ell in (0.05, 0.2):  # a loop resonant at the rotation frequency (K_I = J w0^2 R / K_T)
+        motor = replace(motor0, inductance=ell)
+        row(f"K_p = 0, K_I = 85 V/rad, L = {ell:g} H", ell, "H", base, motor, PIParams(kp=0.0, ki=85.0))
     for k in (1.0,):
         row(
             "motor.back_emf = torque_constant",
