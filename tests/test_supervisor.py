@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from washsim3d.control.supervision import SpinSupervisor
+from washsim3d.control.supervision import DISTRIBUTION_RPM, SpinSupervisor
 from washsim3d.errors import InputError
 from washsim3d.inputs.programs import Program, Segment
 from washsim3d.inputs.scenario import scenario_from_dict
-from washsim3d.machine.drive import MotorParams, PIParams
+from washsim3d.machine.drive import MotorParams
 from washsim3d.machine.params import override, thesis_2002_friction
 from washsim3d.sim.simulation import Simulation
 from washsim3d.sim.supervisor import SpinSupervision
@@ -48,7 +48,8 @@ def test_no_stable_pi_gains_reach_the_thesis_measured_ripple_with_this_motor():
     kp, ki = np.linspace(0.0, 20.0, 41), np.linspace(0.0, 600.0, 121)
     no_l = ripple.Drive.of(case, MotorParams(inductance=1e-12))
     m = no_l.motor
-    bound = torque / (no_l.bearing + m.torque_constant * m.back_emf / m.resistance) / math.sqrt(2.0) / ripple.RPM
+    damping = no_l.bearing + m.torque_constant * m.back_emf / m.resistance
+    bound = torque / damping / math.sqrt(2.0) / ripple.RPM
     assert no_l.largest_over_gains(torque, kp=kp, ki=ki)[0] <= bound * (1 + 1e-9)
     drive = ripple.Drive.of(case)
     largest, best_kp, best_ki = drive.largest_over_gains(torque, kp=kp, ki=ki)
@@ -58,13 +59,13 @@ def test_no_stable_pi_gains_reach_the_thesis_measured_ripple_with_this_motor():
 
 @pytest.mark.parametrize("unbalance_kg_m", [0.25, 0.55])
 def test_the_estimator_reads_the_unbalance_within_its_stated_error(unbalance_kg_m):
-    # The calibration (washsim3d.control.supervision, measured on this machine at 0.1 kg m
-    # steps) read at unbalances between its knots; the stated error (README "Spin
-    # supervisor": at most 0.009 kg m on held-out unbalances 0.15-0.65 kg m); tolerance 0.02 kg m,
-    # twice that, as 0.55 kg m lies between other knots than the held-out points.
+    # The calibration (washsim3d.control.supervision, measured on this machine at 80 rpm in
+    # 0.1 kg m steps) read at unbalances between its knots; the stated error (README "Spin
+    # supervisor": at most 0.004 kg m on held-out unbalances 0.15-0.65 kg m); tolerance
+    # 0.01 kg m, 2.5 times that, as 0.55 kg m lies between other knots than the held-out ones.
     params = override(NOMINAL, {"load.unbalance_mass": unbalance_kg_m / NOMINAL.load.unbalance_radius})
-    estimate = SpinSupervisor().estimate(ripple.measured_ripple(params))
-    assert estimate == pytest.approx(unbalance_kg_m, abs=0.02)
+    estimate = SpinSupervisor().estimate(ripple.measured_ripple(params, speed_rpm=DISTRIBUTION_RPM))
+    assert estimate == pytest.approx(unbalance_kg_m, abs=0.01)
 
 
 SHORT = Program(
@@ -77,13 +78,19 @@ SHORT = Program(
         Segment(kind="coast", duration_s=1.0),
     ),
 )
-GAINS = {"settle_s": 1.0, "measure_s": 2.0, "unbalance_kg_m": [0.0, 0.3], "spin_rpm": [1000.0, 200.0]}
+GAINS = {
+    "settle_s": 1.0,
+    "measure_s": 2.0,
+    "ramp_rpm_per_s": 0.0,  # the program's ramps (their steepening: test_the_program_rewrite_is_exact)
+    "unbalance_kg_m": [0.0, 0.3],
+    "spin_rpm": [1000.0, 200.0],
+}
 
 
 @pytest.mark.parametrize(("unbalance_kg_m", "capped"), [(0.7, True), (0.1, False)])
 def test_the_supervisor_caps_the_spin_for_a_large_unbalance_only(unbalance_kg_m, capped):
-    # a short run on the nominal machine: decided at 6 s, the plateau cut there, the ramp
-    # 6-10 s and the spin 10-12 s. The cap table allows 1000 rpm at 0 and 200 rpm
+    # a short run on the nominal machine: the plateau at 80 rpm, decided at 6 s and cut there,
+    # the ramp 6-10 s and the spin 10-12 s. The cap table allows 1000 rpm at 0 and 200 rpm
     # from 0.3 kg m, so 0.7 kg m is capped below the program's 400 rpm and 0.1 kg m is not
     params = override(NOMINAL, {"load.unbalance_mass": unbalance_kg_m / 0.2})
     sim = Simulation(params, program=SHORT, controller=SpinSupervisor(**GAINS), sample_dt=0.01)
@@ -101,7 +108,9 @@ def test_the_supervisor_caps_the_spin_for_a_large_unbalance_only(unbalance_kg_m,
     else:
         assert decision["estimated_unbalance_kg_m"] < 0.2
         assert decision["spin_rpm"] == 400.0 and np.all(spin == 400.0)
-    assert decision["plateau_cut_s"] == pytest.approx(2.0, abs=0.011)  # left as soon as decided
+    assert decision["time_saved_s"] == pytest.approx(2.0, abs=0.011)  # left as soon as decided
+    plateau = trajectory["reference_rpm"][(trajectory["time"] > 3.005) & (trajectory["time"] < 5.995)]
+    assert decision["distribution_rpm"] == 80.0 and np.all(plateau == 80.0)
     assert SHORT.table[1, 2] == 5.0  # the scenario's program is untouched
     assert sim.program_as_run.duration_s == pytest.approx(SHORT.duration_s)  # the coast took the cut
 
@@ -110,26 +119,46 @@ def _table(program: Program) -> np.ndarray:
     return program.table.copy()
 
 
-def test_the_program_rewrite_is_exact():
-    # no MuJoCo: samples of a 10 rpm ripple (amplitude 10 sqrt 2, so eq. 3.13 reads 10 rpm)
-    table = _table(SHORT)
-    gains = SpinSupervisor(
-        **{**GAINS, "calibration_std_rpm": [0.0, 20.0], "calibration_unbalance_kg_m": [0.0, 0.6]}
-    )
-    sup = SpinSupervision(gains, table)
+def _fed(sup: SpinSupervision, *, ripple_rpm: float) -> dict:
+    """Samples every 10 ms of a sine about 80 rpm whose eq. 3.13 deviation is ``ripple_rpm``."""
     for k in range(0, 801):
         t = k * 0.01
-        sup.on_sample(t, 100.0 + 10.0 * math.sqrt(2.0) * math.sin(2 * math.pi * 1.5 * (t - 4.0)))
-    d = sup.decision()
+        sup.on_sample(t, 80.0 + ripple_rpm * math.sqrt(2.0) * math.sin(2 * math.pi * 1.5 * (t - 4.0)))
+    return sup.decision()
+
+
+CALIBRATION = {"calibration_std_rpm": [0.0, 20.0], "calibration_unbalance_kg_m": [0.0, 0.6]}
+
+
+def test_the_program_rewrite_is_exact():
+    # no MuJoCo: the rows the supervisor writes, against the arithmetic done by hand
+    table = _table(SHORT)
+    sup = SpinSupervision(SpinSupervisor(**{**GAINS, **CALIBRATION, "ramp_rpm_per_s": 40.0}), table)
+    assert table[0, 4] == 80.0 and table[1, 3] == 80.0 and table[2, 7] == 80.0  # plateau moved
+    d = _fed(sup, ripple_rpm=10.0)
     # 200 samples over 3 whole periods: the mean of sin^2 is 1/2 exactly (round-off only)
     assert d["ripple_std_rpm"] == pytest.approx(10.0, rel=1e-9)
-    assert d["estimated_unbalance_kg_m"] == pytest.approx(0.3, rel=0.01)
-    assert d["spin_cap_rpm"] == pytest.approx(200.0, rel=0.02)
-    # rows after the plateau: ramp to the cap, hold at the cap, coast; starts moved 2 s earlier
+    assert d["estimated_unbalance_kg_m"] == pytest.approx(0.3, rel=1e-9)
+    assert d["spin_cap_rpm"] == pytest.approx(200.0, rel=1e-9) and d["spin_rpm"] == pytest.approx(200.0)
+    # plateau cut at 6 s (2 s saved), the ramp 80 -> 200 rpm at 40 rpm/s: 3 s, not 4 (1 s)
     assert table[1, 2] == pytest.approx(3.0) and table[2, 0] == pytest.approx(6.0)
-    assert table[2, 4] == pytest.approx(d["spin_cap_rpm"]) and table[3, 3] == pytest.approx(d["spin_cap_rpm"])
-    assert table[2, 7] == 100.0 and table[3, 7] == pytest.approx(d["spin_cap_rpm"])
-    assert table[4, 2] == pytest.approx(3.0)
+    assert table[2, 2] == pytest.approx(3.0) and table[2, 4] == pytest.approx(200.0)
+    assert table[3, 0] == pytest.approx(9.0) and table[3, 3] == pytest.approx(200.0) and table[3, 7] == 200.0
+    # the final coast got the 3 s, and is braked: a ramp to rest, 200 rpm at 40 rpm/s = 5 s > 4 s
+    assert table[4, 0] == pytest.approx(11.0) and table[4, 2] == pytest.approx(4.0)
+    assert d["braked"] and table[4, 1] == 2.0 and table[4, 4] == 0.0 and table[4, 7] == 200.0
+    assert d["time_saved_s"] == pytest.approx(3.0)
+    assert table[:, 0] + table[:, 2] == pytest.approx(np.append(table[1:, 0], 15.0))  # contiguous
+
+
+def test_a_cap_at_the_distribution_speed_refuses_the_spin():
+    table = _table(SHORT)
+    gains = SpinSupervisor(
+        **{**GAINS, **CALIBRATION, "unbalance_kg_m": [0.0, 0.3], "spin_rpm": [1000.0, 60.0]}
+    )
+    d = _fed(SpinSupervision(gains, table), ripple_rpm=10.0)
+    assert d["spin_refused"] and d["spin_rpm"] == 0.0
+    assert np.all(table[2:, 1] == 3.0)  # every row after the plateau: coast
 
 
 def _scenario(**controller):  # noqa: ANN003, ANN202
@@ -164,6 +193,10 @@ def test_scenario_validation_of_the_spin_supervisor():
         scenario_from_dict(_scenario(calibration_std_rpm=[0.0, 1.0, 2.0]), where="t", base_dir=None)
     with pytest.raises(InputError, match="controller.cut_plateau"):
         scenario_from_dict(_scenario(cut_plateau=2.0), where="t", base_dir=None)
+    with pytest.raises(InputError, match="controller.distribution_rpm"):  # below eq. 3.11's 70 rpm
+        scenario_from_dict(_scenario(distribution_rpm=60.0), where="t", base_dir=None)
+    with pytest.raises(InputError, match="controller.calibration_std_rpm"):  # default table: 80 rpm
+        scenario_from_dict(_scenario(distribution_rpm=90.0), where="t", base_dir=None)
     with pytest.raises(InputError, match="controller.measure_s"):  # settle + measure past the 5 s plateau
         Simulation(NOMINAL, program=SHORT, controller=SpinSupervisor(settle_s=3.0, measure_s=5.0))
     no_plateau = Program(name="p", segments=(Segment(kind="hold", speed_rpm=400.0, duration_s=2.0),))

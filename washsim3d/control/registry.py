@@ -146,13 +146,16 @@ KINDS: dict[str, Kind] = _kinds(
         ctl.LAW_PASSIVE,  # the damper law; the supervision rewrites the program (sim.supervisor)
         {
             "plateau_rpm": Range(gt=0.0, le=MAX_SPEED_RPM, unit="rpm"),
+            "distribution_rpm": Range(gt=0.0, le=MAX_SPEED_RPM, unit="rpm"),
+            "ramp_rpm_per_s": Range(ge=0.0, unit="rpm/s"),
             "settle_s": Range(ge=0.0, unit="s"),
             "measure_s": Range(gt=0.0, unit="s"),
             "cut_plateau": Range(ge=0.0, le=1.0),
+            "brake": Range(ge=0.0, le=1.0),
             "calibration_std_rpm": Range(ge=0.0, unit="rpm", items=True),
             "calibration_unbalance_kg_m": Range(ge=0.0, unit="kg m", items=True),
             "unbalance_kg_m": Range(ge=0.0, unit="kg m", items=True),
-            "spin_rpm": Range(gt=0.0, le=MAX_SPEED_RPM, unit="rpm", items=True),
+            "spin_rpm": Range(ge=0.0, le=MAX_SPEED_RPM, unit="rpm", items=True),
         },
         ctrl_dt=False,
         supervises=True,

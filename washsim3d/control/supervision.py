@@ -1,9 +1,10 @@
-"""The spin supervisor's gains: unbalance from the 100 rpm speed ripple, then a spin cap.
+"""The spin supervisor's gains: unbalance from the plateau's speed ripple, then a spin cap.
 
 What production washers do (thesis section 3.4: "the controlling unit determines the spin
-profile to be followed"): on the distribution plateau the drum runs at 100 rpm under PI
-control; the unbalance's gravity torque m g r cos(w t) (eq. 3.12) ripples its speed, and
-the ripple's deviation about the reference (eq. 3.13) is read as an unbalance through a
+profile to be followed"): on the distribution plateau (the thesis: 100 rpm; here 80 rpm by
+default, off the 3D machine's rocking modes) the drum runs under PI control; the
+unbalance's gravity torque m g r cos(w t) (eq. 3.12) ripples its speed, and the ripple's
+deviation about the reference (eq. 3.13) is read as an unbalance through a
 calibration table; a second table turns that estimate into the fastest spin allowed.
 
 :class:`SpinSupervisor` is a controller kind (washsim3d.control.registry): its damper law
@@ -16,11 +17,11 @@ balanced, unbalance at 0.2 m, mu = 0.3; README "Spin supervisor"):
 - calibration ``calibration_std_rpm`` -> ``calibration_unbalance_kg_m``: the ripple that the
   supervisor's own measurement (``settle_s`` after the plateau starts, ``measure_s`` long)
   reads on that machine at each unbalance (washsim3d.studies.ripple.calibrate);
-- caps ``unbalance_kg_m`` -> ``spin_rpm``: from the nominal machine's walk map (see
-  :data:`CAP_SPIN_RPM`). Not from the SDOF dynamic sliding criterion
+- caps ``unbalance_kg_m`` -> ``spin_rpm``: from runs of the nominal machine under this
+  supervisor (see :data:`CAP_SPIN_RPM`). Not from the SDOF dynamic sliding criterion
   (washsim3d.sdof.dynamic_sliding_margin): the friction twin of this machine never slides at
   any spin up to 1600 rpm for m_u <= 0.7 kg m at mu = 0.3 (margin >= 77 N), so it would
-  cap nothing, while the 3D machine walks more at 1400 rpm from 0.4 kg m.
+  cap nothing, while the 3D machine walks 38 mm at 1400 rpm from 0.3 kg m.
 """
 
 from __future__ import annotations
@@ -33,16 +34,21 @@ import numpy as np
 from washsim3d.control.controllers import LAW_PASSIVE, Command, Controller, Measurements
 from washsim3d.errors import InputError
 
+DISTRIBUTION_RPM = 80.0
+"""rpm: the speed the default calibration was measured at."""
+LAUNDRY_STICKS_RPM = 70.0
+"""rpm: the laundry sticks to the drum wall above this speed (thesis section 3.2, eq. 3.11)."""
 # measured on thesis_2002_friction (README "Spin supervisor"; washsim3d.studies.ripple.calibrate)
 CALIBRATION_UNBALANCE_KG_M = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
-CALIBRATION_STD_RPM = (0.0, 1.374, 3.378, 5.220, 6.489, 7.864, 8.991, 10.082)
-CAP_UNBALANCE_KG_M = (0.15, 0.35)
-CAP_SPIN_RPM = (1600.0, 1000.0)
-"""The walk map of the nominal machine (README "Walk map", the main job's program, mu = 0.3): up
-to 0.2 kg m a 1400 rpm spin walks as little as 1000 rpm (18.3 against 17.1 mm, all of it
-from the plateau); from 0.4 kg m 1400 rpm walks 3.4x (555 against 161 mm) and 2.4x (0.7 kg m)
-more, and 700 rpm no less than 1000 rpm (170, 653 mm): 1000 rpm is the best cap there. Knots
-moved down by the estimator's error (0.03 kg m, README) and rounded."""
+CALIBRATION_STD_RPM = (0.0, 1.851, 3.680, 5.149, 6.691, 8.180, 9.619, 10.978)
+CAP_UNBALANCE_KG_M = (0.2, 0.25, 0.32, 0.35)
+CAP_SPIN_RPM = (1400.0, 1000.0, 1000.0, 0.0)
+"""Measured on the nominal machine with this supervisor's defaults (80 rpm plateau, 180 rpm/s
+ramps, braked run-down) over experiments/programs/supervisor_short.toml, mu = 0.3 (README
+"Spin supervisor"), walk over the run: 0.2 kg m 0.34 mm at 1400 rpm; 0.3 kg m 38 mm at 1400
+(the spin walks) and 0.88 mm at 1000; 0.4 kg m 5.5 mm at 1000 (4.3 of it on the ramp
+through resonance) and 0.52 mm refused; 0.5 kg m 6.1 mm at 1000. Above 1400 rpm nothing
+was measured, so nothing faster is allowed; a cap of 0 refuses the spin."""
 
 
 def _increasing(name: str, values: np.ndarray, *, strict: bool = True) -> None:
@@ -55,18 +61,29 @@ def _increasing(name: str, values: np.ndarray, *, strict: bool = True) -> None:
 class SpinSupervisor(Controller):
     """Estimate the unbalance on the plateau and cap the spin (see the module docstring).
 
-    ``plateau_rpm``: the distribution plateau's speed (a ``hold`` of the program at this
-    speed followed by a faster segment); ``settle_s``: from the hold's start to the first
-    speed sample; ``measure_s``: the sampling window (the thesis: 20 s of 77 ms samples;
-    the 3D machine's ripple is steady after 1 s, README); ``cut_plateau``: 1 leaves the
-    plateau as soon as the estimate is made (the rest of the program moves earlier, the
-    final coast is longer by as much), 0 keeps its full length. Units: rpm, s, kg m.
+    ``plateau_rpm``: the program's distribution plateau (a ``hold`` at this speed followed
+    by a faster segment), which the supervisor runs at ``distribution_rpm`` instead (and
+    the ramp into it), measuring there: the calibration must be at that speed (the defaults
+    are at 80 rpm, off the nominal machine's rocking modes at 92-94 rpm, and above the 67 rpm
+    at which the laundry sticks, thesis eq. 3.11); ``settle_s``: from the hold's start to
+    the first speed sample; ``measure_s``: the sampling window (the thesis: 20 s of 77 ms
+    samples); ``cut_plateau``: 1 leaves the plateau as soon as the estimate is made, 0 keeps
+    its full length; ``ramp_rpm_per_s``: the ramps after the plateau are made at least this
+    steep (through the resonance quickly; 0: as the program has them). Time saved by the
+    cut and the ramps goes to the final coast (the rest of the program moves earlier). A
+    cap at or below ``distribution_rpm`` refuses the spin: the drum coasts from the plateau.
+    ``brake``: 1 turns a final coast after the spin into a ramp to rest at
+    ``ramp_rpm_per_s`` (the drive brakes: a coast from the spin passes the resonance slowly
+    and walks; the program ends early, the motor off after it), 0 keeps it. Units: rpm, s, kg m.
     """
 
     plateau_rpm: float = 100.0
+    distribution_rpm: float = DISTRIBUTION_RPM
+    ramp_rpm_per_s: float = 180.0
     settle_s: float = 3.0
     measure_s: float = 5.0
     cut_plateau: float = 1.0
+    brake: float = 1.0
     calibration_std_rpm: list[float] = field(default_factory=lambda: list(CALIBRATION_STD_RPM))
     calibration_unbalance_kg_m: list[float] = field(default_factory=lambda: list(CALIBRATION_UNBALANCE_KG_M))
     unbalance_kg_m: list[float] = field(default_factory=lambda: list(CAP_UNBALANCE_KG_M))
@@ -78,12 +95,31 @@ class SpinSupervisor(Controller):
             value = getattr(self, key)
             if not (math.isfinite(value) and value > 0):
                 raise InputError(f"spin_supervisor.{key}", value, "a finite number > 0")
-        if not (math.isfinite(self.settle_s) and self.settle_s >= 0):
-            raise InputError("spin_supervisor.settle_s", self.settle_s, "a finite number >= 0")
+        for key in ("settle_s", "ramp_rpm_per_s"):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and value >= 0):
+                raise InputError(f"spin_supervisor.{key}", value, "a finite number >= 0")
+        if not (LAUNDRY_STICKS_RPM <= self.distribution_rpm <= self.plateau_rpm):
+            raise InputError(
+                "spin_supervisor.distribution_rpm",
+                self.distribution_rpm,
+                f"a speed from {LAUNDRY_STICKS_RPM:g} rpm (the laundry sticks, thesis eq. 3.11) "
+                f"to plateau_rpm = {self.plateau_rpm:g} rpm",
+            )
+        default = list(self.calibration_std_rpm) == list(CALIBRATION_STD_RPM)
+        if default and self.distribution_rpm != DISTRIBUTION_RPM:
+            raise InputError(
+                "spin_supervisor.calibration_std_rpm",
+                "(the default)",
+                f"a calibration at distribution_rpm = {self.distribution_rpm:g} rpm "
+                f"(the default table is measured at {DISTRIBUTION_RPM:g} rpm)",
+            )
         if self.cut_plateau not in (0, 1):
             raise InputError(
                 "spin_supervisor.cut_plateau", self.cut_plateau, "0 (keep the plateau) or 1 (cut it)"
             )
+        if self.brake not in (0, 1):
+            raise InputError("spin_supervisor.brake", self.brake, "0 (coast) or 1 (brake to rest)")
         std, mu = (
             np.asarray(self.calibration_std_rpm, float),
             np.asarray(self.calibration_unbalance_kg_m, float),
@@ -102,9 +138,9 @@ class SpinSupervisor(Controller):
                 "spin_supervisor.spin_rpm", caps.tolist(), f"{knots.size} speeds, one per unbalance_kg_m"
             )
         _increasing("unbalance_kg_m", knots)
-        if np.any(np.diff(caps) > 0) or np.any(caps <= 0):
+        if np.any(np.diff(caps) > 0) or np.any(caps < 0):
             raise InputError(
-                "spin_supervisor.spin_rpm", caps.tolist(), "speeds > 0 that never rise with the unbalance"
+                "spin_supervisor.spin_rpm", caps.tolist(), "speeds >= 0 that never rise with the unbalance"
             )
 
     # the damper law: passive (compiled; the supervision works on the program, at samples)

@@ -63,6 +63,7 @@ class SpinSupervision:
     def __init__(self, gains: SpinSupervisor, program: np.ndarray) -> None:
         self.gains, self.program = gains, program
         self.plateau = self._find_plateau()
+        self._move_plateau(gains.distribution_rpm)
         start, duration = program[self.plateau, START], program[self.plateau, DURATION]
         self.window = (start + gains.settle_s, start + gains.settle_s + gains.measure_s)
         if self.window[1] > start + duration + 1e-9:
@@ -90,6 +91,15 @@ class SpinSupervision:
             "(the spin_supervisor measures the ripple there)",
         )
 
+    def _move_plateau(self, rpm: float) -> None:
+        """Run the plateau (and a ramp into it) at ``rpm``: rows still in the future (t = 0)."""
+        p, i = self.program, self.plateau
+        p[i, SPEED] = rpm
+        if i > 0 and p[i - 1, KIND] == _RAMP and abs(p[i - 1, TO] - self.gains.plateau_rpm) < 1e-6:
+            p[i - 1, TO] = rpm
+        for j in range(max(i, 1), p.shape[0]):
+            p[j, SPEED0] = end_speed(p[j - 1])
+
     def on_sample(self, time_s: float, drum_speed_rpm: float) -> None:
         if self._decision is not None:
             return
@@ -104,7 +114,7 @@ class SpinSupervision:
     def ripple_std_rpm(self) -> float:
         """Eq. 3.13: the deviation of |w| about the reference, rpm, over the samples so far."""
         w = np.abs(np.asarray(self._samples, float))
-        return float(np.sqrt(np.mean((w - self.gains.plateau_rpm) ** 2))) if w.size else math.nan
+        return float(np.sqrt(np.mean((w - self.gains.distribution_rpm) ** 2))) if w.size else math.nan
 
     def _decide(self, now: float) -> None:
         g, p, i = self.gains, self.program, self.plateau
@@ -112,28 +122,51 @@ class SpinSupervision:
         estimate = g.estimate(std)
         cap = g.cap_rpm(estimate)
         top = max(end_speed(p[j]) for j in range(i + 1, p.shape[0]))
-        cut = 0.0
+        refused = cap <= g.distribution_rpm
+        saved = 0.0
         if g.cut_plateau:
-            end = p[i, START] + p[i, DURATION]
-            cut = float(max(0.0, end - now))
-            p[i, DURATION] = now - p[i, START]
-            p[i + 1 :, START] -= cut
-            if p[-1, KIND] == _COAST:
-                p[-1, DURATION] += cut  # the program keeps its length: the drum coasts longer
+            saved += self._shorten(i, now - p[i, START])
         for j in range(i + 1, p.shape[0]):
+            if refused:  # the drum coasts from the plateau
+                p[j, KIND], p[j, SPEED], p[j, TO] = _COAST, 0.0, 0.0
             p[j, SPEED] = math.copysign(min(abs(p[j, SPEED]), cap), p[j, SPEED])
             p[j, TO] = math.copysign(min(abs(p[j, TO]), cap), p[j, TO])
             p[j, SPEED0] = end_speed(p[j - 1])
+            if p[j, KIND] == _RAMP and g.ramp_rpm_per_s > 0:
+                steep = abs(p[j, TO] - p[j, SPEED0]) / g.ramp_rpm_per_s
+                saved += self._shorten(j, min(p[j, DURATION], steep))
+        last = p.shape[0] - 1
+        braked = bool(g.brake and not refused and last > i and p[last, KIND] == _COAST)
+        braked = braked and end_speed(p[last - 1]) > g.distribution_rpm
+        if braked:  # the run-down: a ramp to rest (the drive brakes), as steep as the ramps up;
+            # the program then ends early, and after its end the motor is off (at rest)
+            p[last, KIND], p[last, TO], p[last, SPEED0] = _RAMP, 0.0, end_speed(p[last - 1])
+            if g.ramp_rpm_per_s > 0:
+                p[last, DURATION] = min(p[last, DURATION], p[last, SPEED0] / g.ramp_rpm_per_s)
         self._decision = {
             "time_s": float(now),
             "samples": len(self._samples),
+            "distribution_rpm": float(g.distribution_rpm),
             "ripple_std_rpm": float(std),
             "estimated_unbalance_kg_m": estimate,
             "spin_cap_rpm": cap,
             "program_top_rpm": top,
-            "spin_rpm": min(top, cap),
-            "plateau_cut_s": cut,
+            "spin_refused": bool(refused),
+            "spin_rpm": 0.0 if refused else min(top, cap),
+            "time_saved_s": float(saved),
+            "braked": braked,
         }
+
+    def _shorten(self, row: int, duration: float) -> float:
+        """Give row ``row`` this duration (s), move the later rows earlier and lengthen a
+        final coast by as much (the program keeps its length); returns the time saved."""
+        p = self.program
+        saved = float(max(0.0, p[row, DURATION] - duration))
+        p[row, DURATION] -= saved
+        p[row + 1 :, START] -= saved
+        if p[-1, KIND] == _COAST and row != p.shape[0] - 1:
+            p[-1, DURATION] += saved
+        return saved
 
     def decision(self) -> dict[str, Any] | None:
         return None if self._decision is None else dict(self._decision)

@@ -24,7 +24,9 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any
 
-from washsim3d.control.supervision import SpinSupervisor
+import numpy as np
+
+from washsim3d.control.supervision import DISTRIBUTION_RPM, SpinSupervisor
 from washsim3d.inputs.programs import Program, Segment
 from washsim3d.machine.drive import MotorParams, PIParams, laundry_inertia_per_kg
 from washsim3d.machine.model import Constraints
@@ -118,20 +120,30 @@ def plateau_program(*, hold_s: float, plateau_rpm: float = 100.0) -> Program:
 def measured_ripple(
     params: MachineParams,
     *,
+    speed_rpm: float = 100.0,
     motor: MotorParams | None = None,
     pi: PIParams | None = None,
     constraints: Constraints | None = None,
-    supervisor: SpinSupervisor | None = None,
+    settle_s: float = 3.0,
+    measure_s: float = 5.0,
 ) -> float:
-    """The spin supervisor's own reading (eq. 3.13, its settle and window) of the speed
-    ripple on a 3D run of this machine (``constraints``: e.g. :data:`DRUM_ONLY`), rpm."""
+    """The spin supervisor's reading (eq. 3.13, ``settle_s`` into the plateau, ``measure_s``
+    of samples) of the speed ripple at ``speed_rpm`` on a 3D run of this machine
+    (``constraints``: e.g. :data:`DRUM_ONLY`), rpm."""
     from washsim3d.sim.simulation import Simulation
 
-    gains = supervisor or SpinSupervisor()
-    program = plateau_program(hold_s=gains.settle_s + gains.measure_s + 0.5, plateau_rpm=gains.plateau_rpm)
+    gains = SpinSupervisor(  # a measurement only: its tables are not used
+        plateau_rpm=speed_rpm,
+        distribution_rpm=speed_rpm,
+        settle_s=settle_s,
+        measure_s=measure_s,
+        calibration_std_rpm=[0.0, 1.0],
+        calibration_unbalance_kg_m=[0.0, 1.0],
+    )
+    program = plateau_program(hold_s=settle_s + measure_s + 0.5, plateau_rpm=speed_rpm)
     kwargs: dict[str, Any] = {} if constraints is None else {"constraints": constraints}
     sim = Simulation(params, program=program, motor=motor, pi=pi, controller=gains, sample_dt=0.01, **kwargs)
-    sim.run(3.0 + gains.settle_s + gains.measure_s + 0.05)
+    sim.run(3.0 + settle_s + measure_s + 0.05)
     decision = sim.supervisor.decision() if sim.supervisor is not None else None
     if decision is None:
         raise RuntimeError("the supervisor made no decision on the plateau program")
@@ -203,12 +215,14 @@ def candidate_table(params: MachineParams, *, simulate: bool = False) -> list[di
     return rows
 
 
-def calibrate(params: MachineParams, unbalances_kg_m: tuple[float, ...]) -> list[tuple[float, float]]:
-    """(m_u kg m, ripple deviation rpm) of the spin supervisor's reading on this machine, the
-    unbalance at the parameter set's radius."""
+def calibrate(
+    params: MachineParams, unbalances_kg_m: tuple[float, ...], *, speed_rpm: float = DISTRIBUTION_RPM
+) -> list[tuple[float, float]]:
+    """(m_u kg m, ripple deviation rpm) of the spin supervisor's reading at ``speed_rpm`` on
+    this machine, the unbalance at the parameter set's radius."""
     radius = params.load.unbalance_radius
     return [
-        (mu, measured_ripple(override(params, {"load.unbalance_mass": mu / radius})))
+        (mu, measured_ripple(override(params, {"load.unbalance_mass": mu / radius}), speed_rpm=speed_rpm))
         for mu in unbalances_kg_m
     ]
 
