@@ -32,7 +32,7 @@ def test_linear_drive_ripple_matches_the_drum_only_machine():
     case = ripple.thesis_case(NOMINAL)
     torque = ripple.THESIS_800G_KG * 9.81 * ripple.THESIS_RADIUS_M
     linear = ripple.Drive.of(case).ripple_std_rpm(torque)
-    simulated = ripple.measured_ripple(case, constraints=ripple.DRUM_ONLY)
+    simulated = ripple.measured_ripple(case, constraints=ripple.DRUM_ONLY, settle_s=3.0, measure_s=5.0)
     assert simulated == pytest.approx(linear, rel=0.02)
 
 
@@ -60,12 +60,12 @@ def test_no_stable_pi_gains_reach_the_thesis_measured_ripple_with_this_motor():
 @pytest.mark.parametrize("unbalance_kg_m", [0.25, 0.55])
 def test_the_estimator_reads_the_unbalance_within_its_stated_error(unbalance_kg_m):
     # The calibration (washsim3d.control.supervision, measured on this machine at 80 rpm in
-    # 0.1 kg m steps) read at unbalances between its knots; the stated error (README "Spin
-    # supervisor": at most 0.004 kg m on held-out unbalances 0.15-0.65 kg m); tolerance
-    # 0.01 kg m, 2.5 times that, as 0.55 kg m lies between other knots than the held-out ones.
+    # 0.1 kg m steps) read at unbalances between its knots. Stated error (README "Spin
+    # supervisor"): at most 0.0022 kg m on held-out unbalances 0.15-0.65 kg m; tolerance
+    # 0.005 kg m, about twice that (0.55 kg m is not one of the held-out points).
     params = override(NOMINAL, {"load.unbalance_mass": unbalance_kg_m / NOMINAL.load.unbalance_radius})
     estimate = SpinSupervisor().estimate(ripple.measured_ripple(params, speed_rpm=DISTRIBUTION_RPM))
-    assert estimate == pytest.approx(unbalance_kg_m, abs=0.01)
+    assert estimate == pytest.approx(unbalance_kg_m, abs=0.005)
 
 
 SHORT = Program(
@@ -154,11 +154,19 @@ def test_the_program_rewrite_is_exact():
 def test_a_cap_at_the_distribution_speed_refuses_the_spin():
     table = _table(SHORT)
     gains = SpinSupervisor(
-        **{**GAINS, **CALIBRATION, "unbalance_kg_m": [0.0, 0.3], "spin_rpm": [1000.0, 60.0]}
+        **{
+            **GAINS,
+            **CALIBRATION,
+            "ramp_rpm_per_s": 180.0,
+            "unbalance_kg_m": [0.0, 0.3],
+            "spin_rpm": [1000.0, 60.0],
+        }
     )
     d = _fed(SpinSupervision(gains, table), ripple_rpm=10.0)
-    assert d["spin_refused"] and d["spin_rpm"] == 0.0
-    assert np.all(table[2:, 1] == 3.0)  # every row after the plateau: coast
+    assert d["spin_refused"] and d["spin_rpm"] == 0.0 and d["braked"]
+    # braked from 80 rpm at 180 rpm/s (0.444 s), then every row coasts (the motor off)
+    assert table[2, 1] == 2.0 and table[2, 4] == 0.0 and table[2, 7] == 80.0
+    assert table[2, 2] == pytest.approx(80.0 / 180.0) and np.all(table[3:, 1] == 3.0)
 
 
 def _scenario(**controller):  # noqa: ANN003, ANN202
@@ -199,6 +207,10 @@ def test_scenario_validation_of_the_spin_supervisor():
         scenario_from_dict(_scenario(distribution_rpm=90.0), where="t", base_dir=None)
     with pytest.raises(InputError, match="controller.measure_s"):  # settle + measure past the 5 s plateau
         Simulation(NOMINAL, program=SHORT, controller=SpinSupervisor(settle_s=3.0, measure_s=5.0))
+    with pytest.raises(InputError, match="10 speed samples"):  # 2 s sampled every 0.5 s
+        Simulation(
+            NOMINAL, program=SHORT, controller=SpinSupervisor(settle_s=1.0, measure_s=2.0), sample_dt=0.5
+        )
     no_plateau = Program(name="p", segments=(Segment(kind="hold", speed_rpm=400.0, duration_s=2.0),))
     with pytest.raises(InputError, match="plateau_rpm"):
         Simulation(NOMINAL, program=no_plateau, controller=SpinSupervisor())

@@ -21,7 +21,7 @@ balanced, unbalance at 0.2 m, mu = 0.3; README "Spin supervisor"):
   supervisor (see :data:`CAP_SPIN_RPM`). Not from the SDOF dynamic sliding criterion
   (washsim3d.sdof.dynamic_sliding_margin): the friction twin of this machine never slides at
   any spin up to 1600 rpm for m_u <= 0.7 kg m at mu = 0.3 (margin >= 77 N), so it would
-  cap nothing, while the 3D machine walks 38 mm at 1400 rpm from 0.3 kg m.
+  cap nothing, while the 3D machine walks 38 mm at 1400 rpm from 0.25 kg m.
 """
 
 from __future__ import annotations
@@ -36,19 +36,28 @@ from washsim3d.errors import InputError
 
 DISTRIBUTION_RPM = 80.0
 """rpm: the speed the default calibration was measured at."""
+SETTLE_S = 1.5
+"""s: from the plateau's start to the first sample (the PI loop's slowest pole, about
+-4.2 1/s on this machine, leaves 0.2 % of the start transient)."""
+MEASURE_S = 2.25
+"""s: three whole revolutions at 80 rpm, so the deviation of a 1x ripple does not depend on
+its phase; every second more on the plateau walks (0.7 kg m: 10.2 mm after 3 + 5 s, 5.7 mm
+after 1.5 + 2.5 s)."""
 LAUNDRY_STICKS_RPM = 70.0
 """rpm: the laundry sticks to the drum wall above this speed (thesis section 3.2, eq. 3.11)."""
 # measured on thesis_2002_friction (README "Spin supervisor"; washsim3d.studies.ripple.calibrate)
 CALIBRATION_UNBALANCE_KG_M = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
-CALIBRATION_STD_RPM = (0.0, 1.851, 3.680, 5.149, 6.691, 8.180, 9.619, 10.978)
-CAP_UNBALANCE_KG_M = (0.2, 0.25, 0.32, 0.35)
+CALIBRATION_STD_RPM = (0.001, 1.838, 3.649, 5.150, 6.669, 8.124, 9.544, 10.898)
+CAP_UNBALANCE_KG_M = (0.2, 0.21, 0.5, 0.53)
 CAP_SPIN_RPM = (1400.0, 1000.0, 1000.0, 0.0)
-"""Measured on the nominal machine with this supervisor's defaults (80 rpm plateau, 180 rpm/s
+"""Measured on the nominal machine with this supervisor's defaults (80 rpm plateau, 300 rpm/s
 ramps, braked run-down) over experiments/programs/supervisor_short.toml, mu = 0.3 (README
-"Spin supervisor"), walk over the run: 0.2 kg m 0.34 mm at 1400 rpm; 0.3 kg m 38 mm at 1400
-(the spin walks) and 0.88 mm at 1000; 0.4 kg m 5.5 mm at 1000 (4.3 of it on the ramp
-through resonance) and 0.52 mm refused; 0.5 kg m 6.1 mm at 1000. Above 1400 rpm nothing
-was measured, so nothing faster is allowed; a cap of 0 refuses the spin."""
+"Spin supervisor"), walk over the run: at 1400 rpm 0.05 mm at 0.2 kg m but 38 mm at 0.25
+(the spin itself walks); at 1000 rpm 1.2, 2.7, 2.4, 14.9 mm at 0.3, 0.4, 0.5, 0.6 kg m (the
+ramp through resonance); refused (braked from the plateau) 0.5 mm at 0.4 and 5.3 mm at 0.7
+(on the plateau). Knots: the measured cases, with a step just above them (nothing between
+was measured); above 1400 rpm nothing was measured, so nothing faster is allowed; a cap of
+0 refuses the spin."""
 
 
 def _increasing(name: str, values: np.ndarray, *, strict: bool = True) -> None:
@@ -71,17 +80,19 @@ class SpinSupervisor(Controller):
     its full length; ``ramp_rpm_per_s``: the ramps after the plateau are made at least this
     steep (through the resonance quickly; 0: as the program has them). Time saved by the
     cut and the ramps goes to the final coast (the rest of the program moves earlier). A
-    cap at or below ``distribution_rpm`` refuses the spin: the drum coasts from the plateau.
-    ``brake``: 1 turns a final coast after the spin into a ramp to rest at
+    cap at or below ``distribution_rpm`` refuses the spin: the drum stops from the plateau
+    (braked, with ``brake``).
+    ``brake``: 1 turns a final coast after the spin (or, refused, the plateau's end) into a
+    ramp to rest at
     ``ramp_rpm_per_s`` (the drive brakes: a coast from the spin passes the resonance slowly
     and walks; the program ends early, the motor off after it), 0 keeps it. Units: rpm, s, kg m.
     """
 
     plateau_rpm: float = 100.0
     distribution_rpm: float = DISTRIBUTION_RPM
-    ramp_rpm_per_s: float = 180.0
-    settle_s: float = 3.0
-    measure_s: float = 5.0
+    ramp_rpm_per_s: float = 300.0
+    settle_s: float = SETTLE_S
+    measure_s: float = MEASURE_S
     cut_plateau: float = 1.0
     brake: float = 1.0
     calibration_std_rpm: list[float] = field(default_factory=lambda: list(CALIBRATION_STD_RPM))

@@ -138,7 +138,8 @@ class Simulation:
         self.supervisor: Supervisor | None = None
         if program is not None:  # a supervisor rewrites the run's own copy of the table
             self.tables.set_program(self.program.table.copy())
-            self.supervisor = supervisor_for(controller, self.tables.program)
+            every_s = self.sample_every * self.model.opt.timestep
+            self.supervisor = supervisor_for(controller, self.tables.program, sample_dt=every_s)
         if law is not None:
             self.tables.set_law(*law, every=ctrl_every)
         elif controller is not None:  # its law exists only in Python: the binding calls it

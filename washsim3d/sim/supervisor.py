@@ -9,9 +9,11 @@ for the time still to come. So a supervisor costs one Python call per sample, ne
 physics step, and the compiled path keeps its speed.
 
 :class:`SpinSupervision` is the ``spin_supervisor`` kind's (washsim3d.control.supervision):
-speed samples on the distribution plateau -> ripple deviation (thesis eq. 3.13) -> unbalance
-(the calibration table) -> spin cap (the cap table) -> the program after the plateau is
-capped (and the plateau cut short, if asked). Its decision goes to ``summary.json``.
+the plateau moved to its distribution speed (at t = 0) -> speed samples there -> ripple
+deviation (thesis eq. 3.13) -> unbalance (the calibration table) -> spin cap (the cap
+table) -> the program after the plateau rewritten: the plateau cut short, the ramps made
+steep, the speeds capped (or the spin refused), the run-down braked. Its decision goes to
+``summary.json``.
 """
 
 from __future__ import annotations
@@ -40,11 +42,13 @@ class Supervisor(Protocol):
     def decision(self) -> dict[str, Any] | None: ...
 
 
-def supervisor_for(controller: Controller | None, program: np.ndarray) -> Supervisor | None:
+def supervisor_for(
+    controller: Controller | None, program: np.ndarray, *, sample_dt: float
+) -> Supervisor | None:
     """The supervisor a controller brings (None: it brings none) over this program table,
-    which it will rewrite in place."""
+    which it will rewrite in place, called every ``sample_dt`` (s)."""
     if isinstance(controller, SpinSupervisor):
-        return SpinSupervision(controller, program)
+        return SpinSupervision(controller, program, sample_dt=sample_dt)
     return None
 
 
@@ -60,7 +64,7 @@ def end_speed(row: np.ndarray) -> float:
 class SpinSupervision:
     """The spin supervisor over one run's program table (rewritten in place)."""
 
-    def __init__(self, gains: SpinSupervisor, program: np.ndarray) -> None:
+    def __init__(self, gains: SpinSupervisor, program: np.ndarray, *, sample_dt: float = 0.01) -> None:
         self.gains, self.program = gains, program
         self.plateau = self._find_plateau()
         self._move_plateau(gains.distribution_rpm)
@@ -72,6 +76,12 @@ class SpinSupervision:
                 gains.measure_s,
                 f"a window that fits the {gains.plateau_rpm:g} rpm plateau: settle_s + measure_s "
                 f"<= its {duration:g} s",
+            )
+        if gains.measure_s < 10 * sample_dt:
+            raise InputError(
+                "controller.measure_s",
+                gains.measure_s,
+                f"at least 10 speed samples: >= {10 * sample_dt:g} s with a sample every {sample_dt:g} s",
             )
         self._samples: list[float] = []
         self._decision: dict[str, Any] | None = None
@@ -138,7 +148,12 @@ class SpinSupervision:
         last = p.shape[0] - 1
         braked = bool(g.brake and not refused and last > i and p[last, KIND] == _COAST)
         braked = braked and end_speed(p[last - 1]) > g.distribution_rpm
-        if braked:  # the run-down: a ramp to rest (the drive brakes), as steep as the ramps up;
+        if g.brake and refused:  # brake from the plateau to rest, then the motor is off
+            p[i + 1, KIND], p[i + 1, TO], p[i + 1, SPEED0] = _RAMP, 0.0, g.distribution_rpm
+            if g.ramp_rpm_per_s > 0:
+                saved += self._shorten(i + 1, min(p[i + 1, DURATION], g.distribution_rpm / g.ramp_rpm_per_s))
+            braked = True
+        elif braked:  # the run-down: a ramp to rest (the drive brakes), as steep as the ramps up;
             # the program then ends early, and after its end the motor is off (at rest)
             p[last, KIND], p[last, TO], p[last, SPEED0] = _RAMP, 0.0, end_speed(p[last - 1])
             if g.ramp_rpm_per_s > 0:

@@ -31,6 +31,8 @@ SPIN_PROGRAM = Program(
     ),
 )
 RESONANCE_BAND_RPM = (100.0, 400.0)
+COMPARED = tuple(n for n in CONTROLLERS if not KINDS[n].supervises)
+"""The damper and active laws (a supervisor rewrites the program: not comparable on a fixed one)."""
 
 
 def _machine_for(name: str, params: MachineParams) -> MachineParams:
@@ -116,7 +118,7 @@ def run_sdof(
 
 def compare_controllers(
     params: MachineParams,
-    names: tuple[str, ...] = CONTROLLERS,
+    names: tuple[str, ...] = COMPARED,
     *,
     program: Program = SPIN_PROGRAM,
     models: tuple[str, ...] = ("3d", "sdof"),
@@ -178,10 +180,10 @@ def check_choices(
     *, controllers: str | None, models: str, volts: float
 ) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """The ``compare-controllers`` options: (controller kinds, models); InputError names the option."""
-    names = tuple(controllers.split(",")) if controllers is not None else CONTROLLERS
+    names = tuple(controllers.split(",")) if controllers is not None else COMPARED
     for name in names:
-        if name not in CONTROLLERS:
-            raise InputError("--controllers", name, "comma-separated names from " + ", ".join(CONTROLLERS))
+        if name not in COMPARED:
+            raise InputError("--controllers", name, "comma-separated names from " + ", ".join(COMPARED))
     chosen = tuple(models.split(","))
     for model in chosen:
         if model not in ("3d", "sdof"):

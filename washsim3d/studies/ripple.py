@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from washsim3d.control.supervision import DISTRIBUTION_RPM, SpinSupervisor
+from washsim3d.control.supervision import DISTRIBUTION_RPM, MEASURE_S, SETTLE_S, SpinSupervisor
 from washsim3d.inputs.programs import Program, Segment
 from washsim3d.machine.drive import MotorParams, PIParams, laundry_inertia_per_kg
 from washsim3d.machine.model import Constraints
@@ -124,8 +124,8 @@ def measured_ripple(
     motor: MotorParams | None = None,
     pi: PIParams | None = None,
     constraints: Constraints | None = None,
-    settle_s: float = 3.0,
-    measure_s: float = 5.0,
+    settle_s: float = SETTLE_S,
+    measure_s: float = MEASURE_S,
 ) -> float:
     """The spin supervisor's reading (eq. 3.13, ``settle_s`` into the plateau, ``measure_s``
     of samples) of the speed ripple at ``speed_rpm`` on a 3D run of this machine
@@ -166,7 +166,8 @@ def thesis_case(params: MachineParams, *, balanced_kg: float = 0.0) -> MachinePa
 def candidate_table(params: MachineParams, *, simulate: bool = False) -> list[dict[str, Any]]:
     """Ripple deviation at 800 g (rpm) as each candidate parameter is varied alone from the
     machine's (0 kg balanced): the linear drive's value, and with ``simulate`` the 3D drum-only
-    run's (seconds each). Rows: parameter, value, unit, linear_rpm, simulated_rpm."""
+    run's (seconds each; read 3 s into the plateau for 5 s). Rows: parameter, value, unit,
+    linear_rpm, simulated_rpm."""
     base = thesis_case(params)
     motor0, pi0 = MotorParams(), PIParams()
     torque = THESIS_800G_KG * params.physics.gravity * THESIS_RADIUS_M
@@ -176,13 +177,15 @@ def candidate_table(params: MachineParams, *, simulate: bool = False) -> list[di
         drive = Drive.of(p, motor, pi)
         out = {"parameter": name, "value": value, "unit": unit, "linear_rpm": drive.ripple_std_rpm(torque)}
         if simulate:
-            out["simulated_rpm"] = measured_ripple(p, motor=motor, pi=pi, constraints=DRUM_ONLY)
+            out["simulated_rpm"] = measured_ripple(
+                p, motor=motor, pi=pi, constraints=DRUM_ONLY, settle_s=3.0, measure_s=5.0
+            )
         rows.append(out)
 
     row("nominal (thesis PI, SI reading)", 0.0, "", base, motor0, pi0)
     for kp in (0.0, 2.0, 10.0):
         row("pi.kp", kp, "V s/rad", base, motor0, replace(pi0, kp=kp))
-    for ki in (0.0, 100.0, 300.0):
+    for ki in (0.0, 2.0, 100.0, 300.0):  # small K_I: the mean error, which eq. 3.13 counts, has not settled
         row("pi.ki", ki, "V/rad", base, motor0, replace(pi0, ki=ki))
     row(
         "PI gains read in rpm (x 60/2pi)",
