@@ -151,6 +151,20 @@ def test_the_program_rewrite_is_exact():
     assert table[:, 0] + table[:, 2] == pytest.approx(np.append(table[1:, 0], 15.0))  # contiguous
 
 
+def test_a_program_that_ends_on_the_spin_keeps_spinning_to_its_end():
+    # the ensembles' program (experiments/programs/ensemble_spin.toml) has no run-down: the
+    # time saved goes to the spin, so the motor is not off (coasting through resonance)
+    # before the run ends
+    program = Program(name="p", segments=SHORT.segments[:4])
+    table = program.table.copy()
+    d = _fed(
+        SpinSupervision(SpinSupervisor(**{**GAINS, **CALIBRATION, "ramp_rpm_per_s": 40.0}), table),
+        ripple_rpm=10.0,
+    )
+    assert d["time_saved_s"] == pytest.approx(3.0) and not d["braked"]
+    assert table[3, 1] == 1.0 and table[3, 0] + table[3, 2] == pytest.approx(program.duration_s)
+
+
 def test_a_cap_at_the_distribution_speed_refuses_the_spin():
     table = _table(SHORT)
     gains = SpinSupervisor(

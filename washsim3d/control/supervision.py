@@ -79,7 +79,8 @@ class SpinSupervisor(Controller):
     samples); ``cut_plateau``: 1 leaves the plateau as soon as the estimate is made, 0 keeps
     its full length; ``ramp_rpm_per_s``: the ramps after the plateau are made at least this
     steep (through the resonance quickly; 0: as the program has them). Time saved by the
-    cut and the ramps goes to the final coast (the rest of the program moves earlier). A
+    cut and the ramps goes to the final segment where it is a coast or a spin (the rest of
+    the program moves earlier; a run that ends on the spin keeps spinning to its end). A
     cap at or below ``distribution_rpm`` refuses the spin: the drum stops from the plateau
     (braked, with ``brake``).
     ``brake``: 1 turns a final coast after the spin (or, refused, the plateau's end) into a

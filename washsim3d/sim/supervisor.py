@@ -173,13 +173,15 @@ class SpinSupervision:
         }
 
     def _shorten(self, row: int, duration: float) -> float:
-        """Give row ``row`` this duration (s), move the later rows earlier and lengthen a
-        final coast by as much (the program keeps its length); returns the time saved."""
+        """Give row ``row`` this duration (s), move the later rows earlier and lengthen the
+        final segment by as much where it is a coast or a hold (the program keeps its length:
+        a run that ends on the spin keeps spinning to its end, and does not coast through the
+        resonance with the motor off); returns the time saved."""
         p = self.program
         saved = float(max(0.0, p[row, DURATION] - duration))
         p[row, DURATION] -= saved
         p[row + 1 :, START] -= saved
-        if p[-1, KIND] == _COAST and row != p.shape[0] - 1:
+        if p[-1, KIND] in (_COAST, _HOLD) and row != p.shape[0] - 1:
             p[-1, DURATION] += saved
         return saved
 
