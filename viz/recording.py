@@ -86,27 +86,50 @@ def sanitize_application_id(application_id: str) -> str:
     return clean
 
 
-def decimation_indices(time: np.ndarray, max_rate_hz: float) -> np.ndarray:
-    """Sample indices (k,) at a fixed stride so rows come at most ``max_rate_hz`` [Hz] apart
-    (from the median sample step of ``time`` (n,) [s]); the last sample is always kept."""
+def decimation_stride(time: np.ndarray, max_rate_hz: float) -> int:
+    """The fixed sample stride that keeps rows at most ``max_rate_hz`` [Hz] apart (from the
+    median sample step of ``time`` (n,) [s]; 1 for two samples or fewer)."""
     if not (math.isfinite(max_rate_hz) and max_rate_hz > 0):
         raise InputError("max_rate_hz", max_rate_hz, "a finite rate > 0 Hz")
-    n = len(time)
-    if n <= 2:
-        return np.arange(n)
+    if len(time) <= 2:
+        return 1
     dt = float(np.median(np.diff(time)))
     if not dt > 0:
         raise InputError("time", dt, "strictly increasing sample times")
-    stride = max(1, math.ceil(1.0 / (max_rate_hz * dt) - 1e-9))
-    idx = np.arange(0, n, stride)
-    if idx[-1] != n - 1:
+    return max(1, math.ceil(1.0 / (max_rate_hz * dt) - 1e-9))
+
+
+def decimation_indices(
+    time: np.ndarray, max_rate_hz: float, *, start: int = 0, final: bool = True
+) -> np.ndarray:
+    """Sample indices (k,) at a fixed stride (:func:`decimation_stride`) so rows come at most
+    ``max_rate_hz`` [Hz] apart; the last sample is always kept when ``final``. ``start``:
+    only the indices from there on (the rows a live recording has not sent yet; with
+    ``final=False`` while the run goes on, its last sample is kept only if it is on the stride)."""
+    n = len(time)
+    stride = decimation_stride(time, max_rate_hz)
+    idx = np.arange(-(-start // stride) * stride, n, stride)
+    if final and n - 1 >= start and (n - 1) % stride:
         idx = np.append(idx, n - 1)
     return idx
 
 
 def derived_series(trajectory: Trajectory, params: MachineParams) -> dict[str, np.ndarray]:
     """The plotted quantities computed from the trajectory, each (n,), SI units, all by
-    :mod:`washsim3d.studies.metrics` (the numbers of summary.json):
+    :mod:`washsim3d.studies.metrics` (the numbers of summary.json): those of
+    :func:`streamed_series` and ``force_ratio``, the same-instant 1x F_hor / F_ver of each
+    sample's revolution window (NaN outside one; known only once the window is complete).
+    """
+    return {**streamed_series(trajectory, params), "force_ratio": metrics.force_ratio_series(trajectory)}
+
+
+def streamed_series(
+    trajectory: Trajectory, params: MachineParams, *, start: int = 0, slip: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
+    """The derived series whose value at a sample needs only the samples up to it, for the
+    samples from ``start`` on, each (n - start, ...), SI units (a live recording computes
+    them on each new part of the run: with ``slip`` (4,) m, the foot slip at sample
+    ``start - 1``, the values equal those of the whole run bit for bit).
 
     ``f_ver`` [N]: dynamic vertical force on the cabinet, |F_z(t) - F_z(0)| (the static -M g
     is the first sample); ``f_hor`` [N]: |F_xy| of the suspension force; ``f_rsf`` [N]: the
@@ -114,25 +137,34 @@ def derived_series(trajectory: Trajectory, params: MachineParams) -> dict[str, n
     mu_i of ``params`` (> 0: no sliding); ``walk`` [m]: planar distance of the cabinet from
     its start; ``yaw`` [rad]. Per foot (n, 4), order names.FEET: ``foot_normal`` [N] and
     ``foot_slip`` [m] (path while loaded); ``lift_off_class`` 0 all feet on, 1 rocking, 2 hop
-    and ``chatter`` 0/1 (metrics.lift_off_classes); ``force_ratio`` the same-instant 1x
-    F_hor / F_ver of each sample's revolution window (NaN outside one).
+    and ``chatter`` 0/1 (metrics.lift_off_classes).
     """
     if not isinstance(params, MachineParams):
         raise InputError("params", params, "the run's MachineParams (their floor gives each foot's mu)")
-    f_ver, f_hor = metrics.transmitted_forces(trajectory)
-    classes = metrics.lift_off_classes(trajectory, params)
-    return {
-        "foot_normal": np.asarray(trajectory["foot_force_n"][:, :, 2], dtype=float),
-        "foot_slip": metrics.foot_slip_series(trajectory),
+    if start > 0:
+        if slip is None:
+            raise InputError("slip", slip, "the foot slip (4,) m at sample start - 1 when start > 0")
+        # sample 0 (the reference of f_ver and the walk), then the new samples
+        signals = trajectory.signals
+        part = Trajectory(signals={k: np.concatenate([v[:1], v[start:]]) for k, v in signals.items()})
+        since = Trajectory(signals={k: v[start - 1 :] for k, v in signals.items()})
+        foot_slip = metrics.foot_slip_series(since, initial=slip)[1:]
+        rows = slice(1, None)
+    else:
+        part, foot_slip, rows = trajectory, metrics.foot_slip_series(trajectory), slice(None)
+    f_ver, f_hor = metrics.transmitted_forces(part)
+    classes = metrics.lift_off_classes(part, params)
+    series = {
+        "foot_normal": np.asarray(part["foot_force_n"][:, :, 2], dtype=float),
         "lift_off_class": classes["rocking"] + 2.0 * classes["hop"],
         "chatter": classes["chatter"].astype(float),
-        "force_ratio": metrics.force_ratio_series(trajectory),
         "f_ver": f_ver,
         "f_hor": f_hor,
-        "f_rsf": metrics.sliding_margin(trajectory, params),
-        "walk": metrics.walk_series(trajectory),
-        "yaw": np.asarray(trajectory["cabinet_yaw_rad"], dtype=float),
+        "f_rsf": metrics.sliding_margin(part, params),
+        "walk": metrics.walk_series(part),
+        "yaw": np.asarray(part["cabinet_yaw_rad"], dtype=float),
     }
+    return {"foot_slip": foot_slip, **{k: v[rows] for k, v in series.items()}}
 
 
 # --- model frames -------------------------------------------------------------------------
@@ -272,62 +304,45 @@ def write_recording(
 
     ``params`` are the run's machine (each foot's floor mu for the sliding margin F_rsf); the 3D scene
     is logged at most ``max_rate_hz`` [Hz], the plots at most ``scalar_rate_hz`` [Hz]; foot
-    forces are drawn as arrows ``force_scale_m_per_n`` [m/N] long.
+    forces are drawn as arrows ``force_scale_m_per_n`` [m/N] long. A live recording
+    (:mod:`viz.live`) logs the same rows with the same functions, part by part.
     """
     _check_trajectory(trajectory)
     app_id = sanitize_application_id(application_id)
-    if not (math.isfinite(force_scale_m_per_n) and force_scale_m_per_n > 0):
-        raise InputError("force_scale_m_per_n", force_scale_m_per_n, "a finite scale > 0 m/N")
-    derived = derived_series(trajectory, params)
-    time = np.asarray(trajectory["time"], dtype=float)
-    idx3d = decimation_indices(time, max_rate_hz)
-    idx_s = decimation_indices(time, scalar_rate_hz)
-    body_pos = np.asarray(trajectory["body_pos_m"], dtype=float)
-    body_quat = np.asarray(trajectory["body_quat_wxyz"], dtype=float)
+    check_force_scale(force_scale_m_per_n)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
 
     rec = rr.RecordingStream(app_id)
     rec.save(path, default_blueprint=bp.make_blueprint())
     try:
-        rec.log(bp.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True, strict=True)
-        _log_geometry(rec, model)
-        _log_scene(rec, model, time, idx3d, body_pos, body_quat, trajectory, force_scale_m_per_n)
-        _log_plots(rec, time, idx_s, trajectory, derived)
-        _log_strikes(rec, trajectory, params, force_scale_m_per_n)
-        _log_events(rec, trajectory, params)
+        log_static(rec, model)
+        log_samples(
+            rec,
+            model,
+            trajectory,
+            params,
+            max_rate_hz=max_rate_hz,
+            scalar_rate_hz=scalar_rate_hz,
+            force_scale=force_scale_m_per_n,
+        )
+        log_after_run(rec, trajectory, params, scalar_rate_hz=scalar_rate_hz, force_scale=force_scale_m_per_n)
     finally:
         rec.flush()
         rec.disconnect()
     return path
 
 
-def _log_scene(
-    rec: rr.RecordingStream,
-    model: mujoco.MjModel,
-    time: np.ndarray,
-    idx: np.ndarray,
-    body_pos: np.ndarray,
-    body_quat: np.ndarray,
-    trajectory: Trajectory,
-    force_scale: float,
-) -> None:
-    """Body transforms, suspension lines, foot-force arrows and the floor trace, decimated to idx."""
-    k = len(idx)
-    times = [rr.TimeColumn(bp.TIMELINE, duration=time[idx])]
-    pos, quat = body_pos[idx], body_quat[idx]
-    for b, body in enumerate(names.POSE_BODIES):
-        rec.send_columns(
-            bp.body_path(body),
-            indexes=times,
-            columns=rr.Transform3D.columns(translation=pos[:, b], quaternion=wxyz_to_xyzw(quat[:, b])),
-            strict=True,
-        )
+def check_force_scale(force_scale_m_per_n: float) -> None:
+    if not (math.isfinite(force_scale_m_per_n) and force_scale_m_per_n > 0):
+        raise InputError("force_scale_m_per_n", force_scale_m_per_n, "a finite scale > 0 m/N")
 
+
+def log_static(rec: rr.RecordingStream, model: mujoco.MjModel) -> None:
+    """What does not change in time: the axes, the geometry and every temporal entity's style."""
+    rec.log(bp.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True, strict=True)
+    _log_geometry(rec, model)
     for path, (elements, color, radius) in _SUSPENSION_STYLE.items():
-        pairs = [names.element_sites(e) for e in elements]
-        sites = [s for pair in pairs for s in pair]
-        ends = site_world_positions(model, pos, quat, sites).reshape(k * len(pairs), 2, 3)
         rec.log(
             path,
             rr.LineStrips3D.from_fields(
@@ -336,6 +351,110 @@ def _log_scene(
             static=True,
             strict=True,
         )
+    rec.log(
+        bp.FOOT_FORCES,
+        rr.Arrows3D.from_fields(
+            colors=[(200, 30, 30)], radii=[0.006], labels=list(names.FEET), show_labels=False
+        ),
+        static=True,
+        strict=True,
+    )
+    for path, _, color in _TRACES:
+        rec.log(path, rr.LineStrips3D.from_fields(colors=[color], radii=[0.004]), static=True, strict=True)
+    for group in bp.PLOT_GROUPS:
+        width = len(group.series)
+        rec.log(
+            group.path,
+            rr.SeriesLines(names=list(group.series), colors=list(group.colors), widths=[1.5] * width),
+            static=True,
+            strict=True,
+        )
+
+
+def log_samples(
+    rec: rr.RecordingStream,
+    model: mujoco.MjModel,
+    trajectory: Trajectory,
+    params: MachineParams,
+    *,
+    start: int = 0,
+    final: bool = True,
+    slip: np.ndarray | None = None,
+    max_rate_hz: float = 30.0,
+    scalar_rate_hz: float = 100.0,
+    force_scale: float = FORCE_SCALE_M_PER_N,
+) -> np.ndarray:
+    """The temporal rows of the samples from ``start`` on (the whole run's decimation grid,
+    :func:`decimation_indices`, its last sample with ``final``): the 3D scene and every plot
+    but the force ratio (:func:`streamed_series`; ``slip``: the foot slip at sample
+    ``start - 1``). Returns the foot slip (4,) m at the last sample (for the next part)."""
+    time = np.asarray(trajectory["time"], dtype=float)
+    idx3d = decimation_indices(time, max_rate_hz, start=start, final=final)
+    idx_s = decimation_indices(time, scalar_rate_hz, start=start, final=final)
+    if len(idx3d):
+        stride = decimation_stride(time, max_rate_hz)
+        previous = max(0, (int(idx3d[0]) - 1) // stride * stride)  # the row before, for the trace
+        _log_scene(rec, model, time, idx3d, previous, trajectory, force_scale)
+    derived = streamed_series(trajectory, params, start=start, slip=slip)
+    if len(idx_s):
+        _log_plots(rec, time[idx_s], plot_values(trajectory, derived, start), idx_s - start)
+    return derived["foot_slip"][-1]
+
+
+def log_after_run(
+    rec: rr.RecordingStream,
+    trajectory: Trajectory,
+    params: MachineParams,
+    *,
+    scalar_rate_hz: float = 100.0,
+    force_scale: float = FORCE_SCALE_M_PER_N,
+) -> None:
+    """What is known only once the run is over: the per-window force ratio (a window is
+    complete only at its end), the strikes and the event log."""
+    time = np.asarray(trajectory["time"], dtype=float)
+    idx = decimation_indices(time, scalar_rate_hz)
+    ratio = {bp.FORCE_RATIO.path: metrics.force_ratio_series(trajectory)[:, None]}
+    _log_plots(rec, time[idx], ratio, idx)
+    _log_strikes(rec, trajectory, params, force_scale)
+    _log_events(rec, trajectory, params)
+
+
+_TRACES = (
+    (bp.FLOOR_TRACE_ORIGIN, np.zeros(3), (250, 200, 30)),
+    (bp.FLOOR_TRACE_DOOR, np.array([DOOR_MARK_X_M, 0.0, 0.0]), (30, 200, 250)),
+)
+"""The floor traces: entity, cabinet-frame point [m] traced on the floor, colour."""
+
+
+def _log_scene(
+    rec: rr.RecordingStream,
+    model: mujoco.MjModel,
+    time: np.ndarray,
+    idx: np.ndarray,
+    previous: int,
+    trajectory: Trajectory,
+    force_scale: float,
+) -> None:
+    """Body transforms, suspension lines, foot-force arrows and the floor trace at the rows
+    idx; ``previous``: the row before idx[0] (where the trace's first segment starts)."""
+    k = len(idx)
+    times = [rr.TimeColumn(bp.TIMELINE, duration=time[idx])]
+    rows = np.concatenate([[previous], idx])
+    pos = np.asarray(trajectory["body_pos_m"], dtype=float)[rows]
+    quat = np.asarray(trajectory["body_quat_wxyz"], dtype=float)[rows]
+    before, pos, quat = (pos[0], quat[0]), pos[1:], quat[1:]
+    for b, body in enumerate(names.POSE_BODIES):
+        rec.send_columns(
+            bp.body_path(body),
+            indexes=times,
+            columns=rr.Transform3D.columns(translation=pos[:, b], quaternion=wxyz_to_xyzw(quat[:, b])),
+            strict=True,
+        )
+
+    for path, (elements, _, _) in _SUSPENSION_STYLE.items():
+        pairs = [names.element_sites(e) for e in elements]
+        sites = [s for pair in pairs for s in pair]
+        ends = site_world_positions(model, pos, quat, sites).reshape(k * len(pairs), 2, 3)
         rec.send_columns(
             path,
             indexes=times,
@@ -348,14 +467,6 @@ def _log_scene(
     contacts = np.asarray(trajectory["foot_pos_m"], dtype=float)[idx].copy()
     contacts[:, :, 2] -= radius  # the arrow starts where the sphere touches the floor
     vectors = np.asarray(trajectory["foot_force_n"], dtype=float)[idx] * force_scale
-    rec.log(
-        bp.FOOT_FORCES,
-        rr.Arrows3D.from_fields(
-            colors=[(200, 30, 30)], radii=[0.006], labels=list(names.FEET), show_labels=False
-        ),
-        static=True,
-        strict=True,
-    )
     rec.send_columns(
         bp.FOOT_FORCES,
         indexes=times,
@@ -368,58 +479,58 @@ def _log_scene(
 
     # Floor traces: one segment per row (previous to current point); the blueprint shows every
     # row up to the time cursor, so the path grows with time at a cost linear in its length.
-    cabinet = pos[:, names.POSE_BODIES.index(names.CABINET)]
-    cabinet_quat = quat[:, names.POSE_BODIES.index(names.CABINET)]
-    for path, point, color in (
-        (bp.FLOOR_TRACE_ORIGIN, np.zeros(3), (250, 200, 30)),
-        (bp.FLOOR_TRACE_DOOR, np.array([DOOR_MARK_X_M, 0.0, 0.0]), (30, 200, 250)),
-    ):
+    c = names.POSE_BODIES.index(names.CABINET)
+    cabinet = np.concatenate([before[0][c][None], pos[:, c]])
+    cabinet_quat = np.concatenate([before[1][c][None], quat[:, c]])
+    for path, point, _ in _TRACES:
         trace = cabinet + quat_rotate(cabinet_quat, point)
         trace[:, 2] = TRACE_LIFT_M
-        segments = np.stack([np.concatenate([trace[:1], trace[:-1]]), trace], axis=1).astype(np.float32)
-        rec.log(path, rr.LineStrips3D.from_fields(colors=[color], radii=[0.004]), static=True, strict=True)
+        segments = np.stack([trace[:-1], trace[1:]], axis=1).astype(np.float32)
         rec.send_columns(path, indexes=times, columns=rr.LineStrips3D.columns(strips=segments), strict=True)
 
 
-def _log_plots(
-    rec: rr.RecordingStream,
-    time: np.ndarray,
-    idx: np.ndarray,
-    trajectory: Trajectory,
-    derived: dict[str, np.ndarray],
-) -> None:
-    """One Scalars column per plot group (several series per row), decimated to idx."""
-    values = {
-        bp.TUB_DISPLACEMENT.path: np.asarray(trajectory["tub_displacement_m"]) * 1e3,
-        bp.DRUM_SPEED.path: np.column_stack([trajectory["drum_speed_rpm"], trajectory["reference_rpm"]]),
-        bp.DAMPER_FORCE.path: np.asarray(trajectory["damper_force_n"]),
-        bp.MR_VOLTS.path: np.asarray(trajectory["mr_filtered_volts"]),
+def plot_values(
+    trajectory: Trajectory, derived: dict[str, np.ndarray], start: int = 0
+) -> dict[str, np.ndarray]:
+    """Each plot's values (entity path -> (n - start, series)) in its unit, from the samples
+    from ``start`` on and their derived series (:func:`streamed_series`, the same samples)."""
+
+    def signal(name: str) -> np.ndarray:
+        return np.asarray(trajectory[name])[start:]
+
+    return {
+        bp.TUB_DISPLACEMENT.path: signal("tub_displacement_m") * 1e3,
+        bp.DRUM_SPEED.path: np.column_stack([signal("drum_speed_rpm"), signal("reference_rpm")]),
+        bp.DAMPER_FORCE.path: signal("damper_force_n"),
+        bp.MR_VOLTS.path: signal("mr_filtered_volts"),
         bp.TRANSMITTED_FORCE.path: np.column_stack([derived["f_ver"], derived["f_hor"]]),
         bp.SLIDING_MARGIN.path: derived["f_rsf"][:, None],
         bp.WALK_DISTANCE.path: derived["walk"][:, None] * 1e3,
         bp.WALK_YAW.path: np.degrees(derived["yaw"])[:, None],
-        bp.CLEARANCE.path: np.asarray(trajectory["wall_clearance_m"]) * 1e3,
+        bp.CLEARANCE.path: signal("wall_clearance_m") * 1e3,
         bp.FOOT_NORMAL.path: derived["foot_normal"],
         bp.FOOT_SLIP.path: derived["foot_slip"] * 1e3,
         bp.LIFT_OFF.path: np.column_stack([derived["lift_off_class"], derived["chatter"]]),
-        bp.FORCE_RATIO.path: derived["force_ratio"][:, None],
     }
-    times = [rr.TimeColumn(bp.TIMELINE, duration=time[idx])]
+
+
+def _log_plots(
+    rec: rr.RecordingStream, times: np.ndarray, values: dict[str, np.ndarray], rows: np.ndarray
+) -> None:
+    """One Scalars column per plot group in ``values`` (several series per row) at ``rows``
+    of its values, on the sim_time ``times`` (s, one per row)."""
+    index = [rr.TimeColumn(bp.TIMELINE, duration=times)]
     for group in bp.PLOT_GROUPS:
-        data = np.asarray(values[group.path], dtype=float)[idx]
+        if group.path not in values:
+            continue
+        data = np.asarray(values[group.path], dtype=float)[rows]
         width = len(group.series)
-        if data.shape != (len(idx), width):
-            raise InputError(group.path, data.shape, f"({len(idx)}, {width}) values")
-        rec.log(
-            group.path,
-            rr.SeriesLines(names=list(group.series), colors=list(group.colors), widths=[1.5] * width),
-            static=True,
-            strict=True,
-        )
+        if data.shape != (len(rows), width):
+            raise InputError(group.path, data.shape, f"({len(rows)}, {width}) values")
         rec.send_columns(
             group.path,
-            indexes=times,
-            columns=rr.Scalars.columns(scalars=data.reshape(-1)).partition([width] * len(idx)),
+            indexes=index,
+            columns=rr.Scalars.columns(scalars=data.reshape(-1)).partition([width] * len(rows)),
             strict=True,
         )
 

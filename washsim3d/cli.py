@@ -157,18 +157,18 @@ def cmd_run(args: argparse.Namespace) -> None:
         bar.set_description(stage)
         bar.refresh()
 
+    live = None
+    if getattr(args, "view", False):  # streamed to a viewer spawned as the machine's run starts
+        from viz.live import LiveRecording
+
+        live = LiveRecording.spawn(f"washsim3d_{scenario.name}", scenario.params)
     try:
-        summary = experiment.run_scenario(scenario, out, force=args.force, progress=progress)
+        summary = experiment.run_scenario(scenario, out, force=args.force, progress=progress, live=live)
     finally:  # an interruption (RunInterrupted: its directory marked, one line) passes through
         bar.close()
+        if live is not None:
+            live.close()
     _emit(args, summary, experiment.table(summary, scenario=scenario, out=out))
-    if getattr(args, "view", False):
-        recording = out / "recording.rrd"
-        if not recording.exists():
-            raise InputError("--view", True, "a scenario with outputs.recording = true (no recording.rrd)")
-        import subprocess
-
-        subprocess.Popen(viewer_command(recording), start_new_session=True)  # not waited for
 
 
 def viewer_command(recording: Path) -> list[str]:

@@ -183,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--view",
         action="store_true",
-        help="after the run, open its recording in a spawned Rerun viewer (the run stays headless)",
+        help="stream the run to a spawned Rerun viewer while it goes (recording.rrd is written as without)",
     )
     p.set_defaults(run="run")
 

@@ -17,8 +17,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
+import mujoco
 import tomli_w
 
 from washsim3d import __version__
@@ -30,6 +31,18 @@ from washsim3d.studies import metrics, rundir
 from washsim3d.studies.interrupts import interrupt
 from washsim3d.studies.rundir import DirLock, Writer, prepare_run_dir
 from washsim3d.trajectory import Trajectory
+
+
+class LiveView(Protocol):
+    """A recording streamed while the machine runs (``run --view``: viz.live.LiveRecording):
+    ``start(model)`` before the run, called with the samples so far as the run's observer
+    (Simulation.run), ``finish(trajectory)`` after it. The baseline is not streamed."""
+
+    def start(self, model: mujoco.MjModel) -> None: ...
+
+    def __call__(self, trajectory: Trajectory) -> None: ...
+
+    def finish(self, trajectory: Trajectory) -> None: ...
 
 
 class RunInterrupted(SimulationInterrupted):
@@ -120,8 +133,12 @@ def run_scenario(
     *,
     force: bool = False,
     progress: Callable[[str, float], None] | None = None,
+    live: LiveView | None = None,
 ) -> dict[str, Any]:
     """Run the scenario (and its baseline) and write the run directory; returns the summary.
+
+    ``live``: stream the machine's run to it while it goes (:class:`LiveView`); the run and
+    its files are the same without it.
 
     ``force`` is needed only to replace an "ok" run; a directory whose run diverged or was
     interrupted, or that has no summary, is run again. A diverging simulation writes status
@@ -142,7 +159,7 @@ def run_scenario(
         raise RunInterrupted(0.0, None, stage="setup", run_dir=out, marked=False, kept=False) from None
     with DirLock(out):  # held from before the first write to after the last rename
         previous = prepare_run_dir(out, force=force)  # again: another process may have finished it
-        return _run(scenario, out, sim, base_sim, scenario_text, head, previous, progress)
+        return _run(scenario, out, sim, base_sim, scenario_text, head, previous, progress, live)
 
 
 def _run(
@@ -154,6 +171,7 @@ def _run(
     head: dict[str, Any],
     previous: str | None,
     progress: Callable[[str, float], None] | None,
+    live: LiveView | None = None,
 ) -> dict[str, Any]:
     """The simulations of :func:`run_scenario`, in ``out`` (locked), and the commit."""
     files: dict[str, Writer] = {"scenario.toml": lambda tmp: tmp.write_text(scenario_text)}
@@ -168,7 +186,11 @@ def _run(
 
     stage, trajectory, baseline = "machine", None, None
     try:
-        trajectory = sim.run(scenario.duration_s, progress=report("machine"))
+        if live is not None:
+            live.start(sim.model)
+        trajectory = sim.run(scenario.duration_s, progress=report("machine"), observer=live)
+        if live is not None:
+            live.finish(trajectory)
         if base_sim is not None:
             stage = "baseline"
             baseline = base_sim.run(scenario.duration_s, progress=report("baseline"))

@@ -321,13 +321,16 @@ def spin_force_metrics(trajectory: Trajectory, *, min_samples: int = RATIO_MIN_S
     return out
 
 
-def foot_slip_series(trajectory: Trajectory) -> np.ndarray:
+def foot_slip_series(trajectory: Trajectory, *, initial: np.ndarray | None = None) -> np.ndarray:
     """Each foot's cumulative floor path while it is loaded (both samples of a step above
-    LOADED_N), (n, 4) m, order names.FEET; its last row is ``foot_slip_m``."""
+    LOADED_N), (n, 4) m, order names.FEET; its last row is ``foot_slip_m``. ``initial`` (4,) m:
+    the path already walked at the first sample (a later part of a run, as a live recording
+    computes it: the same sums in the same order as over the whole run)."""
     feet = trajectory["foot_pos_m"]
     loaded = trajectory["foot_force_n"][:, :, 2] > LOADED_N
     steps = np.linalg.norm(np.diff(feet[:, :, :2], axis=0), axis=2) * (loaded[1:] & loaded[:-1])
-    return np.concatenate([np.zeros((1, feet.shape[1])), np.cumsum(steps, axis=0)])
+    first = np.zeros((1, feet.shape[1])) if initial is None else np.asarray(initial, dtype=float)[None]
+    return np.cumsum(np.concatenate([first, steps]), axis=0)
 
 
 def force_ratio_series(trajectory: Trajectory) -> np.ndarray:

@@ -1,0 +1,182 @@
+"""A run's Rerun recording streamed while the run goes (``washsim3d run --view``).
+
+The same rows as the finished recording (:func:`viz.recording.write_recording`), logged by
+the same functions, part by part: :meth:`LiveRecording.start` logs the axes, the geometry
+and the styles once; the simulation calls the recording (its ``observer``) at each health
+check with the samples so far, and the new samples' 3D scene and plots go out with
+``send_columns`` on the ``sim_time`` timeline (on the whole run's decimation grid, so the
+rows are those of the finished file); :meth:`LiveRecording.finish` adds what exists only
+after the run (the last sample, the per-window force ratio, strikes, events). A run
+without a live recording calls none of this.
+
+Sinks: a spawned viewer (:meth:`LiveRecording.spawn`) or a file (:meth:`LiveRecording.to_file`,
+for tests and headless checks).
+"""
+
+from __future__ import annotations
+
+import time as wallclock
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+from viz import blueprint as bp
+from viz.recording import (
+    FORCE_SCALE_M_PER_N,
+    check_force_scale,
+    decimation_indices,
+    log_after_run,
+    log_samples,
+    log_static,
+    sanitize_application_id,
+)
+from washsim3d.errors import InputError
+from washsim3d.machine.params import MachineParams
+from washsim3d.trajectory import Trajectory
+
+MIN_INTERVAL_S = 0.25
+"""Wall-clock seconds between two sends at least (a viewer redraws a few times a second;
+the observer is called every 0.1 s of simulated time, several times a wall second)."""
+MAX_SHARE = 0.1
+"""The most of the run's wall time the sends may take: after a send that took c seconds,
+the next waits at least c (1 - MAX_SHARE) / MAX_SHARE (each send costs its new samples
+only, so this binds only on a slow sink)."""
+
+
+FLUSH_TIMEOUT_S = 10.0
+"""Seconds ``close`` waits for the sink to take what is logged (a viewer closed by the user
+must not hold the command)."""
+
+
+class LiveRecording:
+    """A recording fed while the run goes: ``start(model)`` (opens the sink, logs the static
+    part), then called with the trajectory so far (the :meth:`Simulation.run` observer),
+    then ``finish(trajectory)``; ``close()`` flushes and disconnects (also after a run that
+    stopped early, or never started).
+
+    ``connect(rec)`` opens the sink of the new RecordingStream (:meth:`spawn`,
+    :meth:`to_file`): only at ``start``, so a run refused before it spawns no viewer.
+    ``params``: the run's machine (each foot's mu, the strikes' layout); the rates and the
+    force scale are those of :func:`viz.recording.write_recording`. ``min_interval_s``: wall
+    seconds between sends at least (0: every call sends).
+    """
+
+    def __init__(
+        self,
+        application_id: str,
+        params: MachineParams,
+        *,
+        connect: Callable[[rr.RecordingStream], None],
+        max_rate_hz: float = 30.0,
+        scalar_rate_hz: float = 100.0,
+        force_scale_m_per_n: float = FORCE_SCALE_M_PER_N,
+        min_interval_s: float = MIN_INTERVAL_S,
+    ) -> None:
+        if not isinstance(params, MachineParams):
+            raise InputError("params", params, "the run's MachineParams")
+        check_force_scale(force_scale_m_per_n)
+        decimation_indices(np.zeros(0), max_rate_hz)  # the rates checked before the run
+        decimation_indices(np.zeros(0), scalar_rate_hz)
+        if not min_interval_s >= 0:
+            raise InputError("min_interval_s", min_interval_s, "a wall-clock interval >= 0 s")
+        self.application_id = sanitize_application_id(application_id)
+        self.params, self.connect = params, connect
+        self.rates = {"max_rate_hz": max_rate_hz, "scalar_rate_hz": scalar_rate_hz}
+        self.force_scale = force_scale_m_per_n
+        self.min_interval_s = min_interval_s
+        self.rec: rr.RecordingStream | None = None
+        self.model: mujoco.MjModel | None = None
+        self.sent = 0
+        """Samples before this index are sent (those on the decimation grid)."""
+        self.sends = 0
+        self.sent_times: list[float] = []
+        """sim_time [s] of the last sample of each send (increasing while the run goes)."""
+        self.send_s = 0.0
+        """Wall seconds spent sending."""
+        self._slip: np.ndarray | None = None
+        self._next = 0.0
+
+    @classmethod
+    def spawn(cls, application_id: str, params: MachineParams, **options: Any) -> LiveRecording:
+        """Stream to a Rerun viewer spawned at ``start`` (with the default blueprint)."""
+
+        def connect(rec: rr.RecordingStream) -> None:
+            rec.spawn(default_blueprint=bp.make_blueprint())
+
+        return cls(application_id, params, connect=connect, **options)
+
+    @classmethod
+    def to_file(cls, path: Path, application_id: str, params: MachineParams, **options: Any) -> LiveRecording:
+        """Stream to an .rrd file at ``path`` (a viewer-less sink: tests, headless checks)."""
+
+        def connect(rec: rr.RecordingStream) -> None:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            rec.save(path, default_blueprint=bp.make_blueprint())
+
+        return cls(application_id, params, connect=connect, **options)
+
+    def start(self, model: mujoco.MjModel) -> None:
+        """Open the sink and log what does not change in time (before the run)."""
+        self.rec = rr.RecordingStream(self.application_id)
+        self.connect(self.rec)
+        self.model = model
+        log_static(self.rec, model)
+
+    def __call__(self, trajectory: Trajectory) -> None:
+        """The new samples of ``trajectory`` (the run so far), but its last: it may be the
+        run's last sample, which the finished recording keeps off the grid too."""
+        now = wallclock.perf_counter()
+        if now < self._next:
+            return
+        n = len(trajectory["time"]) - 1  # the last sample waits for the next send or finish
+        if self.model is None or n - self.sent < 1 or n < 3:  # 3: the grid's stride is known
+            return
+        head = Trajectory(signals={k: v[:n] for k, v in trajectory.signals.items()})
+        self._send(head, final=False)
+        self.sent = n
+        cost = wallclock.perf_counter() - now
+        self._next = now + max(self.min_interval_s, cost / MAX_SHARE)
+
+    def finish(self, trajectory: Trajectory) -> None:
+        """The rest of the finished run (its last sample included) and what is known only after it."""
+        if self.model is None:
+            raise InputError("LiveRecording", "finish", "start(model) before the run")
+        started = wallclock.perf_counter()
+        self._send(trajectory, final=True)
+        self.sent = len(trajectory["time"])
+        log_after_run(
+            self.rec,
+            trajectory,
+            self.params,
+            scalar_rate_hz=self.rates["scalar_rate_hz"],
+            force_scale=self.force_scale,
+        )
+        self.send_s += wallclock.perf_counter() - started
+
+    def close(self) -> None:
+        """Flush what is logged and disconnect (the viewer keeps what it has)."""
+        if self.rec is not None:
+            self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+            self.rec.disconnect()
+            self.rec = None
+
+    def _send(self, trajectory: Trajectory, *, final: bool) -> None:
+        started = wallclock.perf_counter()
+        self._slip = log_samples(
+            self.rec,
+            self.model,
+            trajectory,
+            self.params,
+            start=self.sent,
+            final=final,
+            slip=self._slip,
+            force_scale=self.force_scale,
+            **self.rates,
+        )
+        self.sends += 1
+        self.sent_times.append(float(trajectory["time"][-1]))
+        self.send_s += wallclock.perf_counter() - started
