@@ -89,12 +89,17 @@ def test_export_refuses_bad_input(run_dir, tmp_path):
     assert sorted(json.loads(out.stdout)) == expected
 
 
-def test_run_view_is_an_option_that_names_the_viewer_and_refuses_without_a_recording(tmp_path):
-    # The spawn itself needs a display (not here); the headless part: the parser takes --view,
-    # the viewer command opens the run's recording, and a run without one is refused
-    # (exit 2) after the run, whose directory is written as without --view.
+def test_run_view_streams_to_the_viewer_and_needs_no_recording_file(tmp_path, monkeypatch, capsys):
+    # The spawn itself needs a display (not here): the viewer is replaced by a file sink
+    # (viz.live.LiveRecording.to_file). The parser takes --view, `washsim3d view` still opens
+    # a run's recording, and a scenario without recording.rrd streams all the same (the run
+    # directory is written as without --view). tests/test_live.py: what is streamed.
     from pathlib import Path
 
+    from rerun.chunk import RrdReader
+
+    from viz.live import LiveRecording
+    from washsim3d import cli
     from washsim3d.cli import viewer_command
     from washsim3d.cli_parser import build_parser
 
@@ -105,12 +110,20 @@ def test_run_view_is_an_option_that_names_the_viewer_and_refuses_without_a_recor
     scenario = tmp_path / "tiny.toml"
     scenario.write_text(
         'name = "tiny"\n[outputs]\nrecording = false\n[run]\nbaseline = false\n'
-        '[[program.segment]]\nkind = "hold"\nspeed_rpm = 60.0\nduration_s = 0.1\n'
+        '[[program.segment]]\nkind = "hold"\nspeed_rpm = 60.0\nduration_s = 0.5\n'
     )
-    out = subprocess.run(
-        [sys.executable, "-m", "washsim3d", "run", str(scenario), "--out", str(tmp_path / "run"), "--view"],
-        capture_output=True, text=True, timeout=300, check=False,
-    )  # fmt: skip
-    assert out.returncode == 2, out.stderr
-    assert "--view" in out.stderr
+    streamed = tmp_path / "streamed.rrd"
+    spawned = []
+
+    def spawn(application_id, params, **options):
+        spawned.append(application_id)
+        return LiveRecording.to_file(streamed, application_id, params, **options)
+
+    monkeypatch.setattr(LiveRecording, "spawn", staticmethod(spawn))
+    code = cli.main(["run", str(scenario), "--out", str(tmp_path / "run"), "--view", "--json"])
+    assert code == 0, capsys.readouterr().err
+    assert spawned == ["washsim3d_tiny"]
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["status"] == "ok"
+    assert not (tmp_path / "run" / "recording.rrd").exists()
+    paths = {c.entity_path for c in RrdReader(streamed).stream().to_chunks() if not c.is_static}
+    assert "/plots/drum_speed" in paths and "/world/cabinet" in paths

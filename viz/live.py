@@ -62,7 +62,8 @@ class LiveRecording:
     :meth:`to_file`): only at ``start``, so a run refused before it spawns no viewer.
     ``params``: the run's machine (each foot's mu, the strikes' layout); the rates and the
     force scale are those of :func:`viz.recording.write_recording`. ``min_interval_s``: wall
-    seconds between sends at least (0: every call sends).
+    seconds between sends at least, and sends take at most MAX_SHARE of the wall time
+    (0: every call sends).
     """
 
     def __init__(
@@ -138,8 +139,8 @@ class LiveRecording:
         head = Trajectory(signals={k: v[:n] for k, v in trajectory.signals.items()})
         self._send(head, final=False)
         self.sent = n
-        cost = wallclock.perf_counter() - now
-        self._next = now + max(self.min_interval_s, cost / MAX_SHARE)
+        if self.min_interval_s > 0:
+            self._next = now + max(self.min_interval_s, (wallclock.perf_counter() - now) / MAX_SHARE)
 
     def finish(self, trajectory: Trajectory) -> None:
         """The rest of the finished run (its last sample included) and what is known only after it."""
