@@ -15,7 +15,10 @@ for tests and headless checks).
 
 from __future__ import annotations
 
+import shutil
+import sys
 import time as wallclock
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -50,6 +53,18 @@ only, so this binds only on a slow sink)."""
 FLUSH_TIMEOUT_S = 10.0
 """Seconds ``close`` waits for the sink to take what is logged (a viewer closed by the user
 must not hold the command)."""
+
+
+def viewer_executable() -> str:
+    """The Rerun viewer: ``rerun`` on the PATH, else beside this Python (a venv not on the
+    PATH); none is an InputError on ``--view``."""
+    found = shutil.which("rerun")
+    beside = Path(sys.executable).with_name("rerun")
+    if found is None and beside.exists():
+        found = str(beside)
+    if found is None:
+        raise InputError("--view", True, "the Rerun viewer installed ('rerun' on the PATH or beside python)")
+    return found
 
 
 class LiveRecording:
@@ -103,10 +118,12 @@ class LiveRecording:
 
     @classmethod
     def spawn(cls, application_id: str, params: MachineParams, **options: Any) -> LiveRecording:
-        """Stream to a Rerun viewer spawned at ``start`` (with the default blueprint)."""
+        """Stream to a Rerun viewer spawned at ``start`` (with the default blueprint); the
+        viewer (:func:`viewer_executable`) is looked for now, before the run."""
+        executable = viewer_executable()
 
         def connect(rec: rr.RecordingStream) -> None:
-            rec.spawn(default_blueprint=bp.make_blueprint())
+            rr.sinks.spawn(executable_path=executable, default_blueprint=bp.make_blueprint(), recording=rec)
 
         return cls(application_id, params, connect=connect, **options)
 
@@ -159,11 +176,17 @@ class LiveRecording:
         self.send_s += wallclock.perf_counter() - started
 
     def close(self) -> None:
-        """Flush what is logged and disconnect (the viewer keeps what it has)."""
-        if self.rec is not None:
+        """Flush what is logged and disconnect (the viewer keeps what it has). A sink that
+        does not take it all in FLUSH_TIMEOUT_S (a viewer the user closed) is a warning, not
+        an error: the run and its files are complete without it."""
+        if self.rec is None:
+            return
+        try:
             self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
-            self.rec.disconnect()
-            self.rec = None
+        except RuntimeError as err:  # rerun: "Flush timed out - not all log messages were sent"
+            warnings.warn(f"the live viewer did not take all of the recording ({err})", stacklevel=2)
+        self.rec.disconnect()
+        self.rec = None
 
     def _send(self, trajectory: Trajectory, *, final: bool) -> None:
         started = wallclock.perf_counter()
