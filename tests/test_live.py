@@ -26,6 +26,8 @@ from viz import blueprint as bp
 from viz.live import LiveRecording
 from viz.recording import decimation_indices, derived_series, streamed_series
 from washsim3d.inputs.scenario import scenario_from_dict
+from washsim3d.machine.params import thesis_2002
+from washsim3d.sim.simulation import Simulation
 from washsim3d.studies.experiment import run_scenario
 from washsim3d.trajectory import Trajectory
 
@@ -90,6 +92,25 @@ def _content(path: Path) -> dict[tuple[str, bool, str], list]:
             values = batch.column(name).to_pylist()
             cells += [(t, _nan_free(v)) for t, v in zip(times, values, strict=True) if v is not None]
     return {k: sorted(v, key=repr) for k, v in out.items()}
+
+
+def test_the_observer_sees_the_run_grow_and_changes_nothing():
+    # Simulation.run calls the observer at each health check (every 0.1 s simulated) with
+    # the samples so far; the trajectory is the same bit for bit without an observer.
+    seen = []
+
+    def observer(samples):
+        trajectory = samples()
+        seen.append((len(trajectory["time"]), float(trajectory["time"][-1])))
+
+    watched = Simulation(thesis_2002(), hold_rpm=300.0).run(1.0, observer=observer)
+    plain = Simulation(thesis_2002(), hold_rpm=300.0).run(1.0)
+    for key in plain.signals:
+        np.testing.assert_array_equal(watched[key], plain[key], err_msg=key)
+    counts, times = np.array(seen).T
+    assert len(seen) >= 9
+    assert np.all(np.diff(counts) > 0) and np.all(np.diff(times) > 0)
+    assert times[0] < 0.2 and times[-1] < 1.0
 
 
 def test_results_are_the_same_with_a_live_recording(runs):

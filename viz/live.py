@@ -112,7 +112,9 @@ class LiveRecording:
         self.sent_times: list[float] = []
         """sim_time [s] of the last sample of each send (increasing while the run goes)."""
         self.send_s = 0.0
-        """Wall seconds spent sending."""
+        """Wall seconds spent sending (finish included)."""
+        self.observe_s = 0.0
+        """Wall seconds of the observer's sends while the run went, the samples' flush included."""
         self._slip: np.ndarray | None = None
         self._next = 0.0
 
@@ -144,20 +146,23 @@ class LiveRecording:
         self.model = model
         log_static(self.rec, model)
 
-    def __call__(self, trajectory: Trajectory) -> None:
-        """The new samples of ``trajectory`` (the run so far), but its last: it may be the
-        run's last sample, which the finished recording keeps off the grid too."""
+    def __call__(self, samples: Callable[[], Trajectory]) -> None:
+        """The observer of :meth:`Simulation.run`: ``samples()`` is the run so far. Sends its
+        new samples but the last (it may be the run's last sample, which the finished
+        recording keeps off the grid too), at most every ``min_interval_s`` wall seconds."""
         now = wallclock.perf_counter()
-        if now < self._next:
+        if now < self._next or self.model is None:
             return
+        trajectory = samples()
         n = len(trajectory["time"]) - 1  # the last sample waits for the next send or finish
-        if self.model is None or n - self.sent < 1 or n < 3:  # 3: the grid's stride is known
+        if n - self.sent < 1 or n < 3:  # 3: the grid's stride is known
             return
         head = Trajectory(signals={k: v[:n] for k, v in trajectory.signals.items()})
         self._send(head, final=False)
         self.sent = n
         if self.min_interval_s > 0:
             self._next = now + max(self.min_interval_s, (wallclock.perf_counter() - now) / MAX_SHARE)
+        self.observe_s += wallclock.perf_counter() - now
 
     def finish(self, trajectory: Trajectory) -> None:
         """The rest of the finished run (its last sample included) and what is known only after it."""

@@ -57,6 +57,7 @@ def main(argv: list[str] | None = None) -> None:
         "live_wall_s": round(live_s, 2),
         "live_sends": live.sends,
         "live_send_s": round(live.send_s, 2),
+        "live_observer_s": round(live.observe_s, 2),
         "summaries_equal": same,
     }
     print(json.dumps(row, indent=2))

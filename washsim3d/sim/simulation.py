@@ -314,14 +314,15 @@ class Simulation:
         *,
         progress: Callable[[float], None] | None = None,
         progress_every_s: float = 1.0,
-        observer: Callable[[Trajectory], None] | None = None,
+        observer: Callable[[Callable[[], Trajectory]], None] | None = None,
     ) -> Trajectory:
         """Step to ``duration_s`` (default: the program's length), sampling every sample_dt.
 
         ``progress(t)`` is called about every ``progress_every_s`` simulated seconds.
-        ``observer(trajectory)``, only when given, at each health check (about every 0.1 s
-        simulated) with the samples taken so far (views: read them, do not keep or change
-        them), e.g. to stream a live recording (viz.live); the run itself is the same.
+        ``observer(samples)``, only when given, at each health check (about every 0.1 s
+        simulated): ``samples()`` gives the trajectory of the samples taken so far (views:
+        read them, do not keep or change them; an observer that skips a call does not pay
+        for it), e.g. to stream a live recording (viz.live); the run itself is the same.
 
         Raises :class:`~washsim3d.errors.SimulationDiverged` on a physics fault
         (washsim3d.sim.watchdog) and :class:`~washsim3d.errors.SimulationInterrupted`, with the
@@ -355,7 +356,7 @@ class Simulation:
                         watchdog.check()
                         self.tables.check_clock()
                         if observer is not None:
-                            observer(recorder.trajectory())
+                            observer(recorder.trajectory)
                     if chunk == every:
                         recorder.capture()
                     if progress is not None and done % report_every < chunk:

@@ -35,12 +35,13 @@ from washsim3d.trajectory import Trajectory
 
 class LiveView(Protocol):
     """A recording streamed while the machine runs (``run --view``: viz.live.LiveRecording):
-    ``start(model)`` before the run, called with the samples so far as the run's observer
-    (Simulation.run), ``finish(trajectory)`` after it. The baseline is not streamed."""
+    ``start(model)`` before the run, called as the run's observer (Simulation.run: with a
+    function that gives the samples so far), ``finish(trajectory)`` after it. The baseline
+    is not streamed."""
 
     def start(self, model: mujoco.MjModel) -> None: ...
 
-    def __call__(self, trajectory: Trajectory) -> None: ...
+    def __call__(self, samples: Callable[[], Trajectory]) -> None: ...
 
     def finish(self, trajectory: Trajectory) -> None: ...
 
