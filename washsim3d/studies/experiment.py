@@ -187,10 +187,11 @@ def _run(
 
     stage, trajectory, baseline = "machine", None, None
     try:
-        if live is not None:
+        if live is None:
+            trajectory = sim.run(scenario.duration_s, progress=report("machine"))
+        else:
             live.start(sim.model)
-        trajectory = sim.run(scenario.duration_s, progress=report("machine"), observer=live)
-        if live is not None:
+            trajectory = sim.run(scenario.duration_s, progress=report("machine"), observer=live)
             live.finish(trajectory)
         if base_sim is not None:
             stage = "baseline"
