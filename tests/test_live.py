@@ -186,3 +186,35 @@ def test_parts_tile_the_whole_run(runs):
         for key, values in part.items():
             np.testing.assert_array_equal(values, whole[key][start:stop], err_msg=f"{key} [{start}:{stop})")
         slip = part["foot_slip"][-1]
+
+
+def test_no_viewer_is_one_clear_refusal_before_the_run(monkeypatch, tmp_path):
+    # --view without a Rerun viewer: an InputError on --view (exit 2, one line), raised by
+    # LiveRecording.spawn, which the CLI calls before the run starts.
+    from washsim3d.errors import InputError
+
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "python"))
+    params = scenario_from_dict(SCENARIO, where="test", base_dir=None).params
+    with pytest.raises(InputError, match="--view"):
+        LiveRecording.spawn("washsim3d_x", params)
+
+
+def test_a_sink_that_drops_the_stream_is_a_warning():
+    # A viewer closed during the run: rerun's flush times out with a RuntimeError; close()
+    # warns (the CLI shows warnings after the command) and the command's result stands.
+    class Severed:
+        disconnected = False
+
+        def flush(self, timeout_sec):
+            raise RuntimeError("Flush timed out - not all log messages were sent")
+
+        def disconnect(self):
+            self.disconnected = True
+
+    params = scenario_from_dict(SCENARIO, where="test", base_dir=None).params
+    live = LiveRecording("washsim3d_x", params, connect=lambda rec: None)
+    live.rec = rec = Severed()
+    with pytest.warns(UserWarning, match="did not take all"):
+        live.close()
+    assert rec.disconnected and live.rec is None

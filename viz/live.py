@@ -69,8 +69,8 @@ def viewer_executable() -> str:
 
 class LiveRecording:
     """A recording fed while the run goes: ``start(model)`` (opens the sink, logs the static
-    part), then called with the trajectory so far (the :meth:`Simulation.run` observer),
-    then ``finish(trajectory)``; ``close()`` flushes and disconnects (also after a run that
+    part), then called with a function giving the samples so far (the :meth:`Simulation.run`
+    observer), then ``finish(trajectory)``; ``close()`` flushes and disconnects (also after a run that
     stopped early, or never started).
 
     ``connect(rec)`` opens the sink of the new RecordingStream (:meth:`spawn`,
@@ -168,9 +168,9 @@ class LiveRecording:
         """The rest of the finished run (its last sample included) and what is known only after it."""
         if self.model is None:
             raise InputError("LiveRecording", "finish", "start(model) before the run")
-        started = wallclock.perf_counter()
         self._send(trajectory, final=True)
         self.sent = len(trajectory["time"])
+        started = wallclock.perf_counter()
         log_after_run(
             self.rec,
             trajectory,
