@@ -10,6 +10,9 @@ two usually agree bit for bit; the margin only admits a libm difference in exp o
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -252,3 +255,26 @@ def test_the_compiled_law_is_the_controller_class_law(name):
         volts, active, filt = _law(code, k, filt, drum, acc, x, v, cab, force)
         assert min(max(volts, 0.0), ctl.V_MAX) == min(max(command.volts, 0.0), ctl.V_MAX)
         assert active == command.force
+
+
+def test_compiled_callback_is_recompiled_when_the_element_step_changes(tmp_path):
+    # numba keys its disk cache on callback.py alone; the guard also records a digest of the
+    # element step's sources and flushes the cache when it differs (a stale compiled step
+    # reads the state with an old layout: garbage, no error).
+    from washsim3d.sim import callback as cb
+
+    stamp = Path(cb.control_step._cache.cache_path) / "control_step.sources"
+    modules = [sys.modules[name] for name in cb._ELEMENT_STEP_SOURCES]
+    cb._forget_if_sources_changed(cb.control_step, modules)
+    digest = stamp.read_text()
+    stamp.write_text("an older element step")
+    flushed = []
+    original = cb.control_step._cache.flush
+    cb.control_step._cache.flush = lambda: flushed.append(True)
+    try:
+        cb._forget_if_sources_changed(cb.control_step, modules)
+        assert flushed == [True] and stamp.read_text() == digest
+        cb._forget_if_sources_changed(cb.control_step, modules)  # unchanged: kept
+        assert flushed == [True]
+    finally:
+        cb.control_step._cache.flush = original

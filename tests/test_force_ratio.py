@@ -200,11 +200,12 @@ def test_residual_vanishes_while_the_cabinet_stands_still():
 
 def test_maxima_do_not_depend_on_the_sample_rate():
     # Issue 15: maxima unchanged within 1 % when sample_dt goes from 10 ms to 2 ms. The same
-    # physics steps (0.125 ms) run in both; only the recording differs. The tub amplitude is
-    # tracked at every step (element step, peak_amplitude): identical. The 1x force maxima
-    # come from whole-revolution fits at least 0.1 s long: within 1 % (measured 0.2 % and
-    # 0.9 %: the lateral peak lies on the ramp through resonance, where the fit leaks).
-    # The sampled max_f_ver_n is what the tracking replaces: it moves by 2.5 % here.
+    # physics steps (0.125 ms) run in both; only the recording differs. The tub amplitude
+    # and the force peaks are tracked at every step (element step 6 and 7): identical. The
+    # 1x amplitudes are fits over every physics step of exactly whole revolutions, the
+    # sums of the interval a revolution ends in split by its drum travel: within 1 %
+    # (measured below 0.2 %; the fits of the 10 ms samples alone moved 0.2-0.9 %, the
+    # sampled maxima 2.5 %).
     from washsim3d.inputs.scenario import scenario_from_dict
 
     scenario = scenario_from_dict(
@@ -223,11 +224,58 @@ def test_maxima_do_not_depend_on_the_sample_rate():
     results = []
     for dt in (0.01, 0.002):
         trajectory = Simulation(PARAMS, program=scenario.program, sample_dt=dt).run(6.0)
-        results.append((metrics.max_tub_amplitude(trajectory), metrics.force_metrics(trajectory, PARAMS)))
+        forces = metrics.force_metrics(trajectory, PARAMS)
+        forces["feet"] = metrics.foot_normal_peaks(trajectory).tolist()
+        results.append((metrics.max_tub_amplitude(trajectory), forces))
     (coarse_x, coarse), (fine_x, fine) = results
     assert coarse_x == fine_x
-    for key in ("max_f_ver_1x_n", "max_f_hor_1x_n", "f_ver_spin_n", "f_hor_spin_n"):
+    assert coarse["feet"] == fine["feet"]
+    for key in ("max_f_ver_n", "max_f_hor_n", "max_floor_friction_n"):
+        assert coarse[key] == fine[key], key
+    for key in ("max_f_ver_1x_n", "max_f_hor_1x_n", "f_ver_spin_n", "f_hor_spin_n", "floor_friction_spin_n"):
         assert coarse[key] == pytest.approx(fine[key], rel=0.01), key
+
+
+def test_tracked_forces_are_the_suspensions_at_every_step():
+    # Element step 7 reads the tub's cfrc_ext (MuJoCo: the tendon forces on it) and the foot
+    # sensors, both from the previous step's forward pass. Sampled at every physics step,
+    # each interval's tracked peak must equal the recorded suspension force (the sum over
+    # the tendons' sites, physics.suspension_force_on_cabinet) and floor friction of the
+    # previous sample: an independent computation of the same forces. Tolerance 1e-9 N:
+    # round-off on forces of about 700 N. The run strokes the friction dampers and gasket
+    # (thesis_2002_friction), so the tendons' friction constraint forces are in it.
+    from washsim3d.machine.params import thesis_2002_friction
+
+    params = thesis_2002_friction()
+    sim = Simulation(params, hold_rpm=300.0, sample_dt=params.physics.timestep)
+    trajectory = sim.run(0.3)
+    force = trajectory["suspension_force_n"]
+    f_ver, f_hor = metrics.transmitted_forces(trajectory)
+    floor = metrics.floor_friction(trajectory)
+    assert f_ver.max() > 10.0 and f_hor.max() > 10.0  # the forces move
+    np.testing.assert_allclose(trajectory["f_ver_peak_n"][1:], f_ver[:-1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(trajectory["f_hor_peak_n"][1:], f_hor[:-1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(trajectory["floor_friction_peak_n"][1:], floor[:-1], rtol=0, atol=1e-9)
+    normal = trajectory["foot_force_n"][:, :, 2]
+    np.testing.assert_allclose(trajectory["foot_normal_peak_n"][1:], normal[:-1], rtol=0, atol=1e-9)
+    # the 1x sums hold f, f sin, f cos of the same forces at the drum angle they pair with
+    sums, angle = trajectory["harmonic_force_sums_n"], trajectory["drum_angle_rad"]
+    np.testing.assert_allclose(sums[2:, 2, 0], force[1:-1, 2], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sums[2:, 0, 1], force[1:-1, 0] * np.sin(angle[:-2]), rtol=0, atol=1e-9)
+
+
+def test_dense_fit_equals_the_sampled_fit_on_a_pure_harmonic():
+    # The normal equations of the step sums (metrics._harmonic_from_sums) solve the same
+    # least-squares problem as the sampled fit (metrics._harmonic): on one sampled window
+    # whose samples are also the steps, both give 1x = 300 N exactly (tolerance 1e-9:
+    # round-off), a 2x ripple and an offset left out.
+    angle = np.linspace(0.0, 4.0 * np.pi, 400, endpoint=False)
+    force = 300.0 * np.sin(angle + 0.3) + 50.0 * np.cos(2.0 * angle) - 700.0
+    s, c = np.sin(angle), np.cos(angle)
+    basis = np.array([len(angle), s.sum(), c.sum(), (s * s).sum(), (s * c).sum()])
+    sums = np.array([[force.sum(), (force * s).sum(), (force * c).sum()]])
+    assert metrics._harmonic_from_sums(basis, sums)[0] == pytest.approx(300.0, abs=1e-9)
+    assert metrics._harmonic(angle, force[:, None])[0] == pytest.approx(300.0, abs=1e-9)
 
 
 def test_spin_plateau_ignores_the_coast_downs_missing_program_speed():

@@ -109,7 +109,9 @@ def test_walk_and_forces_come_from_one_definition(per_foot_run):
     assert float(walk[-1]) == pytest.approx(summary["walk_m"], rel=1e-12, abs=1e-15)
     assert metrics.walk_distance(trajectory) == summary["walk_m"]
     f_ver, f_hor = metrics.transmitted_forces(trajectory)
-    assert float(f_ver.max()) == summary["max_f_ver_n"] and float(f_hor.max()) == summary["max_f_hor_n"]
+    assert metrics.force_peaks(trajectory) == (summary["max_f_ver_n"], summary["max_f_hor_n"])
+    # the peaks are tracked at every physics step: never below the samples' own maxima
+    assert summary["max_f_ver_n"] >= float(f_ver.max()) and summary["max_f_hor_n"] >= float(f_hor.max())
     derived = derived_series(trajectory, scenario.params)
     np.testing.assert_array_equal(derived["walk"], walk)
     np.testing.assert_array_equal(derived["f_ver"], f_ver)

@@ -40,6 +40,12 @@ SIGNAL_UNITS = {
     "bumper_deflection_m": "m",
     "wall_clearance_m": "m",
     "tub_peak_amplitude_m": "m",
+    "f_ver_peak_n": "N",
+    "f_hor_peak_n": "N",
+    "floor_friction_peak_n": "N",
+    "foot_normal_peak_n": "N",
+    "harmonic_basis_sums": "1",
+    "harmonic_force_sums_n": "N",
 }
 """Every recorded signal and its unit; multi-axis signals have trailing axes (x, y, z),
 dampers (names.DAMPERS) or feet (names.FEET). ``suspension_force_n`` is the force of the
@@ -50,7 +56,15 @@ each over the interval that ends at the sample: ``bumper_force_n`` the pad's pea
 the tub, ``bumper_impulse_ns`` its impulse, ``bumper_deflection_m`` its deepest
 compression; ``wall_clearance_m`` (n, names.WALLS) the tub's outline to each wall's inner
 face (< 0: beyond it); ``tub_peak_amplitude_m`` (n,) the tub's largest hypot(y, z)
-displacement at any physics step of the interval that ends at the sample (0 at the first)."""
+displacement at any physics step of the interval that ends at the sample (0 at the first).
+The forces into the cabinet at every physics step of the interval (0 at the first):
+``f_ver_peak_n`` the largest |F_z(t) - F_z(0)| and ``f_hor_peak_n`` |F_xy| of the suspension
+force, ``floor_friction_peak_n`` the largest |sum of the feet's friction forces|,
+``foot_normal_peak_n`` (n, 4) each foot's largest normal force;
+``harmonic_basis_sums`` (n, 5) the sums of 1, sin, cos, sin^2 and sin cos of the drum angle
+and ``harmonic_force_sums_n`` (n, 5, 3) those of f, f sin and f cos for the suspension force
+(x, y, z) and the floor friction (x, y), from which a 1x fit over any run of intervals is
+exact at the physics step (metrics.harmonic_windows)."""
 
 
 @dataclass

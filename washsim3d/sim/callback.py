@@ -21,8 +21,12 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import hashlib
+import sys
 import threading
 from collections.abc import Callable, Iterator
+from pathlib import Path
+from types import ModuleType
 
 import mujoco
 import numba
@@ -93,11 +97,37 @@ def control_step(slots_address, data_address):  # noqa: ANN001, ANN201
         numba.carray(f64(c[Slot.sensordata]), c[Slot.nsensordata]),
         numba.carray(f64(c[Slot.tendon_damping]), c[Slot.ntendon]),
         numba.carray(f64(c[Slot.tendon_frictionloss]), c[Slot.ntendon]),
+        numba.carray(f64(c[Slot.cfrc_ext]), c[Slot.nbody] * 6),
         numba.carray(f64(c[Slot.program]), (c[Slot.n_program], 8)),
         numba.carray(f64(c[Slot.law_constants]), c[Slot.n_law_constants]),
         numba.carray(f64(c[Slot.ctrl_log]), (c[Slot.ctrl_log_rows], c[Slot.nu])),
     )
 
+
+def _forget_if_sources_changed(
+    dispatcher: numba.core.registry.CPUDispatcher, modules: list[ModuleType]
+) -> None:
+    """numba's disk cache is keyed on the file that defines a function, not on the files
+    its callees come from: an edit of the element step alone would leave the compiled
+    callback stale (reading the state with the old layout). So the cache also records a
+    digest of those sources and is flushed when it changes."""
+    digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in modules)).hexdigest()
+    stamp = Path(dispatcher._cache.cache_path) / f"{dispatcher.__name__}.sources"
+    try:
+        if stamp.exists() and stamp.read_text() == digest:
+            return
+        dispatcher._cache.flush()
+        stamp.write_text(digest)
+    except OSError:  # a read-only install: numba then does not cache either
+        pass
+
+
+_ELEMENT_STEP_SOURCES = (
+    *("washsim3d.sim.element_step", "washsim3d.control.controllers", "washsim3d.inputs.programs"),
+    *("washsim3d.machine.names", "washsim3d.machine.dampers", "washsim3d.machine.drive"),
+)
+"""The modules whose functions the element step compiles in (its imports)."""
+_forget_if_sources_changed(control_step, [sys.modules[name] for name in _ELEMENT_STEP_SOURCES])
 
 _TABLE = np.zeros(1, np.int64)  # the address of the active native callback's slots
 _TABLE_ADDRESS = _TABLE.ctypes.data
@@ -133,7 +163,7 @@ class ElementTables:
     INDEX_SIZES = {
         "motor": ("nu", True), "drum_v": ("nv", True), "slide_zq": ("nq", True),
         "slide_zv": ("nv", True), "slide_yq": ("nq", True), "cabinet_vz": ("nv", True),
-        "accel_z": ("nsensordata", False),
+        "accel_z": ("nsensordata", False), "tub_body": ("nbody", True), "drum_q": ("nq", True),
         "tendon0": ("ntendon", False), "tendon1": ("ntendon", False),
         "actuator0": ("nu", False), "actuator1": ("nu", False),
     }  # fmt: skip
@@ -148,6 +178,7 @@ class ElementTables:
         self._keep: dict[str, np.ndarray] = {}
         for name in ("qpos", "qvel", "ctrl", "ten_length", "ten_velocity", "sensordata"):
             self._point(name, getattr(data, name))
+        self._point("cfrc_ext", data.cfrc_ext)
         self._point("tendon_damping", model.tendon_damping)
         self._point("tendon_frictionloss", model.tendon_frictionloss)
         self._point("state", self.state)
@@ -155,8 +186,10 @@ class ElementTables:
         self._point("law_constants", self.law_constants)
         self._point("ctrl_log", self.log)
         sizes = {"nq": model.nq, "nv": model.nv, "nu": model.nu, "ntendon": model.ntendon}
+        sizes["nbody"] = model.nbody
         self.set_slots(**sizes, nsensordata=model.nsensordata, data=data._address)
         self.set_slots(ctrl_every=1, law=NO_LAW, bumper_stops=-1, slide_yq=-1)
+        self.set_slots(tub_body=-1, drum_q=-1, feet=-1)
         self.state[State.dt] = model.opt.timestep
 
     def _point(self, slot: str, array: np.ndarray) -> None:
@@ -206,6 +239,25 @@ class ElementTables:
         self.slots[Slot.n_bumpers] = n
         self.slots[Slot.bumper_q0] = q0
         self.slots[Slot.bumper_v0] = v0
+
+    def set_force_tracking(self, *, tub_body: int, drum_q: int, feet: int) -> None:
+        """Track the forces into the cabinet at every step (element step 7): the tub's body
+        (its cfrc_ext row), the drum angle's qpos (-1: no 1x sums) and the sensordata
+        address of the four foot contact sensors (one block of 4 x (found, force); -1: no
+        floor force). :meth:`start_force_tracking` starts each run."""
+        if feet != -1 and not (0 <= feet and feet + 16 <= self.slots[Slot.nsensordata]):
+            raise IndexError(f"foot sensors at sensordata {feet}: outside the model's sizes")
+        self.set_slots(tub_body=tub_body, drum_q=drum_q)
+        self.slots[Slot.feet] = feet
+
+    def start_force_tracking(self) -> None:
+        """From the data as it is now (after mj_forward and mj_rnePostConstraint): the
+        suspension's F_z at the run's start, from which the dynamic vertical force is
+        measured, and the drum angle the first step's forces pair with."""
+        tub, drum_q = self.slots[Slot.tub_body], self.slots[Slot.drum_q]
+        if tub >= 0:
+            self.state[State.f_z0] = -self.data.cfrc_ext[tub, 5]
+        self.state[State.track_angle] = self.data.qpos[drum_q] if drum_q >= 0 else 0.0
 
     def set_program(self, table: np.ndarray) -> None:
         table = np.ascontiguousarray(table, dtype=float).reshape(-1, 8)
@@ -263,7 +315,8 @@ def python_callback(
             s[State.active_per_damper] = command.force / (2.0 * s[State.lean])
         element_step(
             c, s, d.qpos, d.qvel, d.ctrl, d.ten_length, d.ten_velocity, d.sensordata,
-            m.tendon_damping, m.tendon_frictionloss, tables.program, tables.law_constants, tables.log,
+            m.tendon_damping, m.tendon_frictionloss, d.cfrc_ext.ravel(),
+            tables.program, tables.law_constants, tables.log,
         )  # fmt: skip
 
     return step

@@ -14,7 +14,12 @@ natively happens here, in this order:
    (delta: its compression), plus its solid stop's contact force once the pad is
    compressed to its thickness (a sensor: the previous step's value); its peak, impulse
    and deepest compression since the recorder last read (and cleared) them;
-6. the tub's peak amplitude hypot(y, z) since the recorder last read (and cleared) it.
+6. the tub's peak amplitude hypot(y, z) since the recorder last read (and cleared) it;
+7. the forces into the cabinet at every step (:func:`_track_forces`): the peaks of the
+   dynamic vertical and the horizontal suspension force, of the floor friction and of each
+   foot's normal force, and the
+   sums a least-squares fit of their 1x (drum angle) components needs, since the recorder
+   last read (and cleared) them, so maxima and 1x amplitudes do not depend on the sample rate.
 
 :func:`element_step` is a plain function marked ``register_jitable``: the Python reference
 callback (``callbacks.python_callback``) runs it interpreted on numpy views of MjData, the
@@ -55,6 +60,8 @@ Slot = IntEnum(
         *("n_bumpers", "bumper_q0", "bumper_v0"),  # the pads' slide joints: one block in qpos/qvel
         "bumper_stops",  # sensordata of the solid stops' contact forces, (3,) each; -1: none
         "slide_yq",  # qpos of the tub's y slide (-1: none), for the amplitude's peak
+        *("cfrc_ext", "nbody", "tub_body"),  # MjData.cfrc_ext (nbody, 6), the tub's row (-1: none)
+        *("drum_q", "feet"),  # qpos of the drum angle; sensordata of the 4 foot sensors (-1: none)
     ],
     start=0,
 )
@@ -67,6 +74,14 @@ BUMPER_FIELDS = ("bumper_k", "bumper_c", "bumper_peak", "bumper_impulse", "bumpe
 """One bumper's block of ``State``: its law (N/m, N s/m), and since the last read its peak
 force (N), impulse (N s) and deepest compression (m)."""
 MAX_BUMPERS = len(names.BUMPERS)
+
+HARMONIC_BASIS = ("n", "sin", "cos", "sin_sin", "sin_cos")
+"""The sums over an interval's steps of 1, sin(theta), cos(theta), sin^2 and sin cos (theta:
+the drum angle): with TRACKED_FORCES' sums of f, f sin and f cos, a least-squares fit of
+f = a sin + b cos + c over any run of intervals (metrics.harmonic_windows)."""
+TRACKED_FORCES = ("fx", "fy", "fz", "floor_x", "floor_y")
+"""The forces whose 1x sums the step keeps: the suspension's on the cabinet (world x, y, z)
+and the floor's friction on the feet (x, y), N."""
 
 State = IntEnum(
     "State",
@@ -81,6 +96,11 @@ State = IntEnum(
         *("fc_a", "fc_b", "c0_a", "c0_b", "f0", "b_eta", "bingham_u0", "bingham_u1"),  # Bingham
         *(f"{name}{i}" for i in range(MAX_BUMPERS) for name in BUMPER_FIELDS),  # bumpers
         "peak_amplitude",  # the tub's largest hypot(y, z) since the recorder last read it, m
+        *("f_z0", "track_angle"),  # the suspension's F_z at t = 0 (N); the drum angle it pairs with
+        *("peak_f_ver", "peak_f_hor", "peak_floor"),  # force peaks since the last read, N
+        *(f"peak_normal{i}" for i in range(4)),  # each foot's largest normal force (names.FEET), N
+        *(f"h_{name}" for name in HARMONIC_BASIS),  # sums of the 1x fit's basis products
+        *(f"h_{force}_{b}" for force in TRACKED_FORCES for b in ("1", "sin", "cos")),  # N
     ],
     start=0,
 )
@@ -103,6 +123,10 @@ assert [State[f"{f}{i}"] for i in range(2) for f in MR_FIELDS] == list(
     range(State.home0, State.home0 + 2 * MR_STRIDE)
 )
 assert MR_STRIDE == len(MR_FIELDS)
+assert [State[f"peak_normal{i}"] for i in range(4)] == list(range(State.peak_normal0, State.peak_normal0 + 4))
+assert [State[f"h_{f}_{b}"] for f in TRACKED_FORCES for b in ("1", "sin", "cos")] == list(
+    range(State.h_fx_1, State.h_fx_1 + 3 * len(TRACKED_FORCES))
+)
 assert [State[k] for k in SPENCER_COEFFICIENTS] == list(range(State.c0a, State.c0a + 12))
 assert State.last_force1 == State.last_force0 + 1 and State.bingham_u1 == State.bingham_u0 + 1
 assert [State[f"{f}{i}"] for i in range(MAX_BUMPERS) for f in BUMPER_FIELDS] == list(
@@ -142,11 +166,51 @@ def _at(values, index):  # noqa: ANN001, ANN202
 
 
 @register_jitable
+def _track_forces(c, s, qpos, sensordata, cfrc_ext):  # noqa: ANN001, ANN202
+    """Step 7: peaks and 1x sums of the forces into the cabinet.
+
+    MuJoCo's cfrc_ext of the tub holds, in its force part, the sum of the tendon forces on
+    it (springs, dampers, bellows, their friction and actuators): the suspension's force on
+    the cabinet is its negative. Like the foot sensors it is the previous step's (this call
+    runs inside mj_forward, before the stage that computes them), so it pairs with the
+    drum angle this function kept at that step.
+    """
+    row = c[Slot.tub_body] * 6
+    fx, fy, fz = -cfrc_ext[row + 3], -cfrc_ext[row + 4], -cfrc_ext[row + 5]
+    s[State.peak_f_ver] = max(s[State.peak_f_ver], abs(fz - s[State.f_z0]))
+    s[State.peak_f_hor] = max(s[State.peak_f_hor], math.hypot(fx, fy))
+    floor_x, floor_y = 0.0, 0.0
+    feet = c[Slot.feet]
+    if feet >= 0:  # the floor's force on each foot is the sensor's negative (physics.foot_forces)
+        for i in range(4):
+            floor_x -= sensordata[feet + 4 * i + 1]
+            floor_y -= sensordata[feet + 4 * i + 2]
+            s[State.peak_normal0 + i] = max(s[State.peak_normal0 + i], -sensordata[feet + 4 * i + 3])
+        s[State.peak_floor] = max(s[State.peak_floor], math.hypot(floor_x, floor_y))
+    if c[Slot.drum_q] < 0:
+        return
+    angle = s[State.track_angle]
+    s[State.track_angle] = qpos[c[Slot.drum_q]]
+    sin, cos = math.sin(angle), math.cos(angle)
+    s[State.h_n] += 1.0
+    s[State.h_sin] += sin
+    s[State.h_cos] += cos
+    s[State.h_sin_sin] += sin * sin
+    s[State.h_sin_cos] += sin * cos
+    base = State.h_fx_1
+    for j, f in enumerate((fx, fy, fz, floor_x, floor_y)):
+        s[base + 3 * j] += f
+        s[base + 3 * j + 1] += f * sin
+        s[base + 3 * j + 2] += f * cos
+
+
+@register_jitable
 def element_step(  # noqa: ANN201
     c,  # noqa: ANN001  slots (int64, N_SLOTS)
     s,  # noqa: ANN001  state (float64, N_STATE)
     qpos, qvel, ctrl, ten_length, ten_velocity, sensordata,  # noqa: ANN001  MjData arrays
     damping, frictionloss,  # noqa: ANN001  MjModel tendon arrays
+    cfrc_ext,  # noqa: ANN001  MjData.cfrc_ext, flat (nbody * 6)
     program,  # noqa: ANN001  (n_program, 8) program table
     k,  # noqa: ANN001  law constants
     log,  # noqa: ANN001  (ctrl_log_rows, nu) control log, or empty
@@ -236,6 +300,8 @@ def element_step(  # noqa: ANN201
     # the tub's amplitude at every step, so its maximum does not depend on the sample rate
     amplitude = math.hypot(_at(qpos, c[Slot.slide_yq]), _at(qpos, c[Slot.slide_zq]))
     s[State.peak_amplitude] = max(s[State.peak_amplitude], amplitude)
+    if c[Slot.tub_body] >= 0:
+        _track_forces(c, s, qpos, sensordata, cfrc_ext)
     if c[Slot.ctrl_log_rows] > 0 and c[Slot.steps] <= c[Slot.ctrl_log_rows]:
         for j in range(c[Slot.nu]):
             log[c[Slot.steps] - 1, j] = ctrl[j]

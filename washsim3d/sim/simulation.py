@@ -36,10 +36,12 @@ from washsim3d.sdof import RPM
 from washsim3d.sim import callback
 from washsim3d.sim.element_step import (
     EXTERNAL_LAW,
+    HARMONIC_BASIS,
     KIND_BINGHAM,
     KIND_MR,
     KIND_NATIVE,
     SPENCER_COEFFICIENTS,
+    TRACKED_FORCES,
     Slot,
     State,
 )
@@ -187,9 +189,24 @@ class Simulation:
             if [int(x.adr[0]) for x in sensors] != list(range(stops, stops + 3 * len(sensors), 3)):
                 raise RuntimeError("the bumpers' stop sensors are not one block (see washer.xml)")
             tables.set_bumpers(q0, v0, m.jnt_stiffness[joints], m.dof_damping[dofs], stops=stops)
+        self._track_forces(tables)
         b = bingham
         tables.set(fc_a=b.fc_a, fc_b=b.fc_b, c0_a=b.c0_a, c0_b=b.c0_b, f0=b.f0, b_eta=b.eta)
         return tables
+
+    def _track_forces(self, tables: callback.ElementTables) -> None:
+        """Element step 7 (the forces into the cabinet at every step) where the model has
+        what it reads: the tub, the stage that fills cfrc_ext at each step (an accelerometer
+        asks MuJoCo for it) and, for the floor's force, the four foot sensors in one block."""
+        m, w = self.model, self.washer
+        accelerometer = mujoco.mjtSensor.mjSENS_ACCELEROMETER
+        if not any(m.sensor_type == accelerometer):
+            return
+        feet = [int(m.sensor(s).adr[0]) for s in names.FOOT_FORCES]
+        block = feet == list(range(feet[0], feet[0] + 4 * len(feet), 4))
+        drum = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, names.DRUM_SPIN)
+        drum_q = int(m.jnt_qposadr[drum]) if drum >= 0 else -1
+        tables.set_force_tracking(tub_body=w.tub_body, drum_q=drum_q, feet=feet[0] if block else -1)
 
     @property
     def volts(self) -> float:
@@ -230,8 +247,12 @@ class Simulation:
     OUTPUTS = ("volts", "active_force", "active_per_damper", "current", "voltage")
     OUTPUTS += ("mr_force0", "mr_force1", "filtered0", "filtered1")
     BUMPER_OUTPUTS = ("bumper_peak", "bumper_impulse", "bumper_deflection")
-    PEAK_OUTPUTS = ("peak_amplitude",)
-    """Peaks since the previous sample (the tub's amplitude): cleared after each read."""
+    PEAK_OUTPUTS = ("peak_amplitude", "peak_f_ver", "peak_f_hor", "peak_floor")
+    PEAK_OUTPUTS += tuple(f"peak_normal{i}" for i in range(4))
+    PEAK_OUTPUTS += tuple(f"h_{b}" for b in HARMONIC_BASIS)
+    PEAK_OUTPUTS += tuple(f"h_{f}_{b}" for f in TRACKED_FORCES for b in ("1", "sin", "cos"))
+    """Peaks and sums since the previous sample (the tub's amplitude, the forces into the
+    cabinet, their 1x sums; element step 6 and 7): cleared after each read."""
     """Per bumper, since the previous sample: cleared after each read (the recorder)."""
 
     def _output_index(self) -> np.ndarray:
@@ -304,6 +325,12 @@ class Simulation:
             "bumper_impulse_ns": impulse,
             "bumper_deflection_m": deflection,
             "tub_peak_amplitude_m": peaks[:, 0],
+            "f_ver_peak_n": peaks[:, 1],
+            "f_hor_peak_n": peaks[:, 2],
+            "floor_friction_peak_n": peaks[:, 3],
+            "foot_normal_peak_n": peaks[:, 4:8],
+            "harmonic_basis_sums": peaks[:, 8 : 8 + len(HARMONIC_BASIS)],
+            "harmonic_force_sums_n": peaks[:, 8 + len(HARMONIC_BASIS) :].reshape(-1, len(TRACKED_FORCES), 3),
         }
         signals["wall_clearance_m"] = wall_clearances(signals, self.params)
         return {k: np.ascontiguousarray(signals[k]) for k in SIGNAL_UNITS}
@@ -337,6 +364,8 @@ class Simulation:
         n_samples = steps // every + 1  # a sample every sample_dt, from t = 0
         recorder = _Recorder(self, n_samples)
         mujoco.mj_forward(m, d)  # before installing: a callback call advances element states
+        mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext now, whether or not a sensor asked for it
+        self.tables.start_force_tracking()
         watchdog = Watchdog(self.washer, self.params, walls=self.check_walls)
         done = 0
         with callback.installed(self.tables, self._callback):

@@ -50,16 +50,17 @@ def run_3d(name: str, params: MachineParams, controller: ctl.Controller, program
     z = t["tub_displacement_m"][:, 2]
     band = (speed >= RESONANCE_BAND_RPM[0]) & (speed <= RESONANCE_BAND_RPM[1])
     spin = time >= time[-1] - 2.0
-    f_ver, f_hor = metrics.transmitted_forces(t)
+    f_ver, _ = metrics.transmitted_forces(t)
+    peak_f_ver, peak_f_hor = metrics.force_peaks(t)  # at every physics step, as in summary.json
     margin = metrics.sliding_margin(t, machine)  # each foot's own mu, as in summary.json
     dissipated = np.trapezoid((t["damper_force_n"] * t["damper_velocity_m_s"]).sum(axis=1), time)
     tub_v = np.gradient(z, time)
     return {
         "peak_amplitude_m": float(np.abs(z[band]).max()) if band.any() else None,
         "steady_amplitude_m": float((z[spin].max() - z[spin].min()) / 2),
-        "peak_f_ver_n": float(f_ver.max()),
+        "peak_f_ver_n": peak_f_ver,
         "spin_f_ver_n": float(f_ver[spin].max()),
-        "peak_f_hor_n": float(f_hor.max()),
+        "peak_f_hor_n": peak_f_hor,
         "min_f_rsf_n": float(margin.min()),
         "walk_m": metrics.walk_distance(t),
         "energy_j": float(dissipated),

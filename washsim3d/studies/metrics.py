@@ -221,6 +221,50 @@ def revolution_windows(
     return windows
 
 
+def _fractional(cumulative: np.ndarray, value: float) -> float | None:
+    """The fractional sample position where the non-decreasing ``cumulative`` (n,) reaches
+    ``value``, linear within each interval; None beyond its last sample."""
+    k = int(np.searchsorted(cumulative, value, side="left"))
+    if k >= len(cumulative):
+        return None
+    if k == 0:
+        return 0.0
+    low, high = cumulative[k - 1], cumulative[k]
+    return k - 1 + (value - low) / (high - low) if high > low else float(k)
+
+
+def _interpolated(values: np.ndarray, position: float) -> np.ndarray:
+    """Rows of ``values`` (n, ...) at a fractional sample position, linear within an interval."""
+    k = int(position)
+    f = position - k
+    if f == 0.0 or k + 1 >= len(values):
+        return values[k]
+    return values[k] + f * (values[k + 1] - values[k])
+
+
+def step_windows(trajectory: Trajectory) -> list[tuple[float, float]]:
+    """Consecutive windows of whole drum revolutions, each the fewest lasting at least
+    RATIO_MIN_S, as fractional sample positions (start, stop): a revolution ends between
+    two samples where the drum angle's travel, linear in between, completes it. With the
+    element step's 1x sums (spread over an interval as its travel is), a fit over such a
+    window covers exactly whole revolutions at any sample rate."""
+    travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(trajectory["drum_angle_rad"])))])
+    time = trajectory["time"]
+    windows: list[tuple[float, float]] = []
+    start = 0.0
+    while True:
+        revolutions = 1
+        while True:
+            stop = _fractional(travel, float(_interpolated(travel, start)) + 2.0 * np.pi * revolutions)
+            if stop is None:
+                return windows
+            if _interpolated(time, stop) - _interpolated(time, start) >= RATIO_MIN_S - 1e-12:
+                break
+            revolutions += 1
+        windows.append((start, stop))
+        start = stop
+
+
 def _harmonic(angle: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Amplitudes of the 1x (drum angle) component of each column of ``values`` (k, m), (m,)."""
     basis = np.column_stack([np.sin(angle), np.cos(angle), np.ones_like(angle)])
@@ -228,30 +272,63 @@ def _harmonic(angle: np.ndarray, values: np.ndarray) -> np.ndarray:
     return np.hypot(coefficients[0], coefficients[1])
 
 
+def _harmonic_from_sums(basis: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """Amplitudes of the 1x components from the element step's sums over a window: ``basis``
+    (5,) the sums of 1, sin, cos, sin^2, sin cos; ``forces`` (m, 3) those of f, f sin, f cos
+    per force: the least-squares fit f = a sin + b cos + c over every physics step of the
+    window (the normal equations of :func:`_harmonic`'s basis), (m,)."""
+    n, s, c, ss, sc = basis
+    gram = np.array([[ss, sc, s], [sc, n - ss, c], [s, c, n]])
+    rhs = forces[:, [1, 2, 0]].T  # (3, m): sums of f sin, f cos, f
+    try:
+        a, b, _ = np.linalg.solve(gram, rhs)
+    except np.linalg.LinAlgError:  # a window of a standing drum
+        return np.full(len(forces), np.nan)
+    return np.hypot(a, b)
+
+
 def harmonic_windows(
     trajectory: Trajectory, *, min_samples: int = RATIO_MIN_SAMPLES
 ) -> dict[str, np.ndarray]:
-    """Same-instant 1x amplitudes per revolution window (:func:`revolution_windows`), (w,) each:
-    ``time`` (window centre, s), ``speed_rpm`` (mean |drum speed|), ``f_ver`` |F_z,1| and
-    ``f_hor`` sqrt(|F_x,1|^2 + |F_y,1|^2) of the suspension force on the cabinet (N),
-    ``floor`` the same for the floor's friction force on the feet (N)."""
-    angle = trajectory["drum_angle_rad"]
-    force = trajectory["suspension_force_n"]
-    friction = trajectory["foot_force_n"][:, :, :2].sum(axis=1)
+    """Same-instant 1x amplitudes per revolution window, (w,) each: ``start_s``, ``stop_s``
+    (its bounds, s), ``time`` (its centre, s), ``speed_rpm`` (mean |drum speed|), ``f_ver``
+    |F_z,1| and ``f_hor`` sqrt(|F_x,1|^2 + |F_y,1|^2) of the suspension force on the cabinet
+    (N), ``floor`` the same for the floor's friction force on the feet (N).
+
+    Where the run kept the element step's 1x sums (``harmonic_basis_sums``), each fit is
+    over every physics step of exactly whole revolutions (:func:`step_windows`), so it does
+    not depend on the sample rate (10 ms samples are 6 a revolution at 1000 rpm: the 5x and
+    7x harmonics fold onto 1x); else over the samples of :func:`revolution_windows`."""
+    time = trajectory["time"]
     rows = []
-    for start, stop in revolution_windows(trajectory, min_samples=min_samples):
-        a = _harmonic(angle[start:stop], np.column_stack([force[start:stop], friction[start:stop]]))
-        rows.append(
-            (
-                0.5 * (trajectory["time"][start] + trajectory["time"][stop - 1]),
-                float(np.mean(np.abs(trajectory["drum_speed_rpm"][start:stop]))),
-                a[2],
-                np.hypot(a[0], a[1]),
-                np.hypot(a[3], a[4]),
+    if "harmonic_basis_sums" in trajectory.signals:
+        travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(trajectory["drum_angle_rad"])))])
+        basis = np.cumsum(trajectory["harmonic_basis_sums"], axis=0)  # row k: the steps up to sample k
+        sums = np.cumsum(trajectory["harmonic_force_sums_n"], axis=0)
+        for start, stop in step_windows(trajectory):
+            t0, t1 = float(_interpolated(time, start)), float(_interpolated(time, stop))
+            a = _harmonic_from_sums(
+                _interpolated(basis, stop) - _interpolated(basis, start),
+                _interpolated(sums, stop) - _interpolated(sums, start),
             )
-        )
-    table = np.array(rows).reshape(-1, 5)
-    return dict(zip(("time", "speed_rpm", "f_ver", "f_hor", "floor"), table.T, strict=True))
+            turned = float(_interpolated(travel, stop) - _interpolated(travel, start))
+            rows.append((t0, t1, turned / (t1 - t0) * 30.0 / np.pi, a))
+    else:
+        angle = trajectory["drum_angle_rad"]
+        force = trajectory["suspension_force_n"]
+        friction = trajectory["foot_force_n"][:, :, :2].sum(axis=1)
+        for start, stop in revolution_windows(trajectory, min_samples=min_samples):
+            a = _harmonic(angle[start:stop], np.column_stack([force[start:stop], friction[start:stop]]))
+            speed = float(np.mean(np.abs(trajectory["drum_speed_rpm"][start:stop])))
+            rows.append((float(time[start]), float(time[stop]), speed, a))
+    table = np.array(
+        [
+            (t0, t1, 0.5 * (t0 + t1), rpm, a[2], np.hypot(a[0], a[1]), np.hypot(a[3], a[4]))
+            for t0, t1, rpm, a in rows
+        ]
+    ).reshape(-1, 7)
+    keys = ("start_s", "stop_s", "time", "speed_rpm", "f_ver", "f_hor", "floor")
+    return dict(zip(keys, table.T, strict=True))
 
 
 def _ratio_row(h: dict[str, np.ndarray], inside: np.ndarray) -> dict[str, Any]:
@@ -333,12 +410,12 @@ def foot_slip_series(trajectory: Trajectory) -> np.ndarray:
 def force_ratio_series(trajectory: Trajectory) -> np.ndarray:
     """F_hor / F_ver of each sample's revolution window (:func:`harmonic_windows`), (n,),
     NaN outside any window (or where F_ver's 1x amplitude is 0)."""
-    out = np.full(len(trajectory["time"]), np.nan)
+    time = trajectory["time"]
+    out = np.full(len(time), np.nan)
     h = harmonic_windows(trajectory)
-    windows = revolution_windows(trajectory)
-    for (start, stop), f_ver, f_hor in zip(windows, h["f_ver"], h["f_hor"], strict=True):
+    for start, stop, f_ver, f_hor in zip(h["start_s"], h["stop_s"], h["f_ver"], h["f_hor"], strict=True):
         if f_ver > 0:
-            out[start:stop] = f_hor / f_ver
+            out[(time >= start) & (time < stop)] = f_hor / f_ver
     return out
 
 
@@ -396,7 +473,7 @@ def walk_metrics(trajectory: Trajectory) -> dict[str, Any]:
         "max_walk_yaw_rad": float(np.max(np.abs(yaw - yaw[0]))),
         "foot_slip_m": dict(zip(names.FEET, slip, strict=True)),
         "foot_min_normal_n": dict(zip(names.FEET, normal.min(axis=0).tolist(), strict=True)),
-        "foot_max_normal_n": dict(zip(names.FEET, normal.max(axis=0).tolist(), strict=True)),
+        "foot_max_normal_n": dict(zip(names.FEET, foot_normal_peaks(trajectory).tolist(), strict=True)),
         "lift_off_s": float(np.sum(off) * dt),
         "first_lift_off_s": float(time[np.argmax(off)]) if off.any() else None,
         "first_slide_s": float(time[first]) if first is not None else None,
@@ -408,22 +485,47 @@ def walk_metrics(trajectory: Trajectory) -> dict[str, Any]:
     }
 
 
+def _peak(trajectory: Trajectory, sampled: np.ndarray, tracked: str) -> float:
+    """The largest of a force's samples and, where the run tracked it at every physics step
+    (signal ``tracked``), of its peaks between samples, N."""
+    peak = float(sampled.max())
+    if tracked in trajectory.signals:
+        peak = max(peak, float(np.max(trajectory[tracked])))
+    return peak
+
+
+def foot_normal_peaks(trajectory: Trajectory) -> np.ndarray:
+    """Each foot's largest normal force (order names.FEET), (4,) N: of the samples and,
+    where the run tracked them (``foot_normal_peak_n``), of every physics step."""
+    peaks = trajectory["foot_force_n"][:, :, 2].max(axis=0)
+    if "foot_normal_peak_n" in trajectory.signals:
+        peaks = np.maximum(peaks, trajectory["foot_normal_peak_n"].max(axis=0))
+    return peaks
+
+
+def force_peaks(trajectory: Trajectory) -> tuple[float, float]:
+    """The largest dynamic vertical and horizontal force of the suspension into the cabinet
+    (:func:`transmitted_forces`), over every physics step where the run tracked them, N."""
+    f_ver, f_hor = transmitted_forces(trajectory)
+    return _peak(trajectory, f_ver, "f_ver_peak_n"), _peak(trajectory, f_hor, "f_hor_peak_n")
+
+
 def force_metrics(trajectory: Trajectory, params: MachineParams) -> dict[str, Any]:
     """Forces into the cabinet (dynamic vertical, horizontal: each its own maximum, at
-    whatever speed; of the samples, so within cos(pi / samples a revolution) of the peak,
-    and of the 1x amplitudes per revolution window, which do not depend on the sample
-    rate), the floor friction the feet carry, the measured sliding margin, the
-    spin plateau's same-instant ratio (:func:`spin_force_metrics`) and the ratio per speed
-    (:func:`force_ratio_by_speed`)."""
-    f_ver, f_hor = transmitted_forces(trajectory)
+    whatever speed, over every physics step where the run tracked them (else of the
+    samples, within cos(pi / samples a revolution) of the peak), and of the 1x amplitudes
+    per revolution window), the floor friction the feet carry, the measured sliding margin,
+    the spin plateau's same-instant ratio (:func:`spin_force_metrics`) and the ratio per
+    speed (:func:`force_ratio_by_speed`)."""
+    max_f_ver, max_f_hor = force_peaks(trajectory)
     margin = sliding_margin(trajectory, params)
     h = harmonic_windows(trajectory)
     return {
-        "max_f_ver_n": float(f_ver.max()),
-        "max_f_hor_n": float(f_hor.max()),
-        "max_f_ver_1x_n": float(h["f_ver"].max()) if len(h["f_ver"]) else None,
-        "max_f_hor_1x_n": float(h["f_hor"].max()) if len(h["f_hor"]) else None,
-        "max_floor_friction_n": float(floor_friction(trajectory).max()),
+        "max_f_ver_n": max_f_ver,
+        "max_f_hor_n": max_f_hor,
+        "max_f_ver_1x_n": float(np.nanmax(h["f_ver"])) if len(h["f_ver"]) else None,
+        "max_f_hor_1x_n": float(np.nanmax(h["f_hor"])) if len(h["f_hor"]) else None,
+        "max_floor_friction_n": _peak(trajectory, floor_friction(trajectory), "floor_friction_peak_n"),
         "min_f_rsf_measured_n": float(margin.min()),
         **spin_force_metrics(trajectory),
         "force_ratio_by_speed": force_ratio_by_speed(trajectory),
