@@ -1,0 +1,321 @@
+"""Ensemble files (TOML): N seeded cases of one scenario, spread over loads, floors and machines.
+
+```toml
+name = "training"
+description = "..."
+scenario = "../walk_nominal.toml"              # the machine, physics and controller base (relative)
+program = "../programs/ensemble_spin.toml"     # optional: replaces the scenario's program
+seed = 16001                                   # numpy.random.default_rng([seed, case index])
+cases = 24
+[draw]                                         # uniform over [low, high]
+unbalance_kg_m = [0.1, 0.7]                    # m_u; load.unbalance_kg = m_u / the scenario's radius
+unbalance_axial_m = [-0.12, 0.12]              # signed axial position from the drum centre (+: front)
+floor_mu = [0.3, 0.5]
+[spread]                                       # machine parameter path -> relative half-width:
+"suspension.spring_stiffness" = 0.10           # the base value times 1 + U(-h, h)
+"tub.shell_mass" = 0.05
+[set]                                          # scenario keys applied to every case (as a sweep's)
+"run.baseline" = false
+```
+
+Case ``i`` is drawn from its own generator, ``numpy.random.default_rng([seed, i])``, in a
+fixed order (unbalance, axial position, floor, then the spread in file order), so a case
+does not depend on how many cases are asked for: ``--cases 8`` is the first 8 of 32, and
+another seed is another ensemble with the same ranges. The axial position is continuous:
+a signed offset x becomes ``load.unbalance_position`` ("front" for x > 0, "rear" for
+x < 0, "middle" for 0) and ``machine.set.load.unbalance_axial_offset = |x|``
+(washsim3d.machine.params.LoadParams.unbalance_x). Every case resolves to an ordinary
+scenario (:attr:`Ensemble.base` with the case's changes, :meth:`Ensemble.scenario`), which a
+run directory saves beside its results; each is validated before any run starts. Bad input
+is one :class:`~washsim3d.errors.InputError` naming the file, the key, the value and what
+is allowed (the CLI exits with code 2).
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator
+
+from washsim3d.errors import InputError
+from washsim3d.files import read_toml
+from washsim3d.inputs.programs import load_program
+from washsim3d.inputs.scenario import (
+    SCENARIO_KEYS,
+    Scenario,
+    flatten_tables,
+    load_scenario,
+    pydantic_error,
+    scenario_from_dict,
+    scenario_keys,
+)
+from washsim3d.machine.params import quantity_meta
+
+MAX_CASES = 10_000
+"""The most cases an ensemble may draw (each is validated before any run starts)."""
+
+MAX_SPREAD = 0.5
+"""The widest relative half-width of a machine parameter's spread (1 +- 50 %)."""
+
+
+def _pair(lo: float | None, hi: float | None, unit: str) -> Any:
+    text = "[low, high] with low <= high" + (
+        f", both from {lo:g} to {hi:g} {unit}" if lo is not None and hi is not None else f" ({unit})"
+    )
+
+    def check(value: Any) -> tuple[float, float]:
+        ok = (
+            isinstance(value, list)
+            and len(value) == 2
+            and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value
+            )
+        )
+        if not ok or value[0] > value[1]:
+            raise ValueError(text)
+        if (lo is not None and value[0] < lo) or (hi is not None and value[1] > hi):
+            raise ValueError(text)
+        return float(value[0]), float(value[1])
+
+    return Annotated[tuple[float, float], BeforeValidator(check)]
+
+
+class DrawSection(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    unbalance_kg_m: _pair(0.0, 5.0, "kg m") = (0.1, 0.7)
+    unbalance_axial_m: _pair(-0.5, 0.5, "m") = (-0.12, 0.12)
+    floor_mu: _pair(0.0, 5.0, "") = (0.3, 0.5)
+
+
+def _spread_value(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= MAX_SPREAD:
+        raise ValueError(f"a relative half-width from 0 to {MAX_SPREAD:g} (0.1: +-10 %)")
+    return float(value)
+
+
+class EnsembleFile(BaseModel):
+    """The ensemble file's keys and types (strict: unknown keys and wrong types are refused)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    scenario: str
+    program: str | None = None
+    seed: Annotated[int, Field(ge=0)]
+    cases: Annotated[int, Field(ge=1, le=MAX_CASES)]
+    draw: DrawSection = DrawSection()
+    spread: dict[str, Any] = {}
+    set: dict[str, Any] = {}
+
+    @field_validator("spread", "set", mode="before")
+    @classmethod
+    def _flatten(cls, value: Any) -> Any:
+        return flatten_tables(value)
+
+
+def _tables(loc: tuple[Any, ...]) -> tuple[str, list[str]] | None:
+    if not loc:
+        return "the ensemble file's top level", list(EnsembleFile.model_fields)
+    if loc == ("draw",):
+        return "[draw]", list(DrawSection.model_fields)
+    return None
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case: its index, the scenario changes it makes (dotted scenario keys, as a sweep
+    point's) and the values drawn (m_u kg m, axial m, mu, spread factors)."""
+
+    index: int
+    changes: dict[str, Any]
+    drawn: dict[str, float]
+
+    @property
+    def case_id(self) -> str:
+        digest = hashlib.sha1(json.dumps(self.changes, sort_keys=True).encode()).hexdigest()[:8]
+        return f"c{self.index:03d}_{digest}"
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    name: str
+    base: Scenario
+    seed: int
+    cases: tuple[Case, ...]
+    data: EnsembleFile
+    path: Path | None = None
+
+    def scenario(self, case: Case, extra: dict[str, Any] | None = None) -> Scenario:
+        """The case as an ordinary scenario (``extra``: more scenario changes, a controller's)."""
+        return self.base.with_changes({**case.changes, **(extra or {})})
+
+
+def _sig(value: float) -> float:
+    """``value`` to 6 significant digits: readable scenario files, the same on every machine."""
+    return float(f"{value:.6g}")
+
+
+def draw_cases(data: EnsembleFile, base: Scenario, *, seed: int, count: int) -> tuple[Case, ...]:
+    """The first ``count`` cases of the ensemble drawn with ``seed`` (module docstring)."""
+    radius = base.params.load.unbalance_radius
+    nominal = {path: _nominal(base, path) for path in data.spread}
+    cases = []
+    for index in range(count):
+        rng = np.random.default_rng([seed, index])
+        moment = _sig(rng.uniform(*data.draw.unbalance_kg_m))
+        axial = _sig(rng.uniform(*data.draw.unbalance_axial_m))
+        mu = _sig(rng.uniform(*data.draw.floor_mu))
+        factors = {path: _sig(1.0 + rng.uniform(-h, h)) for path, h in data.spread.items()}
+        changes: dict[str, Any] = dict(data.set)
+        changes["load.unbalance_kg"] = _sig(moment / radius)
+        changes["load.unbalance_position"] = "front" if axial > 0 else "rear" if axial < 0 else "middle"
+        changes["machine.set.load.unbalance_axial_offset"] = abs(axial)
+        changes["floor.mu"] = mu
+        for path, factor in factors.items():
+            changes[f"machine.set.{path}"] = _sig(nominal[path] * factor)
+        drawn = {"unbalance_kg_m": moment, "unbalance_axial_m": axial, "floor_mu": mu}
+        drawn.update({f"spread.{path}": factor for path, factor in factors.items()})
+        cases.append(Case(index=index, changes=changes, drawn=drawn))
+    return tuple(cases)
+
+
+def _nominal(base: Scenario, path: str) -> float:
+    node: Any = base.params
+    for part in path.split("."):
+        node = getattr(node, part)
+    return float(node)
+
+
+def _check_spread(data: EnsembleFile, where: str) -> None:
+    fixed = {"load.unbalance_axial_offset", *SCENARIO_KEYS}
+    for path, half in data.spread.items():
+        key = f'spread."{path}"'
+        try:
+            meta = quantity_meta(path)
+        except (KeyError, AttributeError, TypeError):
+            meta = None
+        if meta is None or meta.get("choices") is not None:
+            raise InputError(
+                key,
+                half,
+                "a numeric machine parameter path (washsim3d.machine.params), e.g. tub.shell_mass",
+                where=where,
+            )
+        if path in fixed:
+            raise InputError(
+                key, half, "a parameter that [draw] and the scenario keys do not set", where=where
+            )
+        try:
+            _spread_value(half)
+        except ValueError as err:
+            raise InputError(key, half, str(err), where=where) from None
+    keys = scenario_keys()
+    drawn = (
+        "load.unbalance_kg",
+        "load.unbalance_position",
+        "floor.mu",
+        "machine.set.load.unbalance_axial_offset",
+    )
+    for key, value in data.set.items():
+        if key in drawn:
+            raise InputError(f'set."{key}"', value, "a key the ensemble does not draw", where=where)
+        if key in keys or (key.startswith("machine.set.") and len(key) > len("machine.set.")):
+            continue
+        allowed = "a scenario key: " + ", ".join(keys) + " or machine.set.<parameter path>"
+        close = difflib.get_close_matches(key, keys, n=1)
+        raise InputError(
+            f'set."{key}"', value, allowed + (f" (did you mean {close[0]!r}?)" if close else ""), where=where
+        )
+
+
+def _base(data: EnsembleFile, path: Path, where: str) -> Scenario:
+    scenario_path = Path(data.scenario)
+    if not scenario_path.is_absolute():
+        scenario_path = path.parent / scenario_path
+    if not scenario_path.is_file():
+        raise InputError(
+            "scenario",
+            data.scenario,
+            "an existing scenario file (relative to the ensemble file)",
+            where=where,
+        )
+    try:
+        base = load_scenario(scenario_path)
+    except InputError as err:
+        raise InputError(
+            err.field, err.value, err.allowed, where=f"{err.where or scenario_path} (the scenario of {where})"
+        ) from None
+    if data.program is None:
+        return base
+    program_path = Path(data.program)
+    if not program_path.is_absolute():
+        program_path = path.parent / program_path
+    if not program_path.is_file():
+        raise InputError(
+            "program", data.program, "an existing program file (relative to the ensemble file)", where=where
+        )
+    try:
+        load_program(program_path)
+    except InputError as err:
+        raise InputError(
+            err.field, err.value, err.allowed, where=f"{err.where or program_path} (the program of {where})"
+        ) from None
+    raw = base.data.model_dump(exclude_none=True)
+    raw["program"] = {"file": str(program_path.resolve())}
+    raw["name"] = data.name
+    try:
+        return scenario_from_dict(raw, where=f"{where} (program {data.program})", base_dir=None)
+    except InputError as err:
+        raise InputError(f"program ({err.field})", data.program, err.allowed, where=err.where) from None
+
+
+def load_ensemble(path: str | Path, *, seed: int | None = None, cases: int | None = None) -> Ensemble:
+    """Read and validate an ensemble file and draw its cases (``seed``, ``cases``: redraw it
+    with another seed or count); every case is validated as a scenario before returning."""
+    path = Path(path)
+    where = str(path)
+    raw = read_toml(path, what="ensemble")
+    try:
+        data = EnsembleFile.model_validate(raw)
+    except ValidationError as err:
+        error = pydantic_error(err, where, tables=_tables)
+        if error.field.startswith(("spread.", "set.")):
+            table, _, rest = error.field.partition(".")
+            error = InputError(f'{table}."{rest}"', error.value, error.allowed, where=where)
+        raise error from None
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise InputError("--seed", seed, "a whole number >= 0")
+    if cases is not None and (
+        isinstance(cases, bool) or not isinstance(cases, int) or not 1 <= cases <= MAX_CASES
+    ):
+        raise InputError("--cases", cases, f"a whole number from 1 to {MAX_CASES}")
+    _check_spread(data, where)
+    base = _base(data, path, where)
+    half = base.params.drum.half_length
+    low, high = data.draw.unbalance_axial_m
+    if max(abs(low), abs(high)) > half:
+        raise InputError(
+            "draw.unbalance_axial_m",
+            [low, high],
+            f"offsets within the drum, |x| <= {half:g} m (drum.half_length)",
+            where=where,
+        )
+    seed = data.seed if seed is None else seed
+    drawn = draw_cases(data, base, seed=seed, count=data.cases if cases is None else cases)
+    for case in drawn:
+        try:
+            base.with_changes(case.changes)
+        except InputError as err:
+            raise InputError(
+                err.field, err.value, err.allowed, where=f"{where}, case {case.index} ({case.drawn})"
+            ) from None
+    return Ensemble(name=data.name, base=base, seed=seed, cases=drawn, data=data, path=path)
