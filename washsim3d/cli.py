@@ -206,6 +206,66 @@ def cmd_sweep(args: argparse.Namespace) -> None:
     _emit(args, rows, [f"{len(sweep.runs)} runs: {results}" + (f"; walk map: {figure}" if figure else "")])
 
 
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    from washsim3d.inputs.ensemble import load_ensemble
+    from washsim3d.studies import evaluate
+    from washsim3d.studies.sweep import SweepInterrupted, progress_line
+
+    _check_workers(args)
+    ensemble = load_ensemble(args.ensemble, seed=args.seed, cases=args.cases)
+    entries = evaluate.controller_entries(args.controllers, ensemble)
+    default = Path("runs") / f"evaluate_{ensemble.name}_s{ensemble.seed}"
+    out = args.crash_dir = _path("--out", args.out) if args.out is not None else default
+    done = {"n": 0}
+
+    def on_done(run_id: str, summary: dict) -> None:
+        done["n"] += 1
+        if not args.json:
+            print(progress_line(done["n"], run_id, summary), file=sys.stderr)
+
+    try:
+        rows = evaluate.run_entries(
+            ensemble, entries, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done
+        )
+    except SweepInterrupted as err:
+        raise _Interrupted(str(err)) from None
+    stats = evaluate.statistics(rows)
+    lines = evaluate.table(stats, ensemble=ensemble, out=out)
+    from viz.figures import have_matplotlib
+
+    if have_matplotlib():
+        from viz.ensemble_figures import walk_amplitude_figure
+
+        title = f"{ensemble.name}, seed {ensemble.seed}, {len(ensemble.cases)} cases"
+        figure = walk_amplitude_figure(stats, out / "walk_vs_amplitude.png", title=title)
+        lines.append(f"figure: {figure}" if figure else "figure: none (no controller finished a case)")
+    _emit(args, stats, lines)
+
+
+def cmd_design(args: argparse.Namespace) -> None:
+    from washsim3d.studies import design
+    from washsim3d.studies.sweep import SweepInterrupted
+
+    _check_workers(args)
+    if args.trials is not None and args.trials < 1:
+        raise InputError("--trials", args.trials, "a whole number >= 1")
+    spec = design.load_spec(args.spec)
+    default = Path("runs") / f"design_{spec.name}"
+    out = args.crash_dir = _path("--out", args.out) if args.out is not None else default
+    try:
+        result = design.run_design(
+            spec, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler, bar=not args.json
+        )
+    except SweepInterrupted as err:
+        raise _Interrupted(f"{err} (the study resumes from its finished trials)") from None
+    _emit(args, result, design.table(result))
+
+
+def _check_workers(args: argparse.Namespace) -> None:
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", args.workers, "a whole number >= 1")
+
+
 def cmd_compare_controllers(args: argparse.Namespace) -> None:
     from washsim3d.studies import compare_controllers as study
 

@@ -269,7 +269,7 @@ def write_results(out: Path, sweep: Sweep, summaries: dict[str, dict[str, Any]])
         writer.writerow(
             [
                 run.run_id,
-                *(run.changes[k] for k in sweep.grid_keys),
+                *(run.changes.get(k, "") for k in sweep.grid_keys),
                 status,
                 *("" if m is None else m for m in metrics),
             ]
@@ -298,6 +298,21 @@ def run_sweep(
     base_path = str(sweep.base.path)
     with DirLock(out):  # this sweep's; each run directory is locked by the process running it
         return _sweep(sweep, base_path, out, workers=workers, scheduler=scheduler, on_done=on_done)
+
+
+def run_prepared(
+    sweep: Sweep,
+    base_path: str | Path,
+    out: Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    on_done: Callable[[str, dict[str, Any]], None] | None = None,
+) -> Path:
+    """:func:`run_sweep` of a sweep built in code (washsim3d.studies.evaluate: controllers x an
+    ensemble's cases), its runs' changes applied to the scenario file at ``base_path``."""
+    with DirLock(out):
+        return _sweep(sweep, str(base_path), out, workers=workers, scheduler=scheduler, on_done=on_done)
 
 
 def _sweep(
