@@ -252,12 +252,24 @@ def cmd_design(args: argparse.Namespace) -> None:
     spec = design.load_spec(args.spec)
     default = Path("runs") / f"design_{spec.name}"
     out = args.crash_dir = _path("--out", args.out) if args.out is not None else default
+    from tqdm import tqdm
+
+    bar = tqdm(total=args.trials or spec.data.trials, unit="trial", disable=args.json, file=sys.stderr)
+
+    def progress(done: int, total: int, best: float | None) -> None:
+        bar.total, bar.n = total, done
+        if best is not None:
+            bar.set_postfix_str(f"best J {best * 1e3:.2f} mm")
+        bar.refresh()
+
     try:
         result = design.run_design(
-            spec, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler, bar=not args.json
+            spec, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler, progress=progress
         )
     except SweepInterrupted as err:
         raise _Interrupted(f"{err} (the study resumes from its finished trials)") from None
+    finally:
+        bar.close()
     _emit(args, result, design.table(result))
 
 

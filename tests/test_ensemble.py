@@ -1,0 +1,262 @@
+"""Ensembles, ``washsim3d evaluate`` and ``washsim3d design`` (issue 16, parts 1 and 2).
+
+The draws are checked against their own definition (numpy.random.default_rng([seed, case])
+per case, uniform over the file's ranges); the statistics against a hand computation on a
+fake table (numpy.percentile's linear interpolation, the definition washsim3d.studies.evaluate
+states); the commands end to end on the 2-case tiny ensemble (a 3 s program) and 2 trials.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from washsim3d.errors import InputError
+from washsim3d.inputs.ensemble import load_ensemble
+from washsim3d.studies import evaluate
+
+ROOT = Path(__file__).resolve().parents[1]
+ENSEMBLES = ROOT / "experiments" / "ensembles"
+TINY = ENSEMBLES / "tiny.toml"
+TINY_DESIGN = ROOT / "experiments" / "designs" / "tiny_mr_schedule.toml"
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run(
+        [sys.executable, "-m", "washsim3d", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+        env=env,
+    )
+
+
+# --- the draw ---------------------------------------------------------------------------------
+
+
+def test_draw_is_deterministic_by_seed_and_within_ranges():
+    a = load_ensemble(ENSEMBLES / "training.toml")
+    b = load_ensemble(ENSEMBLES / "training.toml")
+    assert [c.changes for c in a.cases] == [c.changes for c in b.cases]
+    other = load_ensemble(ENSEMBLES / "training.toml", seed=a.seed + 1)
+    assert all(x.changes != y.changes for x, y in zip(a.cases, other.cases, strict=True))
+    # a case does not depend on how many are drawn: --cases 3 is the first 3
+    first = load_ensemble(ENSEMBLES / "training.toml", cases=3)
+    assert [c.changes for c in first.cases] == [c.changes for c in a.cases[:3]]
+    radius = a.base.params.load.unbalance_radius
+    nominal = a.base.params
+    for case in a.cases:
+        d, ch = case.drawn, case.changes
+        assert 0.1 <= d["unbalance_kg_m"] <= 0.7 and -0.12 <= d["unbalance_axial_m"] <= 0.12
+        assert 0.3 <= d["floor_mu"] <= 0.5 and ch["floor.mu"] == d["floor_mu"]
+        # 6 significant digits are kept (ensemble._sig): the relative rounding is <= 5e-6
+        assert ch["load.unbalance_kg"] * radius == pytest.approx(d["unbalance_kg_m"], rel=1e-5)
+        sign = {"front": 1, "rear": -1, "middle": 0}[ch["load.unbalance_position"]]
+        assert sign * ch["machine.set.load.unbalance_axial_offset"] == pytest.approx(d["unbalance_axial_m"])
+        for path, half in (("suspension.spring_stiffness", 0.10), ("tub.shell_mass", 0.05)):
+            factor = d[f"spread.{path}"]
+            assert 1 - half <= factor <= 1 + half
+            group, name = path.split(".")
+            base = getattr(getattr(nominal, group), name)
+            assert ch[f"machine.set.{path}"] == pytest.approx(base * factor, rel=1e-5)
+        # the draw's definition: default_rng([seed, index]), unbalance first
+        rng = np.random.default_rng([a.seed, case.index])
+        assert d["unbalance_kg_m"] == pytest.approx(rng.uniform(0.1, 0.7), rel=1e-5)
+    # every case is an ordinary scenario
+    scenario = a.scenario(a.cases[0])
+    assert scenario.params.floor.friction == a.cases[0].drawn["floor_mu"]
+
+
+def test_committed_ensembles_share_ranges_with_other_seeds():
+    training = load_ensemble(ENSEMBLES / "training.toml", cases=1)
+    held_out = load_ensemble(ENSEMBLES / "held_out.toml", cases=1)
+    assert held_out.data.cases >= 32  # issue 16: judged on N >= 32
+    assert training.data.seed != held_out.data.seed
+    for key in ("scenario", "program", "draw", "spread", "set"):
+        assert getattr(training.data, key) == getattr(held_out.data, key)
+
+
+def _tiny_with(tmp_path: Path, old: str, new: str) -> Path:
+    """The tiny ensemble with one line changed, its paths absolute."""
+    text = TINY.read_text()
+    assert old in text
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace(old, new).replace('"../', f'"{ENSEMBLES}/../'))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field"),
+    [
+        ("floor_mu = [0.3, 0.5]", "floor_mu = [0.5, 0.3]", "draw.floor_mu"),
+        ("unbalance_kg_m = [0.1, 0.7]", "unbalance_kg_m = [0.1]", "draw.unbalance_kg_m"),
+        ("floor_mu = [0.3, 0.5]", "floor_mus = [0.3, 0.5]", "draw.floor_mus"),
+        ("unbalance_axial_m = [-0.12, 0.12]", "unbalance_axial_m = [-0.3, 0.12]", "draw.unbalance_axial_m"),
+        ('"cabinet.mass" = 0.05', '"cabinet.mass" = 0.9', 'spread."cabinet.mass"'),
+        ('"cabinet.mass" = 0.05', '"floor.friction" = 0.1', 'spread."floor.friction"'),
+        ("seed = 7", "seed = -1", "seed"),
+    ],
+)
+def test_bad_ensemble_is_one_error_naming_the_key(tmp_path, old, new, field):
+    with pytest.raises(InputError) as err:
+        load_ensemble(_tiny_with(tmp_path, old, new))
+    assert err.value.field == field
+
+
+def test_bad_spread_and_cli_exit_2(tmp_path):
+    path = _tiny_with(tmp_path, '"cabinet.mass" = 0.05', '"cabinet.mas" = 0.05')
+    with pytest.raises(InputError) as err:
+        load_ensemble(path)
+    assert err.value.field == 'spread."cabinet.mas"'
+    out = run_cli("evaluate", "--ensemble", str(path), "--out", str(tmp_path / "o"))
+    assert out.returncode == 2 and out.stderr.count("\n") == 1 and "cabinet.mas" in out.stderr
+    out = run_cli("evaluate", "--ensemble", str(TINY), "--controllers", "passive,nonsense")
+    assert out.returncode == 2 and "nonsense" in out.stderr and out.stderr.count("\n") == 1
+
+
+# --- the statistics ---------------------------------------------------------------------------
+
+
+def _row(label, case, status="ok", **metrics):
+    row = {"controller": label, "case": case, "status": status, "time_s": None, "cause": None}
+    row.update({k: metrics.get(k) for k in evaluate.METRICS})
+    if status != "ok":
+        row.update(time_s=1.5, cause="tub beyond the back wall")
+    return row
+
+
+def test_statistics_match_a_hand_computation():
+    walks = [0.001, 0.004, 0.002, 0.010, 0.003]
+    amps = [0.02, 0.03, 0.01, 0.05, 0.04]
+    rows = [
+        _row(
+            "a",
+            i,
+            walk_m=w,
+            max_tub_amplitude_m=x,
+            strike_count=i,
+            max_strike_force_n=100.0 * i,
+            f_ver_spin_n=None if i == 0 else 500.0 + i,
+        )
+        for i, (w, x) in enumerate(zip(walks, amps, strict=True))
+    ]
+    rows.append(_row("a", 5, status="diverged"))
+    rows.append(
+        _row(
+            "b",
+            0,
+            walk_m=0.5,
+            max_tub_amplitude_m=0.01,
+            strike_count=0,
+            max_strike_force_n=0.0,
+            damper_energy_j=10.0,
+            actuator_power_w=2.0,
+        )
+    )
+    rows.append(
+        _row(
+            "b",
+            1,
+            walk_m=0.7,
+            max_tub_amplitude_m=0.03,
+            strike_count=2,
+            max_strike_force_n=50.0,
+            damper_energy_j=20.0,
+            actuator_power_w=4.0,
+        )
+    )
+    a, b = evaluate.statistics(rows)
+    assert set(a) == set(evaluate.KEYS)
+    assert a["controller"] == "a" and a["cases"] == 5
+    # sorted walks 1, 2, 3, 4, 10 mm: median 3 mm; p90 at rank 0.9 * 4 = 3.6: 4 + 0.6 * (10 - 4) = 7.6 mm
+    assert a["walk_median_m"] == pytest.approx(0.003, abs=1e-15)
+    assert a["walk_p90_m"] == pytest.approx(0.0076, abs=1e-15)
+    assert a["walk_max_m"] == 0.010
+    # amplitudes 10..50 mm: p90 = 40 + 0.6 * 10 = 46 mm
+    assert a["peak_amplitude_p90_m"] == pytest.approx(0.046, abs=1e-15)
+    assert a["strikes"] == 0 + 1 + 2 + 3 + 4
+    assert a["strike_force_p90_n"] == pytest.approx(300 + 0.6 * 100, abs=1e-9)
+    # spin forces of cases 1-4 (case 0 has none): 501..504, p90 at rank 2.7: 503.7
+    assert a["spin_f_ver_p90_n"] == pytest.approx(503.7, abs=1e-9)
+    assert a["damper_energy_j"] is None and a["actuator_power_w"] is None
+    assert a["stopped"] == [
+        {"case": 5, "status": "diverged", "time_s": 1.5, "cause": "tub beyond the back wall"}
+    ]
+    # two cases: the median is the mean, p90 = 0.5 + 0.9 * 0.2
+    assert b["walk_median_m"] == pytest.approx(0.6) and b["walk_p90_m"] == pytest.approx(0.68)
+    assert b["damper_energy_j"] == pytest.approx(15.0) and b["actuator_power_w"] == pytest.approx(3.0)
+    assert b["stopped"] == []
+
+
+# --- end to end -------------------------------------------------------------------------------
+
+
+def test_evaluate_end_to_end_on_the_tiny_ensemble(tmp_path):
+    controller = tmp_path / "mr_one_volt.toml"
+    controller.write_text('name = "mr_one_volt"\n[controller]\nkind = "mr_constant"\nvolts = 1.0\n')
+    out = tmp_path / "eval"
+    args = ("evaluate", "--controllers", f"passive,{controller}", "--ensemble", str(TINY), "--out", str(out))
+    done = run_cli(*args, "--workers", "1", "--json")
+    assert done.returncode == 0, done.stderr
+    stats = json.loads(done.stdout)
+    assert [s["controller"] for s in stats] == ["passive", "mr_one_volt"]
+    for s in stats:
+        assert set(s) == set(evaluate.KEYS) and s["cases"] == 2 and s["stopped"] == []
+        assert 0 < s["walk_median_m"] <= s["walk_p90_m"] <= s["walk_max_m"]
+    # the statistics are those of the runs' own summaries
+    rows = list((out / evaluate.CASES_FILE).read_text().splitlines())
+    assert len(rows) == 1 + 4
+    walks = []
+    for run in sorted(out.glob("passive-*")):
+        summary = json.loads((run / "summary.json").read_text())
+        walks.append(summary["walk_m"])
+        scenario = (run / "scenario.toml").read_text()  # the case, saved with its results
+        assert "floor" in scenario and "unbalance_axial_offset" in scenario
+    assert stats[0]["walk_max_m"] == pytest.approx(max(walks), rel=1e-12)
+    assert (out / "walk_vs_amplitude.png").stat().st_size > 0
+    # resumable: nothing runs again
+    again = run_cli(*args, "--workers", "1")
+    assert again.returncode == 0, again.stderr
+    assert "[1]" not in again.stderr
+
+
+def test_design_runs_resumes_and_writes_a_runnable_controller(tmp_path):
+    from washsim3d.studies import design
+
+    out = tmp_path / "design"
+    first = run_cli(
+        "design", str(TINY_DESIGN), "--out", str(out), "--trials", "1", "--workers", "1", "--json"
+    )
+    assert first.returncode == 0, first.stderr
+    one = json.loads(first.stdout)
+    assert one["trials_complete"] == 1
+    # a trial left running by a killed process: asked, its parameters stored, never told
+    import optuna
+
+    spec = design.load_spec(TINY_DESIGN)
+    study = optuna.load_study(study_name=spec.name, storage=f"sqlite:///{out / 'study.db'}")
+    stale = study.ask()
+    params = {p.name: stale.suggest_float(p.name, p.low, p.high) for p in spec.parameters}
+    second = run_cli("design", str(TINY_DESIGN), "--out", str(out), "--workers", "1", "--json")
+    assert second.returncode == 0, second.stderr
+    two = json.loads(second.stdout)
+    # the file asks for 2 trials: the study continued from 1, finishing the stale trial itself
+    assert two["trials_complete"] == 2
+    assert [t["number"] for t in two["trials"]] == [0, 1]
+    assert two["trials"][0]["params"] == one["trials"][0]["params"]
+    assert two["trials"][1]["params"] == pytest.approx(params, rel=1e-12)
+    # the objective of each trial, recomputed from its statistics and passive's
+    weights = spec.data.objective
+    assert two["best_value_m"] == pytest.approx(design.objective(two["best_stats"], two["passive"], weights))
+    best = Path(two["controller_toml"])
+    ran = run_cli("run", str(best), "--out", str(tmp_path / "best_run"), "--json")
+    assert ran.returncode == 0, ran.stderr
+    assert json.loads(ran.stdout)["status"] == "ok"

@@ -1,0 +1,405 @@
+"""Controller design on the 3D machine: a controller's parameters optimised on a training ensemble.
+
+``washsim3d design SPEC`` (experiments/designs/*.toml)::
+
+    name = "mr_schedule"
+    ensemble = "../ensembles/training.toml"   # the TRAINING ensemble (relative to this file)
+    cases = 8                                  # optional: its first N cases
+    kind = "mr_scheduled"                      # a kind of washsim3d.control.registry.KINDS
+    trials = 40
+    sampler = "tpe"                            # "tpe" (optuna's TPE, multivariate) or "cmaes"
+    seed = 1                                   # the sampler's seed
+    [schedule]                                 # mr_scheduled: the knots (fixed speeds); each
+    speeds_rpm = [60, 100, 140, 180, 250, 400, 700, 1000]   # knot's voltage is a parameter
+    volts = [0.0, 2.25]                        #   volts_<i> in this range
+    [parameters]                               # any kind: gain -> [low, high] or [low, high, "log"]
+    v_high = [0.5, 2.25]
+    [objective]
+    amplitude_weight = 10.0
+    strike_weight = 0.002
+    stopped_weight = 1.0
+
+Objective (metres, minimised) of a trial's statistics S on the ensemble, against passive's P
+(run first, on the same cases)::
+
+    J = S.walk_p90_m
+        + amplitude_weight * max(0, S.peak_amplitude_p90_m - P.peak_amplitude_p90_m)
+        + strike_weight * max(0, S.strikes - P.strikes) / cases
+        + stopped_weight * stopped cases / cases
+
+and :data:`FAILED_OBJECTIVE` where no case finished. Every trial's runs go through the sweep
+executor (washsim3d.studies.evaluate: processes or Dask) into ``<out>/runs`` (finished runs
+kept). The study is optuna's, in ``<out>/study.db`` (SQLite): a design started again
+continues it; a trial that a killed process left running is evaluated again with its own
+parameters (its finished runs reused), then new trials are asked until ``trials`` have
+completed. A trial whose parameters the scenario rules refuse (say ``v_low > v_high``) is
+marked failed with the reason. The best trial is written as ``<out>/best_controller.toml``:
+the training ensemble's nominal scenario with the designed ``[controller]`` (``washsim3d run``
+and ``washsim3d evaluate --controllers`` both accept it), and ``<out>/design.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import tomli_w
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from washsim3d.control.registry import KINDS
+from washsim3d.errors import InputError
+from washsim3d.files import read_toml, write_text
+from washsim3d.inputs.ensemble import Ensemble, load_ensemble
+from washsim3d.inputs.scenario import pydantic_error
+from washsim3d.studies import evaluate
+from washsim3d.studies.rundir import DirLock
+
+FAILED_OBJECTIVE = 10.0
+"""m: the objective of a trial none of whose cases finished (ten metres of walk)."""
+
+MAX_KNOTS = 20
+
+
+class ScheduleSection(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    speeds_rpm: Annotated[list[float], Field(min_length=2, max_length=MAX_KNOTS)]
+    volts: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.0, 2.25]
+
+
+class ObjectiveSection(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    amplitude_weight: Annotated[float, Field(ge=0)] = 10.0
+    strike_weight: Annotated[float, Field(ge=0)] = 0.002
+    stopped_weight: Annotated[float, Field(ge=0)] = 1.0
+
+
+class SpecFile(BaseModel):
+    """The design file's keys and types (strict: unknown keys and wrong types are refused)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    ensemble: str
+    cases: Annotated[int, Field(ge=1)] | None = None
+    kind: str
+    trials: Annotated[int, Field(ge=1, le=10_000)]
+    sampler: Literal["tpe", "cmaes"] = "tpe"
+    seed: Annotated[int, Field(ge=0)] = 0
+    schedule: ScheduleSection | None = None
+    parameters: dict[str, list[Any]] = {}
+    objective: ObjectiveSection = ObjectiveSection()
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    low: float
+    high: float
+    log: bool = False
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    data: SpecFile
+    ensemble: Ensemble
+    parameters: tuple[Parameter, ...]
+    path: Path
+
+    def gains(self, values: dict[str, float]) -> dict[str, Any]:
+        """The controller gains of one point of the parameter space."""
+        gains: dict[str, Any] = {}
+        if self.data.schedule is not None:
+            knots = self.data.schedule.speeds_rpm
+            gains["speeds_rpm"] = [float(v) for v in knots]
+            gains["volts"] = [float(values[f"volts_{i}"]) for i in range(len(knots))]
+        for p in self.parameters:
+            if not p.name.startswith("volts_") or self.data.schedule is None:
+                gains[p.name] = float(values[p.name])
+        return gains
+
+    def entry(self, values: dict[str, float], label: str) -> evaluate.ControllerEntry:
+        return evaluate.entry(self.data.kind, self.ensemble, gains=self.gains(values), label=label)
+
+
+def _spec_tables(loc: tuple[Any, ...]) -> tuple[str, list[str]] | None:
+    if not loc:
+        return "the design file's top level", list(SpecFile.model_fields)
+    if loc == ("objective",):
+        return "[objective]", list(ObjectiveSection.model_fields)
+    if loc == ("schedule",):
+        return "[schedule]", list(ScheduleSection.model_fields)
+    return None
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Read and check a design file, its training ensemble drawn (every case validated)."""
+    path = Path(path)
+    where = str(path)
+    raw = read_toml(path, what="design")
+    for table in ("schedule",):  # TOML integers accepted where floats are meant
+        section = raw.get(table)
+        if isinstance(section, dict):
+            for key, value in section.items():
+                if isinstance(value, list):
+                    section[key] = [
+                        float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value
+                    ]
+    objective = raw.get("objective")
+    if isinstance(objective, dict):
+        for key, value in objective.items():
+            if isinstance(value, int) and not isinstance(value, bool):
+                objective[key] = float(value)
+    try:
+        data = SpecFile.model_validate(raw)
+    except ValidationError as err:
+        raise pydantic_error(err, where, tables=_spec_tables) from None
+    if data.kind not in KINDS or KINDS[data.kind].passive:
+        kinds = ", ".join(k for k in KINDS if not KINDS[k].passive)
+        raise InputError("kind", data.kind, f"a controller kind with parameters: {kinds}", where=where)
+    info = KINDS[data.kind]
+    parameters: list[Parameter] = []
+    if data.kind == "mr_scheduled":
+        if data.schedule is None:
+            raise InputError(
+                "schedule", None, "a [schedule] table (speeds_rpm, volts) for mr_scheduled", where=where
+            )
+        knots = data.schedule.speeds_rpm
+        if any(b <= a for a, b in zip(knots, knots[1:], strict=False)) or knots[0] < 0:
+            raise InputError("schedule.speeds_rpm", knots, "increasing speeds >= 0 rpm", where=where)
+        low, high = data.schedule.volts
+        if not 0 <= low < high:
+            raise InputError(
+                "schedule.volts", [low, high], "[low, high] with 0 <= low < high (V)", where=where
+            )
+        parameters += [Parameter(f"volts_{i}", low, high) for i in range(len(knots))]
+    elif data.schedule is not None:
+        raise InputError(
+            "schedule", "{...}", "a [schedule] table only with kind = 'mr_scheduled'", where=where
+        )
+    for name, bounds in data.parameters.items():
+        key = f"parameters.{name}"
+        scalar = {g for g, r in info.gains.items() if not r.items}
+        if name not in scalar:
+            allowed = ", ".join(sorted(scalar)) or "none (use [schedule])"
+            raise InputError(key, bounds, f"a scalar gain of {data.kind}: {allowed}", where=where)
+        log = len(bounds) == 3 and bounds[2] == "log"
+        numbers = bounds[:2]
+        ok = len(bounds) in (2, 3) and (len(bounds) == 2 or log)
+        ok = ok and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in numbers
+        )
+        if not ok or not numbers[0] < numbers[1] or (log and numbers[0] <= 0):
+            raise InputError(
+                key,
+                bounds,
+                '[low, high] with low < high, or [low, high, "log"] with 0 < low < high',
+                where=where,
+            )
+        parameters.append(Parameter(name, float(numbers[0]), float(numbers[1]), log))
+    if not parameters:
+        raise InputError("parameters", {}, "at least one parameter to design", where=where)
+    ensemble_path = Path(data.ensemble)
+    if not ensemble_path.is_absolute():
+        ensemble_path = path.parent / ensemble_path
+    if not ensemble_path.is_file():
+        raise InputError(
+            "ensemble", data.ensemble, "an existing ensemble file (relative to the design file)", where=where
+        )
+    ensemble = load_ensemble(ensemble_path, cases=data.cases)
+    spec = Spec(name=data.name, data=data, ensemble=ensemble, parameters=tuple(parameters), path=path)
+    for corner in ("low", "high"):  # both corners of the box must make valid scenarios
+        values = {p.name: getattr(p, corner) for p in parameters}
+        try:
+            ensemble.scenario(ensemble.cases[0], spec.entry(values, "check").changes)
+        except InputError as err:
+            raise InputError(
+                f"parameters ({err.field})", err.value, err.allowed, where=f"{where}, the {corner} corner"
+            ) from None
+    return spec
+
+
+# --- the objective ----------------------------------------------------------------------------
+
+
+def objective(stats: dict[str, Any], passive: dict[str, Any], weights: ObjectiveSection) -> float:
+    """J (m) of a controller's statistics against passive's (module docstring)."""
+    cases = stats["cases"] + len(stats["stopped"])
+    if stats["walk_p90_m"] is None or cases == 0:
+        return FAILED_OBJECTIVE
+    value = stats["walk_p90_m"]
+    if stats["peak_amplitude_p90_m"] is not None and passive["peak_amplitude_p90_m"] is not None:
+        value += weights.amplitude_weight * max(
+            0.0, stats["peak_amplitude_p90_m"] - passive["peak_amplitude_p90_m"]
+        )
+    value += weights.strike_weight * max(0, stats["strikes"] - passive["strikes"]) / cases
+    value += weights.stopped_weight * len(stats["stopped"]) / cases
+    return float(value)
+
+
+OBJECTIVE_TEXT = (
+    "J = walk_p90 + amplitude_weight max(0, amp_p90 - passive amp_p90) "
+    "+ strike_weight max(0, strikes - passive strikes) / cases + stopped_weight stopped / cases [m]"
+)
+
+
+# --- the study --------------------------------------------------------------------------------
+
+
+def _sampler(spec: Spec) -> Any:
+    import optuna
+
+    if spec.data.sampler == "cmaes":
+        try:
+            import cmaes  # noqa: F401  (optuna's CmaEsSampler needs it)
+        except ImportError:
+            raise InputError(
+                "sampler",
+                "cmaes",
+                "'tpe', or install the cmaes package (pip install cmaes)",
+                where=str(spec.path),
+            ) from None
+        return optuna.samplers.CmaEsSampler(seed=spec.data.seed)
+    return optuna.samplers.TPESampler(
+        seed=spec.data.seed, multivariate=True, n_startup_trials=min(10, spec.data.trials)
+    )
+
+
+def _suggest(trial: Any, spec: Spec) -> dict[str, float]:
+    return {p.name: trial.suggest_float(p.name, p.low, p.high, log=p.log) for p in spec.parameters}
+
+
+def run_design(
+    spec: Spec,
+    out: Path,
+    *,
+    trials: int | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Callable[[int, int, float | None], None] | None = None,
+) -> dict[str, Any]:
+    """Run (or continue) the study until ``trials`` (default: the file's) have completed; the
+    result (best trial, its statistics, passive's, the files written). ``progress(done,
+    total, best)`` after each trial."""
+    try:
+        import optuna
+    except ImportError:
+        raise InputError("design", "optuna", "installed: pip install -e '.[design]'") from None
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    total = trials or spec.data.trials
+    with DirLock(out):
+        runs = out / "runs"
+        ensemble = spec.ensemble
+        passive_entry = evaluate.entry("passive", ensemble)
+        passive = evaluate.statistics(
+            evaluate.run_entries(ensemble, [passive_entry], runs, workers=workers, scheduler=scheduler)
+        )[0]
+        study = optuna.create_study(
+            study_name=spec.name,
+            storage=f"sqlite:///{(out / 'study.db').absolute()}",
+            sampler=_sampler(spec),
+            direction="minimize",
+            load_if_exists=True,
+        )
+
+        def evaluate_trial(trial: Any, values: dict[str, float]) -> None:
+            label = f"trial{trial.number:04d}"
+            try:
+                found = spec.entry(values, label)
+                rows = evaluate.run_entries(ensemble, [found], runs, workers=workers, scheduler=scheduler)
+            except InputError as err:  # parameters the rules refuse: a failed trial, with why
+                trial.set_user_attr("refused", str(err))
+                study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                return
+            stats = evaluate.statistics(rows)[0]
+            trial.set_user_attr("stats", stats)
+            study.tell(trial, objective(stats, passive, spec.data.objective))
+
+        def complete() -> int:
+            return len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
+
+        def report() -> None:
+            if progress is not None:
+                done = complete()
+                best = study.best_value if done else None
+                progress(done, total, best)
+
+        report()
+        for frozen in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+            # left running by a killed design: the same parameters again (finished runs reused)
+            trial = optuna.trial.Trial(study, frozen._trial_id)
+            evaluate_trial(trial, {p.name: frozen.params[p.name] for p in spec.parameters})
+            report()
+        while complete() < total:
+            trial = study.ask()
+            evaluate_trial(trial, _suggest(trial, spec))
+            report()
+        return _write_best(spec, study, passive, out)
+
+
+def _write_best(spec: Spec, study: Any, passive: dict[str, Any], out: Path) -> dict[str, Any]:
+    import optuna
+
+    done = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    best = study.best_trial
+    values = {p.name: best.params[p.name] for p in spec.parameters}
+    found = spec.entry(values, f"{spec.name}_best")
+    scenario = spec.ensemble.base.with_changes(found.changes)
+    data = scenario.as_run()
+    data["name"] = f"{spec.name}_best"
+    data["description"] = (
+        f"washsim3d design {spec.path}: trial {best.number} of {len(done)}, J = {best.value:.6g} m "
+        f"on {len(spec.ensemble.cases)} cases of {spec.ensemble.name} (seed {spec.ensemble.seed})"
+    )
+    data["reproduces"] = "issue 16: a controller designed on the 3D machine over a training ensemble"
+    controller_path = out / "best_controller.toml"
+    write_text(controller_path, tomli_w.dumps(data))
+    result = {
+        "name": spec.name,
+        "kind": spec.data.kind,
+        "trials_complete": len(done),
+        "trials_failed": len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.FAIL,))),
+        "best_trial": best.number,
+        "best_value_m": best.value,
+        "best_params": values,
+        "best_gains": spec.gains(values),
+        "best_stats": best.user_attrs.get("stats"),
+        "passive": passive,
+        "objective": OBJECTIVE_TEXT,
+        "weights": spec.data.objective.model_dump(),
+        "cases": len(spec.ensemble.cases),
+        "ensemble": str(spec.ensemble.path),
+        "controller_toml": str(controller_path),
+        "study": str(out / "study.db"),
+        "trials": [{"number": t.number, "value": t.value, "params": t.params} for t in done],
+    }
+    write_text(out / "design.json", json.dumps(result, indent=2))
+    return result
+
+
+def table(result: dict[str, Any]) -> list[str]:
+    """The lines ``washsim3d design`` prints."""
+    best, passive = result["best_stats"] or {}, result["passive"]
+
+    def mm(v: float | None) -> str:
+        return "-" if v is None else f"{v * 1e3:.2f} mm"
+
+    return [
+        f"{result['name']}: {result['kind']}, {result['trials_complete']} trials complete "
+        f"({result['trials_failed']} failed) on {result['cases']} cases of {result['ensemble']}",
+        f"best: trial {result['best_trial']}, J = {result['best_value_m'] * 1e3:.2f} mm; "
+        f"walk p90 {mm(best.get('walk_p90_m'))} (passive {mm(passive['walk_p90_m'])}), "
+        f"amplitude p90 {mm(best.get('peak_amplitude_p90_m'))} "
+        f"(passive {mm(passive['peak_amplitude_p90_m'])}), "
+        f"strikes {best.get('strikes')} (passive {passive['strikes']})",
+        "gains: " + ", ".join(f"{k} = {v}" for k, v in result["best_gains"].items()),
+        f"controller: {result['controller_toml']} (washsim3d run / evaluate --controllers accept it)",
+        f"objective: {result['objective']}",
+    ]
