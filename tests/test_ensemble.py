@@ -260,3 +260,28 @@ def test_design_runs_resumes_and_writes_a_runnable_controller(tmp_path):
     ran = run_cli("run", str(best), "--out", str(tmp_path / "best_run"), "--json")
     assert ran.returncode == 0, ran.stderr
     assert json.loads(ran.stdout)["status"] == "ok"
+
+
+@pytest.mark.parametrize("name", ["mr_schedule", "skyhook_on_off", "tiny_mr_schedule"])
+def test_committed_design_specs_load(name):
+    from washsim3d.studies import design
+
+    spec = design.load_spec(ROOT / "experiments" / "designs" / f"{name}.toml")
+    if spec.data.kind == "mr_scheduled":  # issue 16: a schedule of 6-10 knots
+        assert 6 <= len(spec.data.schedule.speeds_rpm) <= 10
+    assert spec.parameters
+
+
+def test_a_bad_design_spec_is_one_error(tmp_path):
+    from washsim3d.studies import design
+
+    text = TINY_DESIGN.read_text().replace('"../', f'"{TINY_DESIGN.parent}/../')
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace("[objective]", "[parameters]\nv_high = [0.0, 2.0]\n[objective]"))
+    with pytest.raises(InputError) as err:
+        design.load_spec(path)
+    assert err.value.field == "parameters.v_high"  # mr_scheduled has no scalar v_high
+    path.write_text(text.replace('kind = "mr_scheduled"', 'kind = "passive"'))
+    with pytest.raises(InputError) as err:
+        design.load_spec(path)
+    assert err.value.field == "kind"
