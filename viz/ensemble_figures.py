@@ -30,6 +30,7 @@ def walk_amplitude_figure(stats: list[dict[str, Any]], out_png: Path, *, title: 
         ax.set_yscale("log")
     ax.set_xlabel("p90 peak tub amplitude over the cases [mm]")
     ax.set_ylabel("p90 walk over the cases [mm]")
+    ax.margins(x=0.2, y=0.1)  # room for the labels
     ax.grid(True, alpha=0.3)
     ax.set_title(title)
     fig.savefig(out_png, dpi=110)
