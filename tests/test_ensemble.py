@@ -285,3 +285,27 @@ def test_a_bad_design_spec_is_one_error(tmp_path):
     with pytest.raises(InputError) as err:
         design.load_spec(path)
     assert err.value.field == "kind"
+
+
+def test_design_marks_refused_trials_failed_and_completes_the_others(tmp_path):
+    # skyhook_on_off's rule v_low <= v_high (scenario_rules) cuts the box [0.5, 2.25]^2 in two
+    import optuna
+
+    spec = tmp_path / "sky.toml"
+    spec.write_text(
+        f'name = "tiny_skyhook"\nensemble = "{TINY}"\nkind = "skyhook_on_off"\ntrials = 2\nseed = 0\n'
+        "[parameters]\nv_high = [0.5, 2.25]\nv_low = [0.5, 2.25]\n"
+    )
+    out = tmp_path / "design"
+    done = run_cli("design", str(spec), "--out", str(out), "--workers", "1", "--json")
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["trials_complete"] == 2
+    study = optuna.load_study(study_name="tiny_skyhook", storage=f"sqlite:///{out / 'study.db'}")
+    failed = [t for t in study.trials if t.state == optuna.trial.TrialState.FAIL]
+    assert len(failed) == result["trials_failed"] >= 1  # seed 0 draws v_low > v_high first
+    for t in study.trials:
+        refused = t.params["v_low"] > t.params["v_high"]
+        assert refused == (t.state == optuna.trial.TrialState.FAIL)
+        if refused:
+            assert t.user_attrs["refused"].startswith("controller.v_low")

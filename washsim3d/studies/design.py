@@ -309,15 +309,28 @@ def run_design(
             load_if_exists=True,
         )
 
+        refused: list[str] = []
+
         def evaluate_trial(trial: Any, values: dict[str, float]) -> None:
             label = f"trial{trial.number:04d}"
             try:
                 found = spec.entry(values, label)
-                rows = evaluate.run_entries(ensemble, [found], runs, workers=workers, scheduler=scheduler)
+                for case in ensemble.cases:
+                    ensemble.scenario(case, found.changes)
             except InputError as err:  # parameters the rules refuse: a failed trial, with why
-                trial.set_user_attr("refused", str(err))
+                why = f"{err.field} = {err.value!r}: expected {err.allowed}"
+                trial.set_user_attr("refused", why)
                 study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                refused.append(why)
+                if len(refused) > max(10, total):
+                    raise InputError(
+                        "parameters",
+                        values,
+                        f"a box where the rules accept most trials ({len(refused)} refused, the last: {why})",
+                        where=str(spec.path),
+                    ) from None
                 return
+            rows = evaluate.run_entries(ensemble, [found], runs, workers=workers, scheduler=scheduler)
             stats = evaluate.statistics(rows)[0]
             trial.set_user_attr("stats", stats)
             study.tell(trial, objective(stats, passive, spec.data.objective))
