@@ -309,3 +309,27 @@ def test_design_marks_refused_trials_failed_and_completes_the_others(tmp_path):
         assert refused == (t.state == optuna.trial.TrialState.FAIL)
         if refused:
             assert t.user_attrs["refused"].startswith("controller.v_low")
+
+
+def test_every_kind_is_a_valid_controller_on_an_ensemble():
+    # the machine follows the kind (as compare-controllers): MR dampers for a semi-active law,
+    # a physics step dividing an active law's control period
+    from washsim3d.control.registry import KINDS
+
+    ensemble = load_ensemble(TINY)
+    entries = evaluate.controller_entries(",".join(KINDS), ensemble)
+    assert [e.label for e in entries] == list(KINDS)
+    for e in entries:
+        kind = KINDS[e.kind]
+        scenario = ensemble.scenario(ensemble.cases[1], e.changes)
+        assert scenario.control.kind == e.kind
+        if kind.needs_mr:
+            assert scenario.params.suspension.damper_kind == "mr"
+        if kind.active:
+            period = kind.default_ctrl_dt
+            assert round(period / scenario.data.physics.timestep_s) * scenario.data.physics.timestep_s == (
+                pytest.approx(period, rel=1e-9)
+            )
+    # a bare mr_scheduled is one table for every case: designed on the nominal machine
+    scheduled = next(e for e in entries if e.kind == "mr_scheduled")
+    assert len(scheduled.changes["controller.speeds_rpm"]) == len(scheduled.changes["controller.volts"]) > 1
