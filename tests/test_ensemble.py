@@ -333,3 +333,21 @@ def test_every_kind_is_a_valid_controller_on_an_ensemble():
     # a bare mr_scheduled is one table for every case: designed on the nominal machine
     scheduled = next(e for e in entries if e.kind == "mr_scheduled")
     assert len(scheduled.changes["controller.speeds_rpm"]) == len(scheduled.changes["controller.volts"]) > 1
+
+
+def test_design_batch_runs_trials_together(tmp_path):
+    text = (
+        TINY_DESIGN.read_text()
+        .replace('"../', f'"{TINY_DESIGN.parent}/../')
+        .replace("batch = 1 ", "batch = 2 ")
+    )
+    spec = tmp_path / "batch.toml"
+    spec.write_text(text)
+    out = tmp_path / "design"
+    done = run_cli("design", str(spec), "--out", str(out), "--workers", "1", "--json")
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["trials_complete"] == 2
+    # one set of runs held both trials: evaluate.csv lists both (2 cases each)
+    table = (out / "runs" / evaluate.CASES_FILE).read_text()
+    assert table.count("trial0000-") == 2 and table.count("trial0001-") == 2

@@ -9,6 +9,7 @@
     trials = 40
     sampler = "tpe"                            # "tpe" (optuna's TPE, multivariate) or "cmaes"
     seed = 1                                   # the sampler's seed
+    batch = 1                                  # trials asked at once, their runs run together
     [schedule]                                 # mr_scheduled: the knots (fixed speeds); each
     speeds_rpm = [60, 100, 140, 180, 250, 400, 700, 1000]   # knot's voltage is a parameter
     volts = [0.0, 2.25]                        #   volts_<i> in this range
@@ -27,15 +28,17 @@ Objective (metres, minimised) of a trial's statistics S on the ensemble, against
         + strike_weight * max(0, S.strikes - P.strikes) / cases
         + stopped_weight * stopped cases / cases
 
-and :data:`FAILED_OBJECTIVE` where no case finished. Every trial's runs go through the sweep
-executor (washsim3d.studies.evaluate: processes or Dask) into ``<out>/runs`` (finished runs
-kept). The study is optuna's, in ``<out>/study.db`` (SQLite): a design started again
-continues it; a trial that a killed process left running is evaluated again with its own
-parameters (its finished runs reused), then new trials are asked until ``trials`` have
-completed. A trial whose parameters the scenario rules refuse (say ``v_low > v_high``) is
-marked failed with the reason. The best trial is written as ``<out>/best_controller.toml``:
-the training ensemble's nominal scenario with the designed ``[controller]`` (``washsim3d run``
-and ``washsim3d evaluate --controllers`` both accept it), and ``<out>/design.json``.
+and :data:`FAILED_OBJECTIVE` where no case finished. ``batch`` trials are asked at once and
+their runs run together (more than 1 keeps more workers busy than a trial has cases: a
+cluster). Every trial's runs go through the sweep executor (washsim3d.studies.evaluate:
+processes or Dask) into ``<out>/runs`` (finished runs kept). The study is optuna's, in
+``<out>/study.db`` (SQLite): a design started again continues it; a trial that a killed
+process left running is evaluated again with its own parameters (its finished runs
+reused), then new trials are asked until ``trials`` have completed. A trial whose
+parameters the scenario rules refuse (say ``v_low > v_high``) is marked failed with the
+reason. The best trial is written as ``<out>/best_controller.toml``: the training
+ensemble's nominal scenario with the designed ``[controller]`` (``washsim3d run`` and
+``washsim3d evaluate --controllers`` both accept it), and ``<out>/design.json``.
 """
 
 from __future__ import annotations
@@ -92,6 +95,7 @@ class SpecFile(BaseModel):
     trials: Annotated[int, Field(ge=1, le=10_000)]
     sampler: Literal["tpe", "cmaes"] = "tpe"
     seed: Annotated[int, Field(ge=0)] = 0
+    batch: Annotated[int, Field(ge=1, le=1000)] = 1
     schedule: ScheduleSection | None = None
     parameters: dict[str, list[Any]] = {}
     objective: ObjectiveSection = ObjectiveSection()
@@ -311,13 +315,13 @@ def run_design(
 
         refused: list[str] = []
 
-        def evaluate_trial(trial: Any, values: dict[str, float]) -> None:
-            label = f"trial{trial.number:04d}"
+        def checked(trial: Any, values: dict[str, float]) -> evaluate.ControllerEntry | None:
+            """The trial's controller, or None: the rules refuse it (the trial failed, with why)."""
+            found = spec.entry(values, f"trial{trial.number:04d}")
             try:
-                found = spec.entry(values, label)
                 for case in ensemble.cases:
                     ensemble.scenario(case, found.changes)
-            except InputError as err:  # parameters the rules refuse: a failed trial, with why
+            except InputError as err:
                 why = f"{err.field} = {err.value!r}: expected {err.allowed}"
                 trial.set_user_attr("refused", why)
                 study.tell(trial, state=optuna.trial.TrialState.FAIL)
@@ -329,11 +333,21 @@ def run_design(
                         f"a box where the rules accept most trials ({len(refused)} refused, the last: {why})",
                         where=str(spec.path),
                     ) from None
+                return None
+            return found
+
+        def evaluate_batch(batch: list[tuple[Any, dict[str, float]]]) -> None:
+            """The trials' runs as one set of runs through the executor, then each told its J."""
+            found = [(trial, e) for trial, values in batch if (e := checked(trial, values)) is not None]
+            if not found:
                 return
-            rows = evaluate.run_entries(ensemble, [found], runs, workers=workers, scheduler=scheduler)
-            stats = evaluate.statistics(rows)[0]
-            trial.set_user_attr("stats", stats)
-            study.tell(trial, objective(stats, passive, spec.data.objective))
+            rows = evaluate.run_entries(
+                ensemble, [e for _, e in found], runs, workers=workers, scheduler=scheduler
+            )
+            stats = {s["controller"]: s for s in evaluate.statistics(rows)}
+            for trial, e in found:
+                trial.set_user_attr("stats", stats[e.label])
+                study.tell(trial, objective(stats[e.label], passive, spec.data.objective))
 
         def complete() -> int:
             return len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
@@ -345,14 +359,25 @@ def run_design(
                 progress(done, total, best)
 
         report()
-        for frozen in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-            # left running by a killed design: the same parameters again (finished runs reused)
-            trial = optuna.trial.Trial(study, frozen._trial_id)
-            evaluate_trial(trial, {p.name: frozen.params[p.name] for p in spec.parameters})
+        # trials a killed design left running: the same parameters again (finished runs reused)
+        stale = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,))
+        if stale:
+            evaluate_batch(
+                [
+                    (
+                        optuna.trial.Trial(study, f._trial_id),
+                        {p.name: f.params[p.name] for p in spec.parameters},
+                    )
+                    for f in stale
+                ]
+            )
             report()
         while complete() < total:
-            trial = study.ask()
-            evaluate_trial(trial, _suggest(trial, spec))
+            batch = []
+            for _ in range(min(spec.data.batch, total - complete())):
+                trial = study.ask()  # TPE's constant liar keeps the asked ones apart
+                batch.append((trial, _suggest(trial, spec)))
+            evaluate_batch(batch)
             report()
         return _write_best(spec, study, passive, out)
 
