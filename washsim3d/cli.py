@@ -157,18 +157,18 @@ def cmd_run(args: argparse.Namespace) -> None:
         bar.set_description(stage)
         bar.refresh()
 
+    live = None
+    if getattr(args, "view", False):  # streamed to a viewer spawned as the machine's run starts
+        from viz.live import LiveRecording
+
+        live = LiveRecording.spawn(f"washsim3d_{scenario.name}", scenario.params)
     try:
-        summary = experiment.run_scenario(scenario, out, force=args.force, progress=progress)
+        summary = experiment.run_scenario(scenario, out, force=args.force, progress=progress, live=live)
     finally:  # an interruption (RunInterrupted: its directory marked, one line) passes through
         bar.close()
+        if live is not None:
+            live.close()
     _emit(args, summary, experiment.table(summary, scenario=scenario, out=out))
-    if getattr(args, "view", False):
-        recording = out / "recording.rrd"
-        if not recording.exists():
-            raise InputError("--view", True, "a scenario with outputs.recording = true (no recording.rrd)")
-        import subprocess
-
-        subprocess.Popen(viewer_command(recording), start_new_session=True)  # not waited for
 
 
 def viewer_command(recording: Path) -> list[str]:
@@ -204,6 +204,78 @@ def cmd_sweep(args: argparse.Namespace) -> None:
         figure = walk_map_figure(results, out / "walk_map.png", base=sweep.base)
     rows = {"results": str(results), "runs": len(sweep.runs), "figure": str(figure) if figure else None}
     _emit(args, rows, [f"{len(sweep.runs)} runs: {results}" + (f"; walk map: {figure}" if figure else "")])
+
+
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    from washsim3d.inputs.ensemble import load_ensemble
+    from washsim3d.studies import evaluate
+    from washsim3d.studies.sweep import SweepInterrupted, progress_line
+
+    _check_workers(args)
+    ensemble = load_ensemble(args.ensemble, seed=args.seed, cases=args.cases)
+    entries = evaluate.controller_entries(args.controllers, ensemble)
+    default = Path("runs") / f"evaluate_{ensemble.name}_s{ensemble.seed}"
+    out = args.crash_dir = _path("--out", args.out) if args.out is not None else default
+    done = {"n": 0}
+
+    def on_done(run_id: str, summary: dict) -> None:
+        done["n"] += 1
+        if not args.json:
+            print(progress_line(done["n"], run_id, summary), file=sys.stderr)
+
+    try:
+        rows = evaluate.run_entries(
+            ensemble, entries, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done
+        )
+    except SweepInterrupted as err:
+        raise _Interrupted(str(err)) from None
+    stats = evaluate.statistics(rows)
+    lines = evaluate.table(stats, ensemble=ensemble, out=out)
+    from viz.figures import have_matplotlib
+
+    if have_matplotlib():
+        from viz.ensemble_figures import walk_amplitude_figure
+
+        title = f"{ensemble.name}, seed {ensemble.seed}, {len(ensemble.cases)} cases"
+        figure = walk_amplitude_figure(stats, out / "walk_vs_amplitude.png", title=title)
+        lines.append(f"figure: {figure}" if figure else "figure: none (no controller finished a case)")
+    _emit(args, stats, lines)
+
+
+def cmd_design(args: argparse.Namespace) -> None:
+    from washsim3d.studies import design
+    from washsim3d.studies.sweep import SweepInterrupted
+
+    _check_workers(args)
+    if args.trials is not None and args.trials < 1:
+        raise InputError("--trials", args.trials, "a whole number >= 1")
+    spec = design.load_spec(args.spec)
+    default = Path("runs") / f"design_{spec.name}"
+    out = args.crash_dir = _path("--out", args.out) if args.out is not None else default
+    from tqdm import tqdm
+
+    bar = tqdm(total=args.trials or spec.data.trials, unit="trial", disable=args.json, file=sys.stderr)
+
+    def progress(done: int, total: int, best: float | None) -> None:
+        bar.total, bar.n = total, done
+        if best is not None:
+            bar.set_postfix_str(f"best J {best * 1e3:.2f} mm")
+        bar.refresh()
+
+    try:
+        result = design.run_design(
+            spec, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler, progress=progress
+        )
+    except SweepInterrupted as err:
+        raise _Interrupted(f"{err} (the study resumes from its finished trials)") from None
+    finally:
+        bar.close()
+    _emit(args, result, design.table(result))
+
+
+def _check_workers(args: argparse.Namespace) -> None:
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", args.workers, "a whole number >= 1")
 
 
 def cmd_compare_controllers(args: argparse.Namespace) -> None:

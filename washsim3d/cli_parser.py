@@ -183,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--view",
         action="store_true",
-        help="after the run, open its recording in a spawned Rerun viewer (the run stays headless)",
+        help="stream the run to a spawned Rerun viewer while it goes (recording.rrd is written as without)",
     )
     p.set_defaults(run="run")
 
@@ -194,6 +194,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", help="Dask scheduler address (needs the 'dask' extra)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="sweep")
+
+    p = sub.add_parser("evaluate", help="controllers on every case of an ensemble: median, p90 walk and more")
+    p.add_argument("--controllers", default="passive", help="comma-separated kinds and controller TOML files")
+    p.add_argument("--ensemble", required=True, help="ensemble TOML file (experiments/ensembles/*.toml)")
+    p.add_argument("--seed", type=whole, help="redraw the ensemble with this seed (default: the file's)")
+    p.add_argument("--cases", type=whole, help="the first N cases (default: the file's count)")
+    p.add_argument("--out", help="directory (default runs/evaluate_<ensemble>_s<seed>)")
+    p.add_argument("--workers", type=whole, help="local processes (default: all cores)")
+    p.add_argument("--scheduler", help="Dask scheduler address (needs the 'dask' extra)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="evaluate")
+
+    p = sub.add_parser("design", help="optimise a controller's parameters on a training ensemble (optuna)")
+    p.add_argument("spec", help="design TOML file (experiments/designs/*.toml)")
+    p.add_argument("--out", help="directory (default runs/design_<name>)")
+    p.add_argument("--trials", type=whole, help="total trials (default: the file's); a rerun continues")
+    p.add_argument("--workers", type=whole, help="local processes (default: all cores)")
+    p.add_argument("--scheduler", help="Dask scheduler address (needs the 'dask' extra)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run="design")
 
     p = sub.add_parser("compare-controllers", help="every controller through one spin program, 3D and SDOF")
     _add_machine_options(p)
