@@ -21,7 +21,7 @@ balanced, unbalance at 0.2 m, mu = 0.3; README "Spin supervisor"):
   supervisor (see :data:`CAP_SPIN_RPM`). Not from the SDOF dynamic sliding criterion
   (washsim3d.sdof.dynamic_sliding_margin): the friction twin of this machine never slides at
   any spin up to 1600 rpm for m_u <= 0.7 kg m at mu = 0.3 (margin >= 77 N), so it would
-  cap nothing, while the 3D machine walks 38 mm at 1400 rpm from 0.25 kg m.
+  cap nothing, while the 3D machine walks 38 mm at 1000-1400 rpm from 0.25 kg m.
 """
 
 from __future__ import annotations
@@ -48,16 +48,17 @@ LAUNDRY_STICKS_RPM = 70.0
 # measured on thesis_2002_friction (README "Spin supervisor"; washsim3d.studies.ripple.calibrate)
 CALIBRATION_UNBALANCE_KG_M = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 CALIBRATION_STD_RPM = (0.001, 1.838, 3.649, 5.150, 6.669, 8.124, 9.544, 10.898)
-CAP_UNBALANCE_KG_M = (0.2, 0.21, 0.5, 0.53)
-CAP_SPIN_RPM = (1400.0, 1000.0, 1000.0, 0.0)
+CAP_UNBALANCE_KG_M = (0.2, 0.22)
+CAP_SPIN_RPM = (1400.0, 0.0)
 """Measured on the nominal machine with this supervisor's defaults (80 rpm plateau, 300 rpm/s
 ramps, braked run-down) over experiments/programs/supervisor_short.toml, mu = 0.3 (README
-"Spin supervisor"), walk over the run: at 1400 rpm 0.05 mm at 0.2 kg m but 38 mm at 0.25
-(the spin itself walks); at 1000 rpm 1.2, 2.7, 2.4, 14.9 mm at 0.3, 0.4, 0.5, 0.6 kg m (the
-ramp through resonance); refused (braked from the plateau) 0.5 mm at 0.4 and 5.3 mm at 0.7
-(on the plateau). Knots: the measured cases, with a step just above them (nothing between
-was measured); above 1400 rpm nothing was measured, so nothing faster is allowed; a cap of
-0 refuses the spin."""
+"Spin supervisor"), walk over the run. Middle unbalance: at 1400 rpm 0.05 mm at 0.2 kg m but
+38 mm at 0.25 (the spin walks); at 1000 rpm 1.2, 2.7, 2.4, 14.9 mm at 0.3, 0.4, 0.5, 0.6.
+Front or rear (the ripple cannot tell): 1.9 mm at 0.15 (front, 1400 rpm), 3.2 mm at 0.2 (rear,
+1400 and 1000 rpm), but 38 mm at 0.25 (rear, 1000 rpm) and 6.3-9.8 mm at 0.3 (front, rear,
+1000 rpm; 8.9 at 600 rpm), on the ramp through resonance. So: 1400 rpm up to 0.2 kg m and
+the spin refused (braked from the plateau: 0.5 mm at 0.4, 5.3 mm at 0.7) from 0.22; nothing
+between 0.2 and 0.25 kg m and nothing above 1400 rpm was measured."""
 
 
 def _increasing(name: str, values: np.ndarray, *, strict: bool = True) -> None:
