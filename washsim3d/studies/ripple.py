@@ -14,8 +14,9 @@ K_T K_I L / (R^2 + w0^2 L^2), so the largest ripple stable gains can give grows 
 (:meth:`Drive.largest_over_gains`). With no drive at all (the drum coasting with its
 inertia) |Z| = |J j w0 + B|.
 
-:func:`candidate_table` varies each parameter that sets the ripple; :func:`calibrate` and
-:func:`cap_runs` measure, on the 3D machine, the tables of washsim3d.control.supervision.
+:func:`candidate_table` varies each parameter that sets the ripple; :func:`calibrate`
+measures, on the 3D machine, the spin supervisor's calibration table
+(washsim3d.control.supervision; its cap table comes from scenario runs, README).
 """
 
 from __future__ import annotations
@@ -228,12 +229,3 @@ def calibrate(
         (mu, measured_ripple(override(params, {"load.unbalance_mass": mu / radius}), speed_rpm=speed_rpm))
         for mu in unbalances_kg_m
     ]
-
-
-def after_plateau_walk(summary: dict[str, Any]) -> float:
-    """Net walk (m) of a run's segments after its distribution plateau (the ramp, the spin
-    and the run-down: what the spin cap changes), summed per segment."""
-    rows = summary["walk_by_segment"]
-    holds = [i for i, r in enumerate(rows) if r["kind"] == "hold"]
-    first = holds[0] + 1 if holds else 0
-    return float(sum(r["walk_m"] for r in rows[first:]))
