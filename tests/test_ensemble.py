@@ -194,6 +194,17 @@ def test_statistics_match_a_hand_computation():
     assert b["walk_median_m"] == pytest.approx(0.6) and b["walk_p90_m"] == pytest.approx(0.68)
     assert b["damper_energy_j"] == pytest.approx(15.0) and b["actuator_power_w"] == pytest.approx(3.0)
     assert b["stopped"] == []
+    # walks 1, 2, 3, 4, 10 mm: 4 of the 5 below the 5 mm target; b's 500 and 700 mm: none
+    assert a["walk_below_target_fraction"] == pytest.approx(0.8) and b["walk_below_target_fraction"] == 0.0
+    assert a["spin_rpm_mean"] is None  # the rows hold no spin speed
+
+
+def test_spin_speed_is_the_supervisors_choice_else_the_plateau():
+    # A supervisor's decision names the spin it ran (0: refused); any other run spun at its
+    # program's spin plateau (summary spin_rpm).
+    assert evaluate._spin_rpm({"spin_rpm": 1000.0, "supervisor": None}) == 1000.0
+    assert evaluate._spin_rpm({"spin_rpm": 80.0, "supervisor": {"spin_rpm": 0.0}}) == 0.0
+    assert evaluate._spin_rpm({"spin_rpm": 1400.0, "supervisor": {"spin_rpm": 1400.0}}) == 1400.0
 
 
 # --- end to end -------------------------------------------------------------------------------

@@ -58,7 +58,12 @@ METRICS = (
     "damper_energy_j",
     "actuator_power_w",
 )
-"""The summary keys a case row holds (washsim3d.studies.metrics; the last two where present)."""
+"""The summary keys a case row holds (washsim3d.studies.metrics; the last two where present),
+beside ``spin_rpm``: the speed the run spun at (a spin supervisor's choice, 0 where it refused
+the spin; else the program's spin plateau)."""
+
+WALK_TARGET_M = 0.005
+"""m: the walk a spin supervisor must stay under (issue 16: < 5 mm in >= 95 % of cases)."""
 
 KEYS = (
     "controller",
@@ -72,6 +77,8 @@ KEYS = (
     "spin_f_ver_p90_n",
     "damper_energy_j",
     "actuator_power_w",
+    "spin_rpm_mean",
+    "walk_below_target_fraction",
     "stopped",
 )
 """The keys of a controller's statistics (``washsim3d evaluate --json``)."""
@@ -271,8 +278,17 @@ def case_rows(ensemble: Ensemble, entries: list[ControllerEntry], out: Path) -> 
                 "cause": summary.get("cause") or summary.get("stage"),
             }
             row.update({k: summary.get(k) if status == "ok" else None for k in METRICS})
+            row["spin_rpm"] = _spin_rpm(summary) if status == "ok" else None
             rows.append(row)
     return rows
+
+
+def _spin_rpm(summary: dict[str, Any]) -> float | None:
+    """The speed a run spun at (rpm): its supervisor's choice (0: refused), else its spin plateau."""
+    decision = summary.get("supervisor")
+    if decision:
+        return float(decision["spin_rpm"])
+    return summary.get("spin_rpm")
 
 
 def write_cases(rows: list[dict[str, Any]], path: Path) -> Path:
@@ -317,6 +333,8 @@ def statistics(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "spin_f_ver_p90_n": _p(_values(ok, "f_ver_spin_n"), 90),
             "damper_energy_j": float(np.mean(energy)) if energy else None,
             "actuator_power_w": float(np.mean(power)) if power else None,
+            "spin_rpm_mean": float(np.mean(spin)) if (spin := _values(ok, "spin_rpm")) else None,
+            "walk_below_target_fraction": float(np.mean(np.array(walk) < WALK_TARGET_M)) if walk else None,
             "stopped": [
                 {"case": r["case"], "status": r["status"], "time_s": r.get("time_s"), "cause": r.get("cause")}
                 for r in mine
@@ -336,10 +354,13 @@ def table(stats: list[dict[str, Any]], *, ensemble: Ensemble, out: Path) -> list
     def n(v: float | None) -> str:
         return "     -" if v is None else f"{v:6.0f}"
 
+    def fraction(v: float | None) -> str:
+        return "    -" if v is None else f"{v:5.0%}"
+
     lines = [
         f"{ensemble.name} (seed {ensemble.seed}, {len(ensemble.cases)} cases), runs in {out}",
         f"{'controller':<24} cases walk med/p90/max [mm]    amp p90 [mm] strikes F_strike p90 [N] "
-        "F_ver spin p90 [N] stopped",
+        "F_ver spin p90 [N] spin mean [rpm] <5 mm stopped",
     ]
     for s in stats:
         stopped = s["stopped"]
@@ -348,6 +369,6 @@ def table(stats: list[dict[str, Any]], *, ensemble: Ensemble, out: Path) -> list
             f"{s['controller']:<24} {s['cases']:5d} {mm(s['walk_median_m'])} {mm(s['walk_p90_m'])} "
             f"{mm(s['walk_max_m'])}      {mm(s['peak_amplitude_p90_m'])} {s['strikes']:7d}"
             f"           {n(s['strike_force_p90_n'])}             {n(s['spin_f_ver_p90_n'])} "
-            f"{len(stopped)}{first}"
+            f"         {n(s['spin_rpm_mean'])} {fraction(s['walk_below_target_fraction'])} {len(stopped)}{first}"
         )
     return lines
