@@ -369,6 +369,7 @@ def table(stats: list[dict[str, Any]], *, ensemble: Ensemble, out: Path) -> list
             f"{s['controller']:<24} {s['cases']:5d} {mm(s['walk_median_m'])} {mm(s['walk_p90_m'])} "
             f"{mm(s['walk_max_m'])}      {mm(s['peak_amplitude_p90_m'])} {s['strikes']:7d}"
             f"           {n(s['strike_force_p90_n'])}             {n(s['spin_f_ver_p90_n'])} "
-            f"         {n(s['spin_rpm_mean'])} {fraction(s['walk_below_target_fraction'])} {len(stopped)}{first}"
+            f"         {n(s['spin_rpm_mean'])} {fraction(s['walk_below_target_fraction'])} "
+            f"{len(stopped)}{first}"
         )
     return lines
