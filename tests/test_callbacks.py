@@ -109,18 +109,58 @@ def test_bingham_damper_at_constant_voltage():
     )
 
 
-def test_a_law_without_compiled_twin_runs_in_python():
-    # repetitive control keeps its delay line in Python; a subclass that changes __call__
-    # must not silently run its parent's compiled law
-    class Louder(ctl.SkyhookOnOff):
-        def __call__(self, m):
-            return ctl.Command(volts=2.0)
+class Louder(ctl.SkyhookOnOff):
+    """A law that exists only in Python: a subclass that changes __call__."""
 
+    def __call__(self, m):
+        return ctl.Command(volts=2.0)
+
+
+def test_a_law_without_compiled_twin_runs_in_python():
+    # a subclass that changes __call__ must not silently run its parent's compiled law;
+    # repetitive control is compiled (its delay line in its constants array)
     assert not Simulation(MR, hold_rpm=180.0, controller=Louder()).compiled
     sdof = MR.to_sdof()
-    assert not Simulation(MR, hold_rpm=180.0, controller=ctl.Repetitive(sdof=sdof, ctrl_dt=5e-4)).compiled
+    assert Simulation(MR, hold_rpm=180.0, controller=ctl.Repetitive(sdof=sdof, ctrl_dt=5e-4)).compiled
     with pytest.raises(InputError, match="compiled"):
         Simulation(MR, hold_rpm=180.0, controller=Louder(), compiled=True)
+
+
+ACTIVE_UP = Program(
+    name="active_up",
+    segments=(
+        Segment(kind="tumble", duration_s=0.3, speed_rpm=52.0, turn_s=0.1, pause_s=0.05),
+        Segment(kind="ramp", duration_s=0.6, to_rpm=330.0),
+        Segment(kind="hold", duration_s=0.3, speed_rpm=150.0),
+        Segment(kind="coast", duration_s=0.2),
+    ),
+)
+"""Through the active laws' fade-in (60-90 rpm) and fade-out (270-300 rpm), then back to
+150 rpm (a step down: the delay line's look-up moves back in time)."""
+
+
+@pytest.mark.parametrize("kind", ["acceleration_feedback", "repetitive"])
+def test_scheduled_active_laws_compiled_equal_python(kind):
+    # the scheduled, force-limited active laws on the one-DOF machine through the program's
+    # speed window (every branch of speed_weight) with a saturating limit (50 N per damper,
+    # hit at the 150 rpm hold); repetitive control's delay line lives in the law's
+    # constants array: the native callback must keep it as the interpreted one does.
+    # Control every 2 steps of 0.1 ms with tau = 1 ms (loop stable: 2e-4 s < 2 tau / (1 + K/M)).
+    params = override(thesis_2002(), {"physics.timestep": 1e-4})
+    gains = {"tau": 1e-3, "force_limit_n": 50.0}
+    controller = make_controller(kind, params, gains=gains, ctrl_dt=2e-4)
+    assert ctl.compiled_law(controller)[0] == KINDS[kind].law
+
+    def make(compiled):
+        return Simulation(
+            params, constraints=VERTICAL, program=ACTIVE_UP, controller=controller, sample_dt=1e-3,
+            compiled=compiled,
+        )  # fmt: skip
+
+    assert_same_trajectory(make)
+    t = make(True).run()
+    per_damper = np.abs(t["active_force_n"]) / (2 * params.suspension.damper_vertical_cosine)
+    assert per_damper.max() == pytest.approx(50.0, rel=1e-12)  # saturated, never beyond
 
 
 def test_runs_continue_and_the_callback_is_removed():
@@ -182,7 +222,7 @@ def _concurrent_run_is_refused(compiled: bool) -> None:
     from washsim3d.sim import callback
 
     started, release = threading.Event(), threading.Event()
-    controller = None if compiled else ctl.Repetitive(sdof=MR.to_sdof(), ctrl_dt=5e-4)
+    controller = None if compiled else Louder()
     first = Simulation(MR, hold_rpm=180.0, sample_dt=0.01, controller=controller)
     assert first.compiled == compiled
     errors: list[BaseException] = []

@@ -314,8 +314,11 @@ KIND_CONFIG: dict[str, dict[str, Any]] = {
     "lyapunov": {"ctrl_dt_s": 0.0015},
     "bang_bang": {"g_factor": 5.0},
     "clipped_optimal": {"q_x": 1e6, "q_v": 10.0, "r": 1e-2},
-    "acceleration_feedback": {"gain": 100.0, "tau": 0.0003, "ctrl_dt_s": 1e-4},
-    "repetitive": {"gain": 150.0, "q_tau": 0.002},
+    "acceleration_feedback": {
+        **{"gain": 100.0, "tau": 0.0003, "ctrl_dt_s": 1e-4},
+        **{"speed_on_rpm": 50.0, "speed_off_rpm": 400.0, "fade_rpm": 20.0, "force_limit_n": 250.0},
+    },
+    "repetitive": {"gain": 150.0, "q_tau": 0.002, "force_limit_n": 500.0, "speed_on_rpm": 80.0},
 }
 
 

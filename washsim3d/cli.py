@@ -275,6 +275,13 @@ def cmd_bench(args: argparse.Namespace) -> None:
         if not args.json:
             print(text, file=sys.stderr)
 
+    if args.kinds is not None:  # the ratio of each controller kind (washsim3d.studies.bench_kinds)
+        from washsim3d.studies.bench_kinds import kind_costs, kinds_table, parse_kinds
+
+        kinds = parse_kinds(args.kinds)
+        result = kind_costs(kinds, repeats=args.repeats, quick=args.quick, say=say)
+        _emit(args, result, kinds_table(result))
+        return
     result = run_bench(repeats=args.repeats, quick=args.quick, say=say)
     _emit(args, result, table(result))
 

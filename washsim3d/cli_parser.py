@@ -219,6 +219,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="cost of the full simulation vs the bare MuJoCo step, side by side")
     p.add_argument("--repeats", type=whole, default=3, help="interleaved (full, bare) pairs (default 3)")
     p.add_argument("--quick", action="store_true", help="10 s of the scenario, no sweep or long run (smoke)")
+    p.add_argument(
+        "--kinds", help="'all' or kinds (comma-separated): the ratio of each controller kind, side by side"
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="bench")
 

@@ -11,7 +11,6 @@ summed vertical resistance (positive: pushes the tub down when it moves up).
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -278,17 +277,67 @@ class ClippedOptimal(Controller):
         return LAW_CLIPPED_OPTIMAL, np.array(self.gain, float)
 
 
+AF_WINDOW = {"speed_on_rpm": 100.0, "speed_off_rpm": 250.0, "fade_rpm": 30.0}
+"""rpm: acceleration feedback's speed window (:func:`speed_weight`): fully on over 130-220 rpm,
+smoothstep fades over 100-130 and 220-250 rpm, off in the 52 rpm tumble, the 100 rpm plateau
+and the 1000 rpm spin. From ``washsim3d modes --params thesis_2002_friction`` (tub modes
+70-152 rpm, bounce 152 rpm; the cabinet rocks at 1544 rpm) and the SDOF reduction
+(M = 61 kg, k = 16 kN/m): the law adds K = 170 kg, which moves the bounce down to 78 rpm,
+so it lowers the amplitude only above sqrt(2 k / (2 M + K)) = 100 rpm; above
+sqrt(2) x 152 = 215 rpm the passive machine isolates, and the force the added mass hands
+the cabinet, K/(M + K) of the unbalance force at spin, exceeds the passive one from about
+250 rpm. In the default program (experiments/programs/default_1000.toml) the window is
+the ramp's 100-250 rpm stretch (7.5 s at 20 rpm/s); the 3D run at the 100 rpm plateau
+with the law on walked 0.25 m (README "Active control")."""
+REPETITIVE_WINDOW = {"speed_on_rpm": 60.0, "speed_off_rpm": 250.0, "fade_rpm": 30.0}
+"""rpm: repetitive control's speed window: fully on over 90-220 rpm, faded in over 60-90 rpm
+(above the 52 rpm tumble, below the first tub mode at 70 rpm) and out over 220-250 rpm.
+Holding the tub still hands the cabinet the unbalance force itself (transmissibility 1),
+less than the passive machine passes below sqrt(2) x 152 = 215 rpm (the bounce) and more
+above it: at the 1000 rpm spin the passive suspension passes about 3 % of it."""
+FORCE_LIMIT_N = 300.0
+"""N per actuator: the stated actuator force (one on each damper), saturating."""
+DEFAULT_LEAN = 0.9063077870366499
+"""cos of the dampers' lean from vertical on the thesis machines (thesis_2002: 25 deg); a
+controller built by washsim3d.control.design takes its machine's own."""
+
+
+def _check_schedule(c: Controller) -> None:
+    """The active laws' window, fade, force limit and lean (InputError naming the field)."""
+    _check(c.name, "speed_on_rpm", c.speed_on_rpm)
+    _check(c.name, "speed_off_rpm", c.speed_off_rpm, minimum=c.speed_on_rpm, strict=True)
+    _check(c.name, "fade_rpm", c.fade_rpm, strict=True)
+    _check(c.name, "force_limit_n", c.force_limit_n, strict=True)
+    if not (math.isfinite(c.lean) and 0.0 < c.lean <= 1.0):
+        raise InputError(f"{c.name}.lean", c.lean, "the dampers' vertical cosine, in (0, 1]")
+
+
+def _schedule_constants(c: Controller) -> list[float]:
+    """[on rpm, off rpm, fade rpm, total vertical force limit N] (ACTIVE_CONSTANTS order)."""
+    return [c.speed_on_rpm, c.speed_off_rpm, c.fade_rpm, 2.0 * c.lean * c.force_limit_n]
+
+
 @dataclass
 class AccelerationFeedback(Controller):
     """Active force F = -K a_f, a_f the accelerometer through H(s) = 1/(tau s + 1) (eqs. 5.1-5.3).
 
     It adds K to the suspended mass: (M + K) x'' + c x' + k x = d (eq. 5.3). The filter is
     integrated exactly over each control step; the loop needs a step dt < 2 tau / (1 + K/M).
+
+    Scheduled over the drum speed the encoder measures (:func:`speed_weight`: on through
+    the resonance range, faded out before the spin) and limited to ``force_limit_n`` per
+    actuator (the force is split over the two dampers, each leaning ``lean`` from vertical;
+    :func:`shaped_force`).
     """
 
     gain: float = 170.0
     tau: float = 0.0002
     ctrl_dt: float = 5e-5
+    speed_on_rpm: float = AF_WINDOW["speed_on_rpm"]
+    speed_off_rpm: float = AF_WINDOW["speed_off_rpm"]
+    fade_rpm: float = AF_WINDOW["fade_rpm"]
+    force_limit_n: float = FORCE_LIMIT_N
+    lean: float = DEFAULT_LEAN
     name: str = "acceleration_feedback"
     semi_active = False
 
@@ -296,6 +345,7 @@ class AccelerationFeedback(Controller):
         _check(self.name, "gain", self.gain)
         _check(self.name, "tau", self.tau, strict=True)
         _check(self.name, "ctrl_dt", self.ctrl_dt, strict=True)
+        _check_schedule(self)
         self.filtered = 0.0  # the accelerometer through H(s), m/s^2
 
     def reset(self) -> None:
@@ -305,10 +355,12 @@ class AccelerationFeedback(Controller):
         self.filtered, force = acceleration_feedback(
             m.tub_acceleration, self.filtered, self.gain, self.tau, self.ctrl_dt
         )
-        return Command(force=force)
+        return Command(force=shaped_force(force, m.drum_speed, self.kernel()[1]))
 
     def kernel(self) -> tuple[int, np.ndarray]:
-        return LAW_ACCELERATION_FEEDBACK, np.array([self.gain, self.tau, self.ctrl_dt])
+        return LAW_ACCELERATION_FEEDBACK, np.array(
+            [self.gain, self.tau, self.ctrl_dt, *_schedule_constants(self)], float
+        )
 
 
 @dataclass
@@ -320,6 +372,13 @@ class Repetitive(Controller):
     G_p = K s^2 / (M s^2 + c s + k) (eq. 5.13), b e = -[(M + K) x'' + c x' + k x], measurable
     from the tub's acceleration, velocity and displacement, so b needs no improper filter.
     T_D is one drum revolution at the present speed (the delay line follows the speed).
+
+    The delay line is a ring buffer of one value a control step, long enough for one
+    revolution at ``speed_on_rpm`` (below it the law is off), held in the law's constants
+    array after the constants (:data:`REP_BUFFER`), so the compiled element step carries it
+    (:func:`repetitive`). Scheduled and force-limited as :class:`AccelerationFeedback`;
+    the repetitive signal is clipped to the force limit (no wind-up) and what enters the
+    delay line is scaled by the schedule, so outside the window the line empties.
     """
 
     sdof: SdofParams = field(default_factory=SdofParams)
@@ -328,47 +387,53 @@ class Repetitive(Controller):
     tau: float = AccelerationFeedback.tau
     q_tau: float = 0.001
     ctrl_dt: float = AccelerationFeedback.ctrl_dt
+    speed_on_rpm: float = REPETITIVE_WINDOW["speed_on_rpm"]
+    speed_off_rpm: float = REPETITIVE_WINDOW["speed_off_rpm"]
+    fade_rpm: float = REPETITIVE_WINDOW["fade_rpm"]
+    force_limit_n: float = FORCE_LIMIT_N
+    lean: float = DEFAULT_LEAN
     name: str = "repetitive"
     semi_active = False
 
+    MAX_DELAY_SAMPLES = 2_000_000
+    """The longest delay line (16 MB): one revolution at speed_on_rpm over ctrl_dt."""
+
     def __post_init__(self) -> None:
+        _check(self.name, "gain", self.gain)
+        _check(self.name, "tau", self.tau, strict=True)
+        _check(self.name, "ctrl_dt", self.ctrl_dt, strict=True)
         _check(self.name, "q_tau", self.q_tau, strict=True)
-        # the P loop it sits on: the acceleration feedback of eqs. 5.1-5.3 (checks the gains)
-        self._p_loop = AccelerationFeedback(
-            gain=self.gain, tau=self.tau, ctrl_dt=self.ctrl_dt, name=self.name
-        )
+        _check_schedule(self)
+        slowest = max(self.speed_on_rpm, 1e-9)
+        if 60.0 / slowest / self.ctrl_dt + 2 > self.MAX_DELAY_SAMPLES:
+            raise InputError(
+                f"{self.name}.speed_on_rpm",
+                self.speed_on_rpm,
+                f"a speed whose revolution spans at most {self.MAX_DELAY_SAMPLES} control steps "
+                f"(>= {60.0 / (self.MAX_DELAY_SAMPLES - 2) / self.ctrl_dt:.3g} rpm "
+                f"at ctrl_dt = {self.ctrl_dt:g} s)",
+            )
         self.reset()
 
-    def reset(self) -> None:
-        self._history: deque[tuple[float, float]] = deque()  # (time, v + b e)
-        self._v = 0.0
-        self._p_loop.reset()
+    def delay_samples(self) -> int:
+        """Length of the delay line: one revolution at speed_on_rpm, in control steps, + 2."""
+        return int(math.ceil(60.0 / self.speed_on_rpm / self.ctrl_dt)) + 2
 
-    def _delayed(self, t: float) -> float:
-        """v + b e at time t, linearly interpolated in the delay line (0 before it starts)."""
-        h = self._history
-        while len(h) > 2 and h[1][0] <= t:
-            h.popleft()
-        if not h or t < h[0][0]:
-            return 0.0
-        if len(h) == 1 or t <= h[0][0]:
-            return h[0][1]
-        (t0, y0), (t1, y1) = h[0], h[1]
-        return y0 + (y1 - y0) * (t - t0) / (t1 - t0) if t1 > t0 else y1
+    def reset(self) -> None:
+        self.filtered = 0.0  # the P loop's filtered acceleration, m/s^2
+        self._k = self.kernel()[1]  # constants, then the delay line (emptied)
 
     def __call__(self, m: Measurements) -> Command:
-        p = self.sdof
-        e = self._p_loop(m).force
-        filtered = self._p_loop.filtered
-        b_e = -(
-            (p.mass + self.gain) * filtered + p.damping * m.tub_velocity + p.stiffness * m.tub_displacement
+        self.filtered, force = repetitive(
+            m.tub_acceleration, self.filtered, m.drum_speed, m.tub_displacement, m.tub_velocity, self._k
         )
-        period = 2 * math.pi / abs(m.drum_speed) if abs(m.drum_speed) > 1e-3 else math.inf
-        target = self._delayed(m.time - period) if math.isfinite(period) else 0.0
-        decay = math.exp(-self.ctrl_dt / self.q_tau)
-        self._v = target + (self._v - target) * decay  # q(s): first-order low pass
-        self._history.append((m.time, self._v + b_e))
-        return Command(force=e + self._v)
+        return Command(force=force)
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        p, n = self.sdof, self.delay_samples()
+        head = [self.gain, self.tau, self.ctrl_dt, *_schedule_constants(self)]
+        head += [self.q_tau, p.mass, p.damping, p.stiffness, float(n), 0.0, 0.0, 0.0]
+        return LAW_REPETITIVE, np.concatenate([np.array(head, float), np.zeros(n)])
 
 
 # --- the laws as scalar functions -------------------------------------------------------
@@ -376,6 +441,45 @@ class Repetitive(Controller):
 # and washsim3d.sim.callback compiles them (numba) into the native control callback.
 LAW_PASSIVE, LAW_CONSTANT, LAW_SCHEDULED, LAW_SKYHOOK_ON_OFF, LAW_SKYHOOK_CONTINUOUS = 0, 1, 2, 3, 4
 LAW_GROUNDHOOK, LAW_LYAPUNOV, LAW_BANG_BANG, LAW_CLIPPED_OPTIMAL, LAW_ACCELERATION_FEEDBACK = 5, 6, 7, 8, 9
+LAW_REPETITIVE = 10
+
+ACTIVE_CONSTANTS = ("gain", "tau", "ctrl_dt", "speed_on_rpm", "speed_off_rpm", "fade_rpm", "force_limit")
+"""The active laws' constants, in order (force_limit: the total vertical force, N)."""
+REP_CONSTANTS = ("q_tau", "mass", "damping", "stiffness", "n_delay", "v", "head", "count")
+"""Repetitive control's: its constants, then its memory (the signal v, the delay line's
+write index and fill, as floats); the delay line follows from REP_BUFFER."""
+REP_Q_TAU, REP_MASS, REP_DAMPING, REP_STIFFNESS, REP_N, REP_V, REP_HEAD, REP_COUNT = range(
+    len(ACTIVE_CONSTANTS), len(ACTIVE_CONSTANTS) + len(REP_CONSTANTS)
+)
+REP_BUFFER = len(ACTIVE_CONSTANTS) + len(REP_CONSTANTS)
+
+_LAW_SIZES = {LAW_PASSIVE: 0, LAW_CONSTANT: 1, LAW_SKYHOOK_ON_OFF: 2, LAW_SKYHOOK_CONTINUOUS: 2}
+_LAW_SIZES |= {LAW_GROUNDHOOK: 1, LAW_LYAPUNOV: 2, LAW_BANG_BANG: 1, LAW_CLIPPED_OPTIMAL: 2}
+_LAW_SIZES |= {LAW_ACCELERATION_FEEDBACK: len(ACTIVE_CONSTANTS)}
+
+
+def check_law_constants(code: int, constants: np.ndarray) -> None:
+    """The constants array a compiled law reads must have the size it reads (the native
+    binding reads it through a raw pointer); else IndexError. Repetitive control's size
+    follows from its delay line's length, which must be a whole number >= 2."""
+    n = constants.size
+    if code == LAW_SCHEDULED:
+        ok, need = n >= 2 and n % 2 == 0, "an even number >= 2"
+    elif code == LAW_REPETITIVE:
+        delay = constants[REP_N] if n > REP_N else -1.0
+        whole = delay >= 2 and delay == int(delay)
+        ok = whole and n == REP_BUFFER + int(delay)
+        need = f"{REP_BUFFER} + its delay line's length (constants[{REP_N}] = {delay:g})"
+        if ok:
+            head, count = constants[REP_HEAD], constants[REP_COUNT]
+            ok = 0 <= head < delay and 0 <= count <= delay and head == int(head) and count == int(count)
+            need = f"a write index in 0..{int(delay) - 1} and a fill in 0..{int(delay)}"
+    elif code in _LAW_SIZES:
+        ok, need = n == _LAW_SIZES[code], str(_LAW_SIZES[code])
+    else:
+        return  # no law, or a Python one: nothing is read
+    if not ok:
+        raise IndexError(f"law {code} constants: {n} values, it needs {need}")
 
 
 @register_jitable
@@ -438,6 +542,68 @@ def acceleration_feedback(acceleration, filtered, gain, tau, ctrl_dt):  # noqa: 
     return filtered, -gain * filtered
 
 
+@register_jitable
+def speed_weight(drum_speed, on_rpm, off_rpm, fade_rpm):  # noqa: ANN001, ANN201
+    """The active laws' schedule at the drum speed (rad/s, the encoder's): 0 below
+    ``on_rpm``, a smooth ramp (smoothstep 3u^2 - 2u^3, continuous in value and slope) to 1
+    over ``fade_rpm``, 1 through the window, and the same ramp back to 0 over the
+    ``fade_rpm`` that end at ``off_rpm``."""
+    rpm = abs(drum_speed) * 60.0 / (2 * math.pi)
+    return min(_smoothstep((rpm - on_rpm) / fade_rpm), _smoothstep((off_rpm - rpm) / fade_rpm))
+
+
+@register_jitable
+def _smoothstep(u):  # noqa: ANN001, ANN202
+    if u <= 0.0:
+        return 0.0
+    if u >= 1.0:
+        return 1.0
+    return u * u * (3.0 - 2.0 * u)
+
+
+@register_jitable
+def _limit(force, limit):  # noqa: ANN001, ANN202
+    return min(max(force, -limit), limit)
+
+
+@register_jitable
+def shaped_force(force, drum_speed, k):  # noqa: ANN001, ANN201
+    """The law's force scheduled over speed and saturated at the actuators' limit (k: the
+    active constants, ACTIVE_CONSTANTS order)."""
+    return _limit(speed_weight(drum_speed, k[3], k[4], k[5]) * force, k[6])
+
+
+@register_jitable
+def repetitive(acceleration, filtered, drum_speed, x, v, k):  # noqa: ANN001, ANN201
+    """(filtered, force) of repetitive control (Repetitive's docstring); ``k``: its constants
+    and memory (REP_*), the delay line from REP_BUFFER on (updated in place).
+
+    The delay line holds the value of each control step; the value one revolution back
+    (2 pi / |w| over ctrl_dt steps) is linearly interpolated between the two samples around
+    it, 0 while the line is not yet that full or the revolution is longer than the line."""
+    filtered, e = acceleration_feedback(acceleration, filtered, k[0], k[1], k[2])
+    weight = speed_weight(drum_speed, k[3], k[4], k[5])
+    limit = k[6]
+    b_e = -((k[REP_MASS] + k[0]) * filtered + k[REP_DAMPING] * v + k[REP_STIFFNESS] * x)
+    n, head, count = int(k[REP_N]), int(k[REP_HEAD]), int(k[REP_COUNT])
+    target = 0.0
+    speed = abs(drum_speed)
+    if speed > 1e-3:
+        lag = 2 * math.pi / speed / k[2]  # control steps back
+        back = int(math.floor(lag))
+        if back >= 1 and back + 1 <= count:
+            newer = k[REP_BUFFER + (head - back + n) % n]
+            older = k[REP_BUFFER + (head - back - 1 + n) % n]
+            target = newer + (older - newer) * (lag - back)
+    decay = math.exp(-k[2] / k[REP_Q_TAU])
+    signal = _limit(target + (k[REP_V] - target) * decay, limit)  # q(s): first-order low pass
+    k[REP_V] = signal
+    k[REP_BUFFER + head] = weight * (signal + b_e)
+    k[REP_HEAD] = (head + 1) % n
+    k[REP_COUNT] = min(count + 1, n)
+    return filtered, _limit(weight * (e + signal), limit)
+
+
 def regeneration_spectrum(
     omega: np.ndarray,
     p: SdofParams,
@@ -486,4 +652,3 @@ def compiled_law(controller: Controller) -> tuple[int, np.ndarray] | None:
     if owner("kernel") is not owner("__call__"):
         return None
     return controller.kernel()
-

@@ -96,7 +96,8 @@ def controller_gains(name: str) -> tuple[str, ...]:
         return ()
     if kind.cls in (ctl.ConstantVoltage, ctl.ScheduledMR):  # their fields are the gains' targets
         return tuple(kind.gains)
-    return tuple(f.name for f in dataclasses.fields(kind.cls) if f.name not in ("name", "sdof", "ctrl_dt"))
+    machine = ("name", "sdof", "ctrl_dt", "lean")  # the machine's, not gains
+    return tuple(f.name for f in dataclasses.fields(kind.cls) if f.name not in machine)
 
 
 def make_controller(
@@ -142,6 +143,8 @@ def make_controller(
         kwargs: dict[str, Any] = dict(gains)
         if "sdof" in fields:
             kwargs["sdof"] = params.to_sdof()
+        if "lean" in fields:  # the force limit is per actuator, along the leaning dampers
+            kwargs["lean"] = params.suspension.damper_vertical_cosine
         if kind.active:
             kwargs["ctrl_dt"] = kind.default_ctrl_dt if ctrl_dt is None else ctrl_dt
         controller = kind.cls(**kwargs)

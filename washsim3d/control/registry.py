@@ -88,7 +88,15 @@ def _kinds(*kinds: Kind) -> dict[str, Kind]:
     return {k.name: k for k in kinds}
 
 
-_ACTIVE_GAINS = {"gain": Range(ge=0.0, unit="kg"), "tau": Range(gt=0.0, unit="s")}
+_ACTIVE_GAINS = {
+    "gain": Range(ge=0.0, unit="kg"),
+    "tau": Range(gt=0.0, unit="s"),
+    # the schedule over drum speed and the actuators' limit (controllers.AF_WINDOW, REPETITIVE_WINDOW)
+    "speed_on_rpm": Range(ge=0.0, le=MAX_SPEED_RPM, unit="rpm"),
+    "speed_off_rpm": Range(gt=0.0, le=MAX_SPEED_RPM, unit="rpm"),
+    "fade_rpm": Range(gt=0.0, le=MAX_SPEED_RPM, unit="rpm"),
+    "force_limit_n": Range(gt=0.0, le=10_000.0, unit="N"),
+}
 KINDS: dict[str, Kind] = _kinds(
     Kind("passive", ctl.Passive, ctl.LAW_PASSIVE, ctrl_dt=False),
     Kind(
@@ -133,7 +141,7 @@ KINDS: dict[str, Kind] = _kinds(
     Kind(
         "repetitive",
         ctl.Repetitive,
-        None,  # the delay line exists in Python only
+        ctl.LAW_REPETITIVE,  # its delay line in the law's constants array
         {**_ACTIVE_GAINS, "q_tau": Range(gt=0.0, unit="s")},
         default_ctrl_dt=ACTIVE_DT,
     ),

@@ -18,6 +18,7 @@ reproduces = "what in the thesis this reproduces"
                  skyhook_continuous: c_sky, newton_per_volt     groundhook: v_high
                  bang_bang: g_factor         clipped_optimal: q_x, q_v, r      lyapunov: -
                  acceleration_feedback: gain, tau               repetitive: gain, tau, q_tau
+                 (both also speed_on_rpm, speed_off_rpm, fade_rpm, force_limit_n)
 [physics]      timestep_s, integrator
 [run]          duration_s (default: the program), sample_dt_s, baseline
 [outputs]      trajectory, recording

@@ -221,6 +221,12 @@ def _check_controller(data: ScenarioFile, params: MachineParams, fail: Any) -> N
                 + (" (its default)" if ctrl_dt is None else "")
                 + f", e.g. physics.timestep_s = {period:g}",
             )
+        on = section.speed_on_rpm if section.speed_on_rpm is not None else info.cls.speed_on_rpm
+        off = section.speed_off_rpm if section.speed_off_rpm is not None else info.cls.speed_off_rpm
+        if not off > on:
+            fail(
+                "controller.speed_off_rpm", off, f"> controller.speed_on_rpm = {on:g} rpm (the active window)"
+            )
         # absent gains: the class's defaults (the dataclass fields' defaults)
         gain = section.gain if section.gain is not None else info.cls.gain
         tau = section.tau if section.tau is not None else info.cls.tau

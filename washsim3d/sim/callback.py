@@ -9,8 +9,8 @@ what that call does; this module binds it two ways:
   simulation's ``slots`` from a process-wide table and builds sized arrays from the
   addresses and sizes the slots hold.
 - **Python** (the reference, and the path of a controller whose law only exists in Python,
-  e.g. repetitive control): :func:`python_callback` runs the same function interpreted
-  on numpy views of MjData.
+  e.g. a subclass that changes a law's ``__call__``): :func:`python_callback` runs the
+  same function interpreted on numpy views of MjData.
 
 :func:`installed` is the only way in: it refuses while another simulation of this
 process holds the callback (the table and ``mjcb_control`` are process-global) and
@@ -30,7 +30,7 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
-from washsim3d.control.controllers import V_MAX, Command, Controller, Measurements
+from washsim3d.control.controllers import V_MAX, Command, Controller, Measurements, check_law_constants
 from washsim3d.errors import SimulationBusy
 from washsim3d.sim.element_step import (
     BUMPER_STRIDE,
@@ -215,7 +215,11 @@ class ElementTables:
         self.slots[Slot.has_drive] = 1
 
     def set_law(self, code: int, constants: np.ndarray, every: int) -> None:
+        """The compiled law ``code`` (controllers.LAW_*, or NO_LAW / EXTERNAL_LAW) on its
+        constants, checked to be the size the law reads (repetitive control's delay line
+        included), every ``every`` steps."""
         constants = np.ascontiguousarray(constants, dtype=float).ravel()
+        check_law_constants(code, constants)
         self.law_constants = constants
         self._point("law_constants", constants)
         self.slots[Slot.n_law_constants] = constants.size

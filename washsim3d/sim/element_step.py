@@ -4,8 +4,9 @@ MuJoCo calls its control callback once a physics step; everything the model does
 natively happens here, in this order:
 
 1. the controller, every ``ctrl_every`` steps (its command is held in between): a compiled
-   law (``law`` >= 0, :func:`_law`), or a command written into ``state`` beforehand by a
-   Python-only controller (``law`` = ``EXTERNAL_LAW``, e.g. repetitive control);
+   law (``law`` >= 0, :func:`_law`; repetitive control's delay line lies in its constants
+   array), or a command written into ``state`` beforehand by a Python-only controller
+   (``law`` = ``EXTERNAL_LAW``, e.g. a subclass that changes a law);
 2. the drive: program reference, PI speed control and motor electrics (drive.drive_step);
 3. the two dampers: Spencer MR (state y, z, u; RK4 sub-steps), Bingham (writes the
    model's tendon friction and damping), or native viscous/friction (only the active force);
@@ -112,7 +113,8 @@ assert [State[f"{f}{i}"] for i in range(MAX_BUMPERS) for f in BUMPER_FIELDS] == 
 
 @register_jitable
 def _law(code, k, filt, drum_speed, accel, x, v, cabinet_v, damper_force):  # noqa: ANN001, ANN202
-    """(volts, force, filter state) of controller law ``code`` with constants ``k``."""
+    """(volts, force, filter state) of controller law ``code`` with constants ``k`` (repetitive
+    control also keeps its memory there: controllers.REP_*)."""
     if code == ctl.LAW_CONSTANT:
         return k[0], 0.0, filt
     if code == ctl.LAW_SCHEDULED:
@@ -131,6 +133,9 @@ def _law(code, k, filt, drum_speed, accel, x, v, cabinet_v, damper_force):  # no
         return ctl.clipped_optimal(x, v, damper_force, k[0], k[1]), 0.0, filt
     if code == ctl.LAW_ACCELERATION_FEEDBACK:
         filt, force = ctl.acceleration_feedback(accel, filt, k[0], k[1], k[2])
+        return 0.0, ctl.shaped_force(force, drum_speed, k), filt
+    if code == ctl.LAW_REPETITIVE:  # its delay line lies in k after its constants
+        filt, force = ctl.repetitive(accel, filt, drum_speed, x, v, k)
         return 0.0, force, filt
     return 0.0, 0.0, filt  # passive
 

@@ -9,8 +9,8 @@ and dry friction stay native in the model.
 
 One element step (:mod:`washsim3d.sim.element_step`) does that work; :mod:`washsim3d.sim.callback`
 binds it natively (default: MuJoCo steps from sample to sample without Python) or in
-Python (the reference, and the only path for a controller without a compiled law, e.g.
-repetitive control), and installs it for the run. Samples copy raw MjData arrays
+Python (the reference, and the only path for a controller without a compiled law), and
+installs it for the run. Samples copy raw MjData arrays
 (:class:`~washsim3d.machine.physics.Frames`); the named signals are derived after the run.
 """
 

@@ -100,6 +100,7 @@ def summarise(
     summary.update(metrics.force_metrics(trajectory, params))
     summary.update(metrics.vibration_metrics(trajectory, params))
     summary.update(metrics.sdof_comparison(trajectory, params))
+    summary.update(metrics.energy_metrics(trajectory, params))
     if baseline is not None:
         base = metrics.walk_metrics(baseline)
         summary["baseline_walk_m"] = base["walk_m"]

@@ -601,3 +601,32 @@ def explain(summary: dict[str, Any]) -> str:
     else:
         head = f"the 3D machine slides from {first:.0f} rpm, the SDOF twin predicts {predicted:.0f} rpm"
     return head + ("; " + "; ".join(reasons) if reasons else "")
+
+
+def energy_metrics(trajectory: Trajectory, params: MachineParams) -> dict[str, Any]:
+    """Energy of the actuators and the dampers over the run, from the samples (trapezoid):
+
+    - ``actuator_energy_j``: the actuators' absolute mechanical work, the integral of
+      sum_i |F_i v_i| (F_i = active_force / (2 cos lean), each damper's share along it;
+      v_i its stroke velocity): what an actuator without energy recovery must handle;
+    - ``actuator_power_w``: that work over the run's duration (mean |F v|, W);
+    - ``actuator_net_energy_j``: the signed work sum_i F_i v_i (> 0: energy put in);
+    - ``damper_energy_j``: the energy the dampers dissipate, the integral of their
+      resistance (``damper_force_n``, the active share excluded) times their velocity.
+
+    A sampled estimate: exact for forces that change slowly over ``sample_dt``; at
+    sample_dt 10 ms the active window's frequencies (<= 5 Hz, 300 rpm) have >= 20 samples
+    a cycle."""
+    time = trajectory["time"]
+    velocity = trajectory["damper_velocity_m_s"]
+    share = trajectory["active_force_n"] / (2.0 * params.suspension.damper_vertical_cosine)
+    actuator = share[:, None] * velocity
+    dissipated = (trajectory["damper_force_n"] * velocity).sum(axis=1)
+    duration = float(time[-1] - time[0]) if len(time) > 1 else 0.0
+    absolute = float(np.trapezoid(np.abs(actuator).sum(axis=1), time)) if duration else 0.0
+    return {
+        "actuator_energy_j": absolute,
+        "actuator_power_w": absolute / duration if duration else 0.0,
+        "actuator_net_energy_j": float(np.trapezoid(actuator.sum(axis=1), time)) if duration else 0.0,
+        "damper_energy_j": float(np.trapezoid(dissipated, time)) if duration else 0.0,
+    }
