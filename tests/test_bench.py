@@ -60,3 +60,32 @@ def test_step_study_compares_each_step_with_a_finer_one():
         expected = abs(row[q] - row[f"reference_{q}"]) / abs(row[f"reference_{q}"])
         assert row[f"error_{q}"] == pytest.approx(expected)
     assert row["converged"] == all(row[f"error_{q}"] < result["tolerance"] for q in CRITERION)
+
+
+def test_bench_kinds_reads_the_kinds_and_gives_active_ones_what_they_need():
+    from washsim3d.control.registry import CONTROLLERS
+    from washsim3d.errors import InputError
+    from washsim3d.inputs.scenario import load_scenario
+    from washsim3d.studies import bench_kinds as bk
+
+    assert bk.parse_kinds("all") == CONTROLLERS
+    assert bk.parse_kinds("passive, repetitive") == ("passive", "repetitive")
+    with pytest.raises(InputError, match="--kinds"):
+        bk.parse_kinds("passive,fuzzy")
+    base = load_scenario(bk.BENCH_SCENARIO)
+    active = bk.kind_scenario(base, "repetitive", duration_s=2.0)
+    assert active.params.suspension.damper_kind == bk.ACTIVE_DAMPER
+    assert active.params.physics.timestep == active.controller().ctrl_dt
+    semi = bk.kind_scenario(base, "groundhook", duration_s=2.0)
+    assert semi.params.suspension.damper_kind == "mr" and semi.control.kind == "groundhook"
+
+
+def test_bench_kinds_smoke_replays_an_active_run():
+    # the compiled repetitive law's run, replayed by the bare engine bit for bit (BareReplay
+    # raises otherwise); no timing is asserted
+    from washsim3d.studies.bench_kinds import kind_costs, kinds_table
+
+    result = kind_costs(["repetitive"], repeats=1, duration_s=1.0)
+    (row,) = result["kinds"]
+    assert row["kind"] == "repetitive" and row["ratio_full_over_bare"] > 0
+    assert len(kinds_table(result)) == 4

@@ -66,11 +66,13 @@ def kind_costs(
     *,
     repeats: int = 3,
     quick: bool = False,
+    duration_s: float | None = None,
     say: Callable[[str], None] = lambda s: None,
 ) -> dict[str, Any]:
-    """One row per kind: its steps, bare and full us per step, the median ratio (min, max)."""
+    """One row per kind: its steps, bare and full us per step, the median ratio (min, max).
+    ``duration_s`` (s) replaces the run's length (KIND_DURATION_S, or QUICK_DURATION_S)."""
     base = load_scenario(BENCH_SCENARIO)
-    duration = QUICK_DURATION_S if quick else KIND_DURATION_S
+    duration = duration_s or (QUICK_DURATION_S if quick else KIND_DURATION_S)
     rows = []
     for kind in kinds:
         scenario = kind_scenario(base, kind, duration_s=duration)
