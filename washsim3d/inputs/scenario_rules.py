@@ -227,6 +227,14 @@ def _check_controller(data: ScenarioFile, params: MachineParams, fail: Any) -> N
             fail(
                 "controller.speed_off_rpm", off, f"> controller.speed_on_rpm = {on:g} rpm (the active window)"
             )
+        slowest = 60.0 / ((ctl.Repetitive.MAX_DELAY_SAMPLES - 2) * period)
+        if info.cls is ctl.Repetitive and not on >= slowest:
+            fail(
+                "controller.speed_on_rpm",
+                on,
+                f">= {slowest:.3g} rpm: the delay line holds one revolution at it, at most "
+                f"{ctl.Repetitive.MAX_DELAY_SAMPLES} control steps of {period:g} s",
+            )
         # absent gains: the class's defaults (the dataclass fields' defaults)
         gain = section.gain if section.gain is not None else info.cls.gain
         tau = section.tau if section.tau is not None else info.cls.tau
