@@ -7,10 +7,10 @@ ratio is measured side by side against the bare engine replaying that very run
 shared machine's load shifts both sides of a ratio alike. What a kind needs changes:
 
 - active kinds cannot push through the Spencer dampers (scenario rule): they run on the
-  Bingham MR dampers (:data:`ACTIVE_DAMPER`, the other damper the callback computes: it
-  writes the tendons' friction and damping every step), at their control period as the
-  physics step (:data:`washsim3d.control.registry.ACTIVE_DT` unless the kind says
-  otherwise);
+  main job's dry-friction dampers (:data:`ACTIVE_DAMPER`; not the Bingham MR model, whose
+  callback writes the model's tendon friction and damping, which a replay of the logged
+  controls cannot reproduce), at their control period as the physics step
+  (:data:`washsim3d.control.registry.ACTIVE_DT` unless the kind says otherwise);
 - ``mr_scheduled`` designs its table once, before timing.
 
 The run is ``duration_s`` of the program (default :data:`KIND_DURATION_S`: through the
@@ -30,7 +30,7 @@ from washsim3d.errors import InputError
 from washsim3d.inputs.scenario import Scenario, load_scenario
 from washsim3d.studies.bench import BENCH_SCENARIO, TARGETS, step_costs
 
-ACTIVE_DAMPER = "bingham"
+ACTIVE_DAMPER = "friction"
 """The damper kind the active laws run on in the bench (they refuse the Spencer model)."""
 KIND_DURATION_S = 45.0
 """s of the program each kind runs: 30 s tumble, the ramp, 10 s of the 100 rpm plateau."""
@@ -80,6 +80,11 @@ def kind_costs(
         say(f"{kind}: {repeats} interleaved repeats of {duration:g} s at {step * 1e3:g} ms ...")
         out = step_costs(scenario, repeats=repeats)
         out.pop("_last")
+        say(
+            f"  {kind}: ratio {out['ratio_full_over_bare']:.3f} (min {out['ratio_min']:.3f}, "
+            f"max {out['ratio_max']:.3f}; bare {out['bare_us_per_step']:.2f} us, "
+            f"full {out['full_us_per_step']:.2f} us)"
+        )
         rows.append(
             {
                 "kind": kind,
