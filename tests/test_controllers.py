@@ -208,11 +208,13 @@ def test_active_force_on_the_free_machine_diverges_and_is_reported(tmp_path, mon
     # Found while comparing controllers: at 800 rpm, acceleration feedback (K = 170) needs
     # about 4 kN between tub and cabinet, five times the machine's weight; the free
     # cabinet is thrown off its feet and the simulation blows up. It must stop with the time
-    # and the cause, never pass as a result.
+    # and the cause, never pass as a result. (The law as it was: on at every speed above
+    # 101 rpm, limited only at 10 kN per actuator; by default it is off above 250 rpm.)
     from washsim3d.errors import SimulationDiverged
 
     params = override(thesis_2002(), {"physics.timestep": 5e-5})
-    sim = Simulation(params, hold_rpm=800.0, controller=ctl.AccelerationFeedback(), sample_dt=1e-3)
+    unlimited = ctl.AccelerationFeedback(speed_off_rpm=1600.0, fade_rpm=1.0, force_limit_n=1e4)
+    sim = Simulation(params, hold_rpm=800.0, controller=unlimited, sample_dt=1e-3)
     with pytest.raises(SimulationDiverged) as err:
         sim.run(2.0)
     assert 0.0 < err.value.time_s < 2.0

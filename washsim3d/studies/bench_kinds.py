@@ -110,7 +110,7 @@ def kinds_table(result: dict[str, Any]) -> list[str]:
     rows = [
         f"washsim3d bench --kinds: scenario {result['scenario']}, {result['duration_s']:g} s each, "
         f"{result['repeats']} interleaved repeats ({result['machine']})"
-        + (" [quick: not for reporting]" if result["quick"] else ""),
+        + (" [quick]" if result["quick"] else ""),
         f"{'kind':22s} {'damper':8s} {'step ms':>7s} {'bare us':>8s} {'full us':>8s} "
         f"{'ratio':>6s} {'min':>6s} {'max':>6s}",
     ]
