@@ -22,9 +22,14 @@ def walk_amplitude_figure(stats: list[dict[str, Any]], out_png: Path, *, title: 
     walks = [s["walk_p90_m"] * 1e3 for s in points]
     amps = [s["peak_amplitude_p90_m"] * 1e3 for s in points]
     ax.scatter(amps, walks, s=40, zorder=3)
+    placed: list[tuple[float, float]] = []
     for s, x, y in zip(points, amps, walks, strict=True):
         note = f" ({len(s['stopped'])} stopped)" if s["stopped"] else ""
-        ax.annotate(f"{s['controller']}{note}", (x, y), xytext=(5, 4), textcoords="offset points", fontsize=9)
+        # points whose labels would overlap (within 3 mm and 15 % of walk) get them stacked
+        near = sum(1 for px, py in placed if abs(px - x) < 3.0 and abs(py - y) <= 0.15 * max(py, y))
+        placed.append((x, y))
+        label, offset = f"{s['controller']}{note}", (5, 4 - 11 * near)
+        ax.annotate(label, (x, y), xytext=offset, textcoords="offset points", fontsize=9)
     positive = [w for w in walks if w > 0]
     if positive and max(positive) / min(positive) > 30 and len(positive) == len(walks):
         ax.set_yscale("log")
