@@ -362,3 +362,14 @@ def test_design_batch_runs_trials_together(tmp_path):
     # one set of runs held both trials: evaluate.csv lists both (2 cases each)
     table = (out / "runs" / evaluate.CASES_FILE).read_text()
     assert table.count("trial0000-") == 2 and table.count("trial0001-") == 2
+
+
+def test_committed_controller_files_are_accepted_on_the_held_out_ensemble():
+    # experiments/controllers/*.toml are what the README's held-out judgement names: each
+    # must pass the same check evaluate makes before any run (the scenario rules, on the
+    # ensemble's first case), with distinct labels.
+    controllers = sorted((ROOT / "experiments" / "controllers").glob("*.toml"))
+    assert len(controllers) >= 7
+    ensemble = load_ensemble(ROOT / "experiments" / "ensembles" / "held_out.toml")
+    entries = evaluate.controller_entries(",".join(str(p) for p in controllers), ensemble)
+    assert [e.label for e in entries] == [p.stem for p in controllers]
