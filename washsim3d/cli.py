@@ -18,7 +18,7 @@ import sys
 import time
 import traceback
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -180,19 +180,12 @@ def viewer_command(recording: Path) -> list[str]:
 
 
 def cmd_sweep(args: argparse.Namespace) -> None:
-    from washsim3d.studies.sweep import SweepInterrupted, load_sweep, progress_line, run_sweep
+    from washsim3d.studies.sweep import SweepInterrupted, load_sweep, run_sweep
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError("--workers", args.workers, "a whole number >= 1")
+    _check_workers(args)
     sweep = load_sweep(args.sweep)
     out = args.crash_dir = _path("--out", args.out) if args.out is not None else Path("runs") / sweep.name
-    done = {"n": 0}
-
-    def on_done(run_id: str, summary: dict) -> None:
-        done["n"] += 1
-        if not args.json:
-            print(progress_line(done["n"], run_id, summary), file=sys.stderr)
-
+    on_done = _run_progress(args)
     try:
         results = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done)
     except SweepInterrupted as err:
@@ -209,20 +202,14 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 def cmd_evaluate(args: argparse.Namespace) -> None:
     from washsim3d.inputs.ensemble import load_ensemble
     from washsim3d.studies import evaluate
-    from washsim3d.studies.sweep import SweepInterrupted, progress_line
+    from washsim3d.studies.sweep import SweepInterrupted
 
     _check_workers(args)
     ensemble = load_ensemble(args.ensemble, seed=args.seed, cases=args.cases)
     entries = evaluate.controller_entries(args.controllers, ensemble)
     default = Path("runs") / f"evaluate_{ensemble.name}_s{ensemble.seed}"
     out = args.crash_dir = _path("--out", args.out) if args.out is not None else default
-    done = {"n": 0}
-
-    def on_done(run_id: str, summary: dict) -> None:
-        done["n"] += 1
-        if not args.json:
-            print(progress_line(done["n"], run_id, summary), file=sys.stderr)
-
+    on_done = _run_progress(args)
     try:
         rows = evaluate.run_entries(
             ensemble, entries, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done
@@ -271,6 +258,21 @@ def cmd_design(args: argparse.Namespace) -> None:
     finally:
         bar.close()
     _emit(args, result, design.table(result))
+
+
+def _run_progress(args: argparse.Namespace) -> Callable[[str, dict], None]:
+    """A sweep's or an evaluation's per-run callback: one progress line per finished run on
+    stderr (none with --json)."""
+    from washsim3d.studies.sweep import progress_line
+
+    done = {"n": 0}
+
+    def on_done(run_id: str, summary: dict) -> None:
+        done["n"] += 1
+        if not args.json:
+            print(progress_line(done["n"], run_id, summary), file=sys.stderr)
+
+    return on_done
 
 
 def _check_workers(args: argparse.Namespace) -> None:
