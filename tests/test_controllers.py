@@ -127,6 +127,33 @@ def test_semi_active_laws_stay_in_range_and_only_dissipate(name):
         assert np.trapezoid(power[rev], t["time"][rev]) > 0.0
 
 
+def test_sky_ground_hybrid_blends_skyhook_and_groundhook_by_hand():
+    # Ahmadian & Pare 2000: F = alpha c_sky |x1'| [x1' v > 0] + (1 - alpha) c_ground |x2'| [-x2' v > 0]
+    # (v = x1' - x2', the stroke rate; x1' = v + x2'). alpha = 1 is the continuous skyhook
+    # law itself (exact), and a point of each sign case is computed by hand (exact arithmetic
+    # up to one rounding: 1e-12 V).
+    velocities = [(v, c) for v in (-0.2, -0.05, 0.0, 0.05, 0.2) for c in (-0.1, -0.01, 0.0, 0.01, 0.1)]
+    for v, c in velocities:
+        sky = ctl.SkyGroundHybrid(alpha=1.0, c_sky=1500.0, c_ground=9e9, newton_per_volt=60.0)
+        m = ctl.Measurements(0.0, 0.0, 0.0, 0.0, v, c, 0.0)
+        assert sky(m).volts == ctl.skyhook_continuous(v, c, 1500.0, 60.0)
+    law = ctl.SkyGroundHybrid(alpha=0.25, c_sky=2000.0, c_ground=4000.0, newton_per_volt=100.0)
+
+    def volts(v: float, c: float) -> float:
+        return law(ctl.Measurements(0.0, 0.0, 0.0, 0.0, v, c, 0.0)).volts
+
+    # v = 0.02, x2' = -0.01: x1' = 0.01 (sky on), -x2' v > 0 (ground on): 0.25 * 2000 * 0.01 + 0.75 * 4000 * 0.01
+    assert volts(0.02, -0.01) == pytest.approx((5.0 + 30.0) / 100.0, abs=1e-12)
+    # v = 0.02, x2' = +0.01: x1' = 0.03 (sky on), ground off: 0.25 * 2000 * 0.03
+    assert volts(0.02, 0.01) == pytest.approx(15.0 / 100.0, abs=1e-12)
+    # v = 0.005, x2' = -0.01: x1' = -0.005 (sky off), ground on: 0.75 * 4000 * 0.01
+    assert volts(0.005, -0.01) == pytest.approx(30.0 / 100.0, abs=1e-12)
+    assert volts(1.0, -1.0) == ctl.V_MAX  # clipped to the range
+    with pytest.raises(InputError) as err:
+        ctl.SkyGroundHybrid(alpha=1.5)
+    assert err.value.field == "sky_ground_hybrid.alpha"
+
+
 def test_active_laws_on_the_3d_machine_match_the_twin():
     # The same controller objects on the 3D machine constrained to one DOF: acceleration
     # feedback within 1 % of eq. 5.3, repetitive control >= 50 x below it.

@@ -273,7 +273,7 @@ def test_design_runs_resumes_and_writes_a_runnable_controller(tmp_path):
     assert json.loads(ran.stdout)["status"] == "ok"
 
 
-@pytest.mark.parametrize("name", ["mr_schedule", "skyhook_on_off", "tiny_mr_schedule"])
+@pytest.mark.parametrize("name", ["mr_schedule", "skyhook_on_off", "tiny_mr_schedule", "acceleration_feedback", "sky_ground_hybrid"])
 def test_committed_design_specs_load(name):
     from washsim3d.studies import design
 
@@ -296,6 +296,32 @@ def test_a_bad_design_spec_is_one_error(tmp_path):
     with pytest.raises(InputError) as err:
         design.load_spec(path)
     assert err.value.field == "kind"
+
+
+def test_design_fixed_gains_go_into_every_trial_and_are_checked(tmp_path):
+    # [fixed]: gains every trial holds (an active law's filter, control period and limit)
+    from washsim3d.studies import design
+
+    head = f'name = "af"\nensemble = "{TINY}"\nkind = "acceleration_feedback"\ntrials = 1\n'
+    head += "[parameters]\ngain = [40.0, 380.0]\n"
+    path = tmp_path / "af.toml"
+    path.write_text(head + "[fixed]\ntau = 0.001\nctrl_dt_s = 0.00025\nforce_limit_n = 300.0\n")
+    spec = design.load_spec(path)
+    gains = spec.gains({"gain": 100.0})
+    assert gains == {"tau": 0.001, "ctrl_dt_s": 0.00025, "force_limit_n": 300.0, "gain": 100.0}
+    changes = spec.entry({"gain": 100.0}, "t").changes
+    assert changes["controller.tau"] == 0.001 and changes["controller.ctrl_dt_s"] == 0.00025
+    # the period is the physics step too, as in a controller file (not the active default 50 us)
+    assert spec.ensemble.scenario(spec.ensemble.cases[0], changes).data.physics.timestep_s == 0.00025
+    for bad, field in (("v_high = 1.0", "fixed.v_high"), ("gain = 1.0", "fixed.gain")):
+        path.write_text(head + f"[fixed]\n{bad}\n")  # not a gain of the kind; designed already
+        with pytest.raises(InputError) as err:
+            design.load_spec(path)
+        assert err.value.field == field
+    path.write_text(head + "[fixed]\ntau = -1.0\n")  # the scenario rules check the values
+    with pytest.raises(InputError) as err:
+        design.load_spec(path)
+    assert "tau" in err.value.field
 
 
 def test_design_marks_refused_trials_failed_and_completes_the_others(tmp_path):

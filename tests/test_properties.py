@@ -228,6 +228,12 @@ SEMI_ACTIVE = {
         c_sky=draw(st.floats(0.0, 1e5)), newton_per_volt=draw(st.floats(1e-3, 1e4))
     ),
     ctl.Groundhook: lambda draw: ctl.Groundhook(),
+    ctl.SkyGroundHybrid: lambda draw: ctl.SkyGroundHybrid(
+        alpha=draw(st.floats(0.0, 1.0)),
+        c_sky=draw(st.floats(0.0, 1e5)),
+        c_ground=draw(st.floats(0.0, 1e5)),
+        newton_per_volt=draw(st.floats(1e-3, 1e4)),
+    ),
     ctl.Lyapunov: lambda draw: ctl.Lyapunov(sdof=draw(sdof_params)),
     ctl.DecentralizedBangBang: lambda draw: ctl.DecentralizedBangBang(
         sdof=draw(sdof_params), g_factor=draw(st.floats(0.0, 100.0))

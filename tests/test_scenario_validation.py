@@ -311,6 +311,7 @@ KIND_CONFIG: dict[str, dict[str, Any]] = {
     "skyhook_on_off": {"v_high": 2.0, "v_low": 0.1, "ctrl_dt_s": 0.001},
     "skyhook_continuous": {"c_sky": 1500.0, "newton_per_volt": 60.0},
     "groundhook": {"v_high": 1.0},
+    "sky_ground_hybrid": {"alpha": 0.3, "c_sky": 1500.0, "c_ground": 2500.0, "newton_per_volt": 60.0},
     "lyapunov": {"ctrl_dt_s": 0.0015},
     "bang_bang": {"g_factor": 5.0},
     "clipped_optimal": {"q_x": 1e6, "q_v": 10.0, "r": 1e-2},

@@ -178,6 +178,39 @@ class Groundhook(Controller):
         return LAW_GROUNDHOOK, np.array([self.v_high])
 
 
+@dataclass
+class SkyGroundHybrid(Controller):
+    """Hybrid skyhook-groundhook (Ahmadian & Pare 2000): a blend of the continuous skyhook's
+    force on the tub and the groundhook's on the cabinet, each where the damper can give it.
+
+    F = alpha c_sky |x1'| [x1' (x1' - x2') > 0] + (1 - alpha) c_ground |x2'| [-x2' (x1' - x2') > 0],
+    the voltage F / ``newton_per_volt`` clipped to the range. Both terms need the absolute
+    velocities, which a machine has from accelerometers: x2' is the cabinet's own
+    accelerometer integrated (``Measurements.cabinet_velocity``), x1' = x2' + the damper
+    strokes' rate. alpha = 1 is the continuous skyhook, alpha = 0 a continuous groundhook.
+    """
+
+    alpha: float = 0.5
+    c_sky: float = 2000.0
+    c_ground: float = 2000.0
+    newton_per_volt: float = 70.0
+    name: str = "sky_ground_hybrid"
+
+    def __post_init__(self) -> None:
+        _check(self.name, "alpha", self.alpha)
+        if self.alpha > 1.0:
+            raise InputError(f"{self.name}.alpha", self.alpha, "a blend weight in [0, 1]")
+        _check(self.name, "c_sky", self.c_sky)
+        _check(self.name, "c_ground", self.c_ground)
+        _check(self.name, "newton_per_volt", self.newton_per_volt, strict=True)
+
+    def __call__(self, m: Measurements) -> Command:
+        return Command(volts=sky_ground_hybrid(m.tub_velocity, m.cabinet_velocity, self.kernel()[1]))
+
+    def kernel(self) -> tuple[int, np.ndarray]:
+        return LAW_SKY_GROUND_HYBRID, np.array([self.alpha, self.c_sky, self.c_ground, self.newton_per_volt])
+
+
 def sdof_state_space(p: SdofParams) -> tuple[np.ndarray, np.ndarray]:
     """A, B of M x'' + c x' + k x = u with state z = (x, x') (thesis eq. 2.15 for one DOF)."""
     a = np.array([[0.0, 1.0], [-p.stiffness / p.mass, -p.damping / p.mass]])
@@ -442,7 +475,7 @@ class Repetitive(Controller):
 # and washsim3d.sim.callback compiles them (numba) into the native control callback.
 LAW_PASSIVE, LAW_CONSTANT, LAW_SCHEDULED, LAW_SKYHOOK_ON_OFF, LAW_SKYHOOK_CONTINUOUS = 0, 1, 2, 3, 4
 LAW_GROUNDHOOK, LAW_LYAPUNOV, LAW_BANG_BANG, LAW_CLIPPED_OPTIMAL, LAW_ACCELERATION_FEEDBACK = 5, 6, 7, 8, 9
-LAW_REPETITIVE = 10
+LAW_REPETITIVE, LAW_SKY_GROUND_HYBRID = 10, 11
 
 ACTIVE_CONSTANTS = ("gain", "tau", "ctrl_dt", "speed_on_rpm", "speed_off_rpm", "fade_rpm", "force_limit")
 """The active laws' constants, in order (force_limit: the total vertical force, N)."""
@@ -456,7 +489,7 @@ REP_BUFFER = len(ACTIVE_CONSTANTS) + len(REP_CONSTANTS)
 
 _LAW_SIZES = {LAW_PASSIVE: 0, LAW_CONSTANT: 1, LAW_SKYHOOK_ON_OFF: 2, LAW_SKYHOOK_CONTINUOUS: 2}
 _LAW_SIZES |= {LAW_GROUNDHOOK: 1, LAW_LYAPUNOV: 2, LAW_BANG_BANG: 1, LAW_CLIPPED_OPTIMAL: 2}
-_LAW_SIZES |= {LAW_ACCELERATION_FEEDBACK: len(ACTIVE_CONSTANTS)}
+_LAW_SIZES |= {LAW_ACCELERATION_FEEDBACK: len(ACTIVE_CONSTANTS), LAW_SKY_GROUND_HYBRID: 4}
 
 
 def check_law_constants(code: int, constants: np.ndarray) -> None:
@@ -509,6 +542,19 @@ def skyhook_continuous(tub_velocity, cabinet_velocity, c_sky, newton_per_volt): 
 def groundhook(tub_velocity, cabinet_velocity, v_high):  # noqa: ANN001, ANN201
     on = -cabinet_velocity * tub_velocity >= 0.0 and cabinet_velocity != 0.0
     return v_high if on else 0.0
+
+
+@register_jitable
+def sky_ground_hybrid(tub_velocity, cabinet_velocity, k):  # noqa: ANN001, ANN201
+    """SkyGroundHybrid's voltage; k = (alpha, c_sky, c_ground, newton_per_volt)."""
+    absolute = tub_velocity + cabinet_velocity
+    sky, ground = k[0] * k[1], (1.0 - k[0]) * k[2]  # N s/m each; a zero weight adds nothing
+    force = 0.0
+    if sky > 0.0 and absolute * tub_velocity > 0.0:  # the skyhook force on the tub is dissipative
+        force += sky * abs(absolute)
+    if ground > 0.0 and -cabinet_velocity * tub_velocity > 0.0:  # and the groundhook's on the cabinet
+        force += ground * abs(cabinet_velocity)
+    return min(max(force / k[3], 0.0), V_MAX)
 
 
 @register_jitable

@@ -126,6 +126,17 @@ KINDS: dict[str, Kind] = _kinds(
         {"c_sky": Range(ge=0.0, unit="N s/m"), "newton_per_volt": Range(gt=0.0, unit="N/V")},
     ),
     Kind("groundhook", ctl.Groundhook, ctl.LAW_GROUNDHOOK, {"v_high": VOLTS}),
+    Kind(
+        "sky_ground_hybrid",
+        ctl.SkyGroundHybrid,
+        ctl.LAW_SKY_GROUND_HYBRID,
+        {
+            "alpha": Range(ge=0.0, le=1.0),
+            "c_sky": Range(ge=0.0, unit="N s/m"),
+            "c_ground": Range(ge=0.0, unit="N s/m"),
+            "newton_per_volt": Range(gt=0.0, unit="N/V"),
+        },
+    ),
     Kind("lyapunov", ctl.Lyapunov, ctl.LAW_LYAPUNOV),
     Kind("bang_bang", ctl.DecentralizedBangBang, ctl.LAW_BANG_BANG, {"g_factor": Range(ge=0.0)}),
     Kind(

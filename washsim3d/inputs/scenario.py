@@ -16,6 +16,7 @@ reproduces = "what in the thesis this reproduces"
                  mr_constant: volts          mr_scheduled: speeds_rpm, volts (lists; absent:
                  designed on the SDOF twin)  skyhook_on_off: v_high, v_low
                  skyhook_continuous: c_sky, newton_per_volt     groundhook: v_high
+                 sky_ground_hybrid: alpha, c_sky, c_ground, newton_per_volt
                  bang_bang: g_factor         clipped_optimal: q_x, q_v, r      lyapunov: -
                  acceleration_feedback: gain, tau               repetitive: gain, tau, q_tau
                  (both also speed_on_rpm, speed_off_rpm, fade_rpm, force_limit_n)

@@ -149,6 +149,8 @@ def _law(code, k, filt, drum_speed, accel, x, v, cabinet_v, damper_force):  # no
         return ctl.skyhook_continuous(v, cabinet_v, k[0], k[1]), 0.0, filt
     if code == ctl.LAW_GROUNDHOOK:
         return ctl.groundhook(v, cabinet_v, k[0]), 0.0, filt
+    if code == ctl.LAW_SKY_GROUND_HYBRID:
+        return ctl.sky_ground_hybrid(v, cabinet_v, k), 0.0, filt
     if code == ctl.LAW_LYAPUNOV:
         return ctl.lyapunov(x, v, damper_force, k[0], k[1]), 0.0, filt
     if code == ctl.LAW_BANG_BANG:

@@ -15,6 +15,8 @@
     volts = [0.0, 2.25]                        #   volts_<i> in this range
     [parameters]                               # any kind: gain -> [low, high] or [low, high, "log"]
     v_high = [0.5, 2.25]
+    [fixed]                                    # optional: gains (and ctrl_dt_s) every trial
+    ctrl_dt_s = 0.00025                        #   holds, e.g. an active law's filter and limit
     [objective]
     amplitude_weight = 10.0
     strike_weight = 0.002
@@ -98,6 +100,7 @@ class SpecFile(BaseModel):
     batch: Annotated[int, Field(ge=1, le=1000)] = 1
     schedule: ScheduleSection | None = None
     parameters: dict[str, list[Any]] = {}
+    fixed: dict[str, Any] = {}
     objective: ObjectiveSection = ObjectiveSection()
 
 
@@ -119,7 +122,7 @@ class Spec:
 
     def gains(self, values: dict[str, float]) -> dict[str, Any]:
         """The controller gains of one point of the parameter space."""
-        gains: dict[str, Any] = {}
+        gains: dict[str, Any] = dict(self.data.fixed)
         if self.data.schedule is not None:
             knots = self.data.schedule.speeds_rpm
             gains["speeds_rpm"] = [float(v) for v in knots]
@@ -130,7 +133,10 @@ class Spec:
         return gains
 
     def entry(self, values: dict[str, float], label: str) -> evaluate.ControllerEntry:
-        return evaluate.entry(self.data.kind, self.ensemble, gains=self.gains(values), label=label)
+        gains = self.gains(values)
+        # a fixed control period sets the physics step too, as a controller file's does
+        ctrl_dt = gains.pop("ctrl_dt_s", None)
+        return evaluate.entry(self.data.kind, self.ensemble, gains=gains, ctrl_dt=ctrl_dt, label=label)
 
 
 def _spec_tables(loc: tuple[Any, ...]) -> tuple[str, list[str]] | None:
@@ -210,6 +216,13 @@ def load_spec(path: str | Path) -> Spec:
         parameters.append(Parameter(name, float(numbers[0]), float(numbers[1]), log))
     if not parameters:
         raise InputError("parameters", {}, "at least one parameter to design", where=where)
+    fixable = set(info.gains) | ({"ctrl_dt_s"} if info.ctrl_dt else set())
+    for name, value in data.fixed.items():
+        if name not in fixable or name in data.parameters or (name in ("speeds_rpm", "volts") and data.schedule):
+            allowed = ", ".join(sorted(fixable - set(data.parameters))) or "none"
+            raise InputError(
+                f"fixed.{name}", value, f"a gain of {data.kind} that is not designed: {allowed}", where=where
+            )
     ensemble_path = Path(data.ensemble)
     if not ensemble_path.is_absolute():
         ensemble_path = path.parent / ensemble_path
