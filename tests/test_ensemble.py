@@ -197,6 +197,12 @@ def test_statistics_match_a_hand_computation():
     # walks 1, 2, 3, 4, 10 mm: 4 of the 5 below the 5 mm target; b's 500 and 700 mm: none
     assert a["walk_below_target_fraction"] == pytest.approx(0.8) and b["walk_below_target_fraction"] == 0.0
     assert a["spin_rpm_mean"] is None  # the rows hold no spin speed
+    # the cases both finished: 0 and 1 (a stopped in 5, b has no 2-4): a's walks 1, 4 mm,
+    # p90 = 1 + 0.9 * 3 = 3.7 mm; b's 500, 700 mm as above
+    assert a["common_cases"] == b["common_cases"] == 2
+    assert a["walk_p90_common_m"] == pytest.approx(0.0037, abs=1e-15)
+    assert a["peak_amplitude_p90_common_m"] == pytest.approx(0.02 + 0.9 * 0.01, abs=1e-15)
+    assert b["walk_p90_common_m"] == pytest.approx(0.68)
 
 
 def test_spin_speed_is_the_supervisors_choice_else_the_plateau():

@@ -79,9 +79,15 @@ KEYS = (
     "actuator_power_w",
     "spin_rpm_mean",
     "walk_below_target_fraction",
+    "common_cases",
+    "walk_p90_common_m",
+    "peak_amplitude_p90_common_m",
     "stopped",
 )
-"""The keys of a controller's statistics (``washsim3d evaluate --json``)."""
+"""The keys of a controller's statistics (``washsim3d evaluate --json``). The ``*_common``
+ones are over the ``common_cases``: the cases every controller of the evaluation finished,
+so that a case one controller stopped in (and which the others may walk most in) does not
+leave one p90 and stay in another."""
 
 
 @dataclass(frozen=True)
@@ -316,9 +322,13 @@ def _p(values: list[float], q: float) -> float | None:
 def statistics(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Per controller (in the rows' order) the :data:`KEYS`, over its "ok" cases (module docstring)."""
     out = []
-    for label in dict.fromkeys(r["controller"] for r in rows):
+    labels = list(dict.fromkeys(r["controller"] for r in rows))
+    finished = [{r["case"] for r in rows if r["controller"] == label and r["status"] == "ok"} for label in labels]
+    common = set.intersection(*finished) if finished else set()
+    for label in labels:
         mine = [r for r in rows if r["controller"] == label]
         ok = [r for r in mine if r["status"] == "ok"]
+        shared = [r for r in ok if r["case"] in common]
         walk = _values(ok, "walk_m")
         energy, power = _values(ok, "damper_energy_j"), _values(ok, "actuator_power_w")
         stats: dict[str, Any] = {
@@ -335,6 +345,9 @@ def statistics(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "actuator_power_w": float(np.mean(power)) if power else None,
             "spin_rpm_mean": float(np.mean(spin)) if (spin := _values(ok, "spin_rpm")) else None,
             "walk_below_target_fraction": float(np.mean(np.array(walk) < WALK_TARGET_M)) if walk else None,
+            "common_cases": len(shared),
+            "walk_p90_common_m": _p(_values(shared, "walk_m"), 90),
+            "peak_amplitude_p90_common_m": _p(_values(shared, "max_tub_amplitude_m"), 90),
             "stopped": [
                 {"case": r["case"], "status": r["status"], "time_s": r.get("time_s"), "cause": r.get("cause")}
                 for r in mine
@@ -362,6 +375,7 @@ def table(stats: list[dict[str, Any]], *, ensemble: Ensemble, out: Path) -> list
         f"{'controller':<24} cases walk med/p90/max [mm]    amp p90 [mm] strikes F_strike p90 [N] "
         "F_ver spin p90 [N] spin mean [rpm] <5 mm stopped",
     ]
+    common = stats[0]["common_cases"] if stats else 0
     for s in stats:
         stopped = s["stopped"]
         first = f" ({stopped[0]['status']}: {stopped[0]['cause']})" if stopped else ""
@@ -372,4 +386,10 @@ def table(stats: list[dict[str, Any]], *, ensemble: Ensemble, out: Path) -> list
             f"         {n(s['spin_rpm_mean'])} {fraction(s['walk_below_target_fraction'])} "
             f"{len(stopped)}{first}"
         )
+    if stats and any(s["common_cases"] != s["cases"] for s in stats):
+        lines.append(f"on the {common} cases every controller finished (walk p90, amplitude p90 [mm]):")
+        lines += [
+            f"  {s['controller']:<24} {mm(s['walk_p90_common_m'])} {mm(s['peak_amplitude_p90_common_m'])}"
+            for s in stats
+        ]
     return lines
