@@ -56,3 +56,27 @@ def test_validation_figure_from_saved_comparison(tmp_path):
     saved.write_text(json.dumps([r.as_dict() for r in rows]))
     path = figures.validation_figure(saved, tmp_path)
     assert path.exists() and path.stat().st_size > 10_000
+
+
+def test_pareto_front_of_the_walk_amplitude_figure():
+    # Non-dominated points (lower is better in both): exact set logic, no tolerance.
+    from viz.ensemble_figures import pareto_front
+
+    xs = [25.4, 26.2, 28.9, 29.0, 37.6, 28.9]
+    ys = [529.0, 107.0, 21.6, 152.0, 83.0, 21.6]
+    # 3 (29.0, 152) is beaten by 1; 4 (37.6, 83) by 2; 2 and 5 tie exactly, so neither beats the other
+    assert pareto_front(xs, ys) == [0, 1, 2, 5]
+    assert pareto_front([1.0], [1.0]) == [0]
+
+
+def test_walk_amplitude_figure_is_written_with_every_controller(tmp_path):
+    from viz.ensemble_figures import walk_amplitude_figure
+
+    def stats(name: str, walk: float, amp: float, spin: float, stopped: int = 0) -> dict:
+        return {"controller": name, "walk_p90_m": walk, "peak_amplitude_p90_m": amp,
+                "spin_rpm_mean": spin, "stopped": [{}] * stopped}  # fmt: skip
+
+    rows = [stats("a", 0.1, 0.03, 1000), stats("b", 0.02, 0.029, 1000, 1), stats("c", 0.003, 0.014, 188)]
+    rows.append({"controller": "none finished", "walk_p90_m": None, "peak_amplitude_p90_m": None, "stopped": []})
+    out = walk_amplitude_figure(rows, tmp_path / "w.png", title="t")
+    assert out == tmp_path / "w.png" and out.stat().st_size > 10_000

@@ -370,9 +370,10 @@ def table(stats: list[dict[str, Any]], *, ensemble: Ensemble, out: Path) -> list
     def fraction(v: float | None) -> str:
         return "    -" if v is None else f"{v:5.0%}"
 
+    w = max([24, *(len(s["controller"]) for s in stats)])  # the label column fits the longest
     lines = [
         f"{ensemble.name} (seed {ensemble.seed}, {len(ensemble.cases)} cases), runs in {out}",
-        f"{'controller':<24} cases walk med/p90/max [mm]    amp p90 [mm] strikes F_strike p90 [N] "
+        f"{'controller':<{w}} cases walk med/p90/max [mm]    amp p90 [mm] strikes F_strike p90 [N] "
         "F_ver spin p90 [N] spin mean [rpm] <5 mm stopped",
     ]
     common = stats[0]["common_cases"] if stats else 0
@@ -380,7 +381,7 @@ def table(stats: list[dict[str, Any]], *, ensemble: Ensemble, out: Path) -> list
         stopped = s["stopped"]
         first = f" ({stopped[0]['status']}: {stopped[0]['cause']})" if stopped else ""
         lines.append(
-            f"{s['controller']:<24} {s['cases']:5d} {mm(s['walk_median_m'])} {mm(s['walk_p90_m'])} "
+            f"{s['controller']:<{w}} {s['cases']:5d} {mm(s['walk_median_m'])} {mm(s['walk_p90_m'])} "
             f"{mm(s['walk_max_m'])}      {mm(s['peak_amplitude_p90_m'])} {s['strikes']:7d}"
             f"           {n(s['strike_force_p90_n'])}             {n(s['spin_f_ver_p90_n'])} "
             f"         {n(s['spin_rpm_mean'])} {fraction(s['walk_below_target_fraction'])} "
@@ -389,7 +390,7 @@ def table(stats: list[dict[str, Any]], *, ensemble: Ensemble, out: Path) -> list
     if stats and any(s["common_cases"] != s["cases"] for s in stats):
         lines.append(f"on the {common} cases every controller finished (walk p90, amplitude p90 [mm]):")
         lines += [
-            f"  {s['controller']:<24} {mm(s['walk_p90_common_m'])} {mm(s['peak_amplitude_p90_common_m'])}"
+            f"  {s['controller']:<{w}} {mm(s['walk_p90_common_m'])} {mm(s['peak_amplitude_p90_common_m'])}"
             for s in stats
         ]
     return lines
