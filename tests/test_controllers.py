@@ -142,7 +142,8 @@ def test_sky_ground_hybrid_blends_skyhook_and_groundhook_by_hand():
     def volts(v: float, c: float) -> float:
         return law(ctl.Measurements(0.0, 0.0, 0.0, 0.0, v, c, 0.0)).volts
 
-    # v = 0.02, x2' = -0.01: x1' = 0.01 (sky on), -x2' v > 0 (ground on): 0.25 * 2000 * 0.01 + 0.75 * 4000 * 0.01
+    # v = 0.02, x2' = -0.01: x1' = 0.01 (sky on), -x2' v > 0 (ground on):
+    # 0.25 * 2000 * 0.01 + 0.75 * 4000 * 0.01
     assert volts(0.02, -0.01) == pytest.approx((5.0 + 30.0) / 100.0, abs=1e-12)
     # v = 0.02, x2' = +0.01: x1' = 0.03 (sky on), ground off: 0.25 * 2000 * 0.03
     assert volts(0.02, 0.01) == pytest.approx(15.0 / 100.0, abs=1e-12)

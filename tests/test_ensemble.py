@@ -279,7 +279,10 @@ def test_design_runs_resumes_and_writes_a_runnable_controller(tmp_path):
     assert json.loads(ran.stdout)["status"] == "ok"
 
 
-@pytest.mark.parametrize("name", ["mr_schedule", "skyhook_on_off", "tiny_mr_schedule", "acceleration_feedback", "sky_ground_hybrid"])
+@pytest.mark.parametrize(
+    "name",
+    ["mr_schedule", "skyhook_on_off", "tiny_mr_schedule", "acceleration_feedback", "sky_ground_hybrid"],
+)
 def test_committed_design_specs_load(name):
     from washsim3d.studies import design
 
@@ -311,7 +314,7 @@ def test_design_fixed_gains_go_into_every_trial_and_are_checked(tmp_path):
     head = f'name = "af"\nensemble = "{TINY}"\nkind = "acceleration_feedback"\ntrials = 1\n'
     head += "[parameters]\ngain = [40.0, 380.0]\n"
     path = tmp_path / "af.toml"
-    path.write_text(head + "[fixed]\ntau = 0.001\nctrl_dt_s = 0.00025\nforce_limit_n = 300.0\n")
+    path.write_text(head + "[fixed]\ntau = 0.001\nctrl_dt_s = 0.00025\nforce_limit_n = 300\n")  # an int too
     spec = design.load_spec(path)
     gains = spec.gains({"gain": 100.0})
     assert gains == {"tau": 0.001, "ctrl_dt_s": 0.00025, "force_limit_n": 300.0, "gain": 100.0}

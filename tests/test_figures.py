@@ -77,6 +77,8 @@ def test_walk_amplitude_figure_is_written_with_every_controller(tmp_path):
                 "spin_rpm_mean": spin, "stopped": [{}] * stopped}  # fmt: skip
 
     rows = [stats("a", 0.1, 0.03, 1000), stats("b", 0.02, 0.029, 1000, 1), stats("c", 0.003, 0.014, 188)]
-    rows.append({"controller": "none finished", "walk_p90_m": None, "peak_amplitude_p90_m": None, "stopped": []})
+    rows.append(
+        {"controller": "none finished", "walk_p90_m": None, "peak_amplitude_p90_m": None, "stopped": []}
+    )
     out = walk_amplitude_figure(rows, tmp_path / "w.png", title="t")
     assert out == tmp_path / "w.png" and out.stat().st_size > 10_000

@@ -41,7 +41,9 @@ def walk_amplitude_figure(stats: list[dict[str, Any]], out_png: Path, *, title: 
     boxes: list[Any] = []
     # where a label may go, in order: right above, right below, left above, left below, then further out
     spots = [(5, 4, "left"), (5, -10, "left"), (-5, 4, "right"), (-5, -10, "right")]
-    spots += [(dx, dy + sign * 11 * k, ha) for k in range(1, 4) for sign in (1, -1) for dx, dy, ha in spots[:2]]
+    spots += [
+        (dx, dy + sign * 11 * k, ha) for k in range(1, 4) for sign in (1, -1) for dx, dy, ha in spots[:2]
+    ]
     for s, x, y, spin in zip(points, amps, walks, spins, strict=True):
         notes = [f"{len(s['stopped'])} stopped"] if s["stopped"] else []
         if fastest and spin is not None and spin < 0.99 * fastest:

@@ -154,7 +154,7 @@ def load_spec(path: str | Path) -> Spec:
     path = Path(path)
     where = str(path)
     raw = read_toml(path, what="design")
-    for table in ("schedule",):  # TOML integers accepted where floats are meant
+    for table in ("schedule", "fixed"):  # TOML integers accepted where floats are meant
         section = raw.get(table)
         if isinstance(section, dict):
             for key, value in section.items():
@@ -162,6 +162,8 @@ def load_spec(path: str | Path) -> Spec:
                     section[key] = [
                         float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value
                     ]
+                elif isinstance(value, int) and not isinstance(value, bool):
+                    section[key] = float(value)
     objective = raw.get("objective")
     if isinstance(objective, dict):
         for key, value in objective.items():
@@ -218,7 +220,11 @@ def load_spec(path: str | Path) -> Spec:
         raise InputError("parameters", {}, "at least one parameter to design", where=where)
     fixable = set(info.gains) | ({"ctrl_dt_s"} if info.ctrl_dt else set())
     for name, value in data.fixed.items():
-        if name not in fixable or name in data.parameters or (name in ("speeds_rpm", "volts") and data.schedule):
+        if (
+            name not in fixable
+            or name in data.parameters
+            or (name in ("speeds_rpm", "volts") and data.schedule)
+        ):
             allowed = ", ".join(sorted(fixable - set(data.parameters))) or "none"
             raise InputError(
                 f"fixed.{name}", value, f"a gain of {data.kind} that is not designed: {allowed}", where=where

@@ -323,7 +323,9 @@ def statistics(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Per controller (in the rows' order) the :data:`KEYS`, over its "ok" cases (module docstring)."""
     out = []
     labels = list(dict.fromkeys(r["controller"] for r in rows))
-    finished = [{r["case"] for r in rows if r["controller"] == label and r["status"] == "ok"} for label in labels]
+    finished = [
+        {r["case"] for r in rows if r["controller"] == label and r["status"] == "ok"} for label in labels
+    ]
     common = set.intersection(*finished) if finished else set()
     for label in labels:
         mine = [r for r in rows if r["controller"] == label]
