@@ -408,3 +408,27 @@ def test_committed_controller_files_are_accepted_on_the_held_out_ensemble():
     ensemble = load_ensemble(ROOT / "experiments" / "ensembles" / "held_out.toml")
     entries = evaluate.controller_entries(",".join(str(p) for p in controllers), ensemble)
     assert [e.label for e in entries] == [p.stem for p in controllers]
+
+
+def test_fast_program_ensemble_is_the_held_out_cases_on_the_supervisors_fixed_cap_program():
+    # experiments/ensembles/held_out_fast_program.toml judges damper laws on the program the
+    # spin supervisor runs with a fixed 1000 rpm cap (README "Which control reduces walk"): the
+    # same 32 drawn cases as held_out.toml, and a program that is the supervisor's defaults
+    # applied to ensemble_spin.toml (80 rpm distribution, cut after settle + measure, ramps at
+    # ramp_rpm_per_s, the saved time spent spinning, the same 68 s). Exact up to float sums.
+    from washsim3d.control.supervision import SpinSupervisor
+
+    held = load_ensemble(ENSEMBLES / "held_out.toml")
+    fast = load_ensemble(ENSEMBLES / "held_out_fast_program.toml")
+    assert [(c.changes, c.drawn) for c in fast.cases] == [(c.changes, c.drawn) for c in held.cases]
+    sup = SpinSupervisor()
+    ramp_in, plateau, ramp, spin = fast.base.program.segments
+    original = held.base.program.segments
+    assert (ramp_in.to_rpm, ramp_in.duration_s) == (sup.distribution_rpm, original[0].duration_s)
+    assert (plateau.speed_rpm, plateau.duration_s) == (sup.distribution_rpm, sup.settle_s + sup.measure_s)
+    assert ramp.to_rpm == spin.speed_rpm == original[3].speed_rpm == 1000.0
+    assert (ramp.to_rpm - sup.distribution_rpm) / ramp.duration_s == pytest.approx(
+        sup.ramp_rpm_per_s, rel=1e-12
+    )
+    total = sum(s.duration_s for s in fast.base.program.segments)
+    assert total == pytest.approx(sum(s.duration_s for s in original), abs=1e-9)
