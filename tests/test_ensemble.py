@@ -197,6 +197,9 @@ def test_statistics_match_a_hand_computation():
     # walks 1, 2, 3, 4, 10 mm: 4 of the 5 below the 5 mm target; b's 500 and 700 mm: none
     assert a["walk_below_target_fraction"] == pytest.approx(0.8) and b["walk_below_target_fraction"] == 0.0
     assert a["spin_rpm_mean"] is None  # the rows hold no spin speed
+    low, high = a["walk_p90_ci_m"]  # a bootstrap interval around the p90, inside the data
+    assert 0.001 <= low <= a["walk_p90_m"] <= high <= 0.010
+    assert evaluate.statistics(rows)[0]["walk_p90_ci_m"] == [low, high]  # seeded: the same again
     # the cases both finished: 0 and 1 (a stopped in 5, b has no 2-4): a's walks 1, 4 mm,
     # p90 = 1 + 0.9 * 3 = 3.7 mm; b's 500, 700 mm as above
     assert a["common_cases"] == b["common_cases"] == 2
@@ -432,3 +435,18 @@ def test_fast_program_ensemble_is_the_held_out_cases_on_the_supervisors_fixed_ca
     )
     total = sum(s.duration_s for s in fast.base.program.segments)
     assert total == pytest.approx(sum(s.duration_s for s in original), abs=1e-9)
+
+
+def test_p90_interval_matches_the_asymptotic_quantile_interval():
+    # Asymptotic theory of a sample quantile (e.g. Serfling 1980, 2.3.3): the p-quantile of n
+    # draws is normal with sd sqrt(p (1 - p) / n) / f(x_p). For 2000 standard normal draws,
+    # p = 0.9: x_p = 1.2816, f(x_p) = 0.1755, sd = 0.0382, a 90 % interval +-1.645 sd =
+    # +-0.0629. The bootstrap estimates the same width; 20 % allows its own sampling
+    # error at 4000 resamples and n = 2000 (measured: 7 % off).
+    rng = np.random.default_rng(3)
+    values = list(rng.normal(size=2000))
+    low, high = evaluate.p90_interval(values)
+    assert (high - low) / 2 == pytest.approx(0.0629, rel=0.2)
+    assert low < float(np.percentile(values, 90)) < high
+    assert evaluate.p90_interval([0.004] * 5) == [0.004, 0.004]  # no spread
+    assert evaluate.p90_interval([0.004]) is None

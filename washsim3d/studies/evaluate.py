@@ -70,6 +70,7 @@ KEYS = (
     "cases",
     "walk_median_m",
     "walk_p90_m",
+    "walk_p90_ci_m",
     "walk_max_m",
     "peak_amplitude_p90_m",
     "strikes",
@@ -319,6 +320,35 @@ def _p(values: list[float], q: float) -> float | None:
     return float(np.percentile(values, q)) if values else None
 
 
+P90_CONFIDENCE = 0.9
+"""The confidence level of ``walk_p90_ci_m``."""
+BOOTSTRAP_RESAMPLES = 4000
+BOOTSTRAP_SEED = 16
+"""The bootstrap's resamples and seed: fixed, so the same cases give the same interval."""
+
+
+def p90_interval(values: list[float]) -> list[float] | None:
+    """[low, high]: the percentile bootstrap's 90 % confidence interval of the p90 of ``values``
+    (scipy.stats.bootstrap; the cases are the sample). A p90 over 32 chaotic cases moves by
+    tens of percent between samples; this says how far. None below 2 values."""
+    if len(values) < 2:
+        return None
+    if min(values) == max(values):  # every resample is the same: no spread to estimate
+        return [float(values[0]), float(values[0])]
+    from scipy.stats import bootstrap
+
+    result = bootstrap(
+        (np.asarray(values, float),),
+        lambda x, axis: np.percentile(x, 90, axis=axis),
+        confidence_level=P90_CONFIDENCE,
+        n_resamples=BOOTSTRAP_RESAMPLES,
+        method="percentile",
+        vectorized=True,
+        rng=np.random.default_rng(BOOTSTRAP_SEED),
+    )
+    return [float(result.confidence_interval.low), float(result.confidence_interval.high)]
+
+
 def statistics(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Per controller (in the rows' order) the :data:`KEYS`, over its "ok" cases (module docstring)."""
     out = []
@@ -338,6 +368,7 @@ def statistics(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "cases": len(ok),
             "walk_median_m": _p(walk, 50),
             "walk_p90_m": _p(walk, 90),
+            "walk_p90_ci_m": p90_interval(walk),
             "walk_max_m": max(walk) if walk else None,
             "peak_amplitude_p90_m": _p(_values(ok, "max_tub_amplitude_m"), 90),
             "strikes": int(sum(_values(ok, "strike_count"))),
@@ -389,6 +420,11 @@ def table(stats: list[dict[str, Any]], *, ensemble: Ensemble, out: Path) -> list
             f"         {n(s['spin_rpm_mean'])} {fraction(s['walk_below_target_fraction'])} "
             f"{len(stopped)}{first}"
         )
+    lines.append(f"p90 walk with its {P90_CONFIDENCE:.0%} bootstrap interval over the cases [mm]:")
+    for s in stats:
+        ci = s["walk_p90_ci_m"]
+        interval = f"[{mm(ci[0]).strip()}, {mm(ci[1]).strip()}]" if ci else "-"
+        lines.append(f"  {s['controller']:<{w}} {mm(s['walk_p90_m'])} {interval}")
     if stats and any(s["common_cases"] != s["cases"] for s in stats):
         lines.append(f"on the {common} cases every controller finished (walk p90, amplitude p90 [mm]):")
         lines += [
