@@ -39,6 +39,67 @@ def coulomb_viscous_force(v: float | np.ndarray, *, friction: float, damping: fl
     return damping * np.asarray(v) + friction * np.sign(v)
 
 
+def bushed_friction_loop_energy(
+    *,
+    amplitude_m: float,
+    freq_hz: float,
+    friction: float,
+    damping: float,
+    bush_stiffness: float,
+    bush_damping: float,
+    steps_per_cycle: int = 200_000,
+    cycles: int = 3,
+) -> float:
+    """Energy per cycle (J) of a dry-friction damper (eq. 2.1: F_c, c) in series with a
+    Kelvin-Voigt bush (k_b, c_b) under the chain stroke x = X sin(omega t): the reference
+    the ``rig damper`` loop with bushes is checked against (issue 22).
+
+    The chain's one force F = k_b d + c_b d' (d: the bush's deflection) is the damper's:
+    stuck, the damper's stroke s = x - d holds (d' = x') while |F| <= F_c; sliding with
+    sign g, F = g F_c + c (x' - d'), so d' = (g F_c + c x' - k_b d) / (c_b + c), until
+    s' = x' - d' changes sign. Integrated by explicit Euler on a fine grid (``steps_per_cycle``:
+    the chain's time constant (c_b + c) / k_b is resolved by hundreds of steps); the last of
+    ``cycles`` cycles is the steady loop, its area the integral of F x' dt. Without a bush
+    (k_b -> inf) it is 4 F_c X + pi c omega X^2; a pure spring bush gives Den Hartog's
+    elasto-plastic 4 F_c (X - F_c / k_b) for c = 0."""
+    omega = 2.0 * math.pi * freq_hz
+    dt = 1.0 / (freq_hz * steps_per_cycle)
+    n = cycles * steps_per_cycle
+    t = np.arange(n) * dt
+    xdot = amplitude_m * omega * np.cos(omega * t)
+    return float(_series_loop(xdot, dt, friction, damping, bush_stiffness, bush_damping, steps_per_cycle))
+
+
+@numba.njit(cache=True)
+def _series_loop(xdot, dt, friction, damping, k_b, c_b, last):  # noqa: ANN001, ANN202
+    d = 0.0
+    sliding = 0.0  # 0: stuck, else the sign of the damper's stroke rate
+    energy = 0.0
+    n = xdot.size
+    for i in range(n):
+        v = xdot[i]
+        if sliding == 0.0:
+            f = k_b * d + c_b * v
+            if abs(f) > friction:
+                sliding = 1.0 if f > 0 else -1.0
+        if sliding != 0.0:
+            if c_b + damping > 0.0:
+                ddot = (sliding * friction + damping * v - k_b * d) / (c_b + damping)
+            else:  # a spring bush on a pure Coulomb damper: held at F_c / k_b while it slides
+                ddot = 0.0
+                d = sliding * friction / k_b
+            if (v - ddot) * sliding < 0.0:  # the damper's stroke rate reverses: it sticks
+                sliding = 0.0
+                ddot = v
+        else:
+            ddot = v
+        f = k_b * d + c_b * ddot
+        if i >= n - last:
+            energy += f * v * dt
+        d += ddot * dt
+    return energy
+
+
 @dataclass(frozen=True, kw_only=True)
 class SpencerParams(Checked):
     """Spencer et al. 1997 phenomenological MR damper model, SI units."""

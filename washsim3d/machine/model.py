@@ -69,8 +69,12 @@ def suspension_anchors(params: MachineParams) -> dict[str, Anchor]:
         x = s.spring_front_x if "front" in spring else s.spring_rear_x
         y = s.spring_y if "left" in spring else -s.spring_y
         tub = np.array([x, y, -z_top if below else z_top])
-        reach = -s.spring_length if below else s.spring_length
-        anchors[spring] = Anchor(cabinet=center + tub + [0.0, 0.0, reach], tub=tub)
+        if below:
+            reach = np.array([0.0, 0.0, -s.spring_length])
+        else:  # hanging, leaning spring_angle outwards in the transverse plane
+            side = 1.0 if y > 0 else -1.0
+            reach = s.spring_length * np.array([0.0, side * math.sin(s.spring_angle), math.cos(s.spring_angle)])
+        anchors[spring] = Anchor(cabinet=center + tub + reach, tub=tub)
     z_bottom = -math.sqrt(max(t.radius**2 - s.damper_y**2, 0.0))
     for damper in names.DAMPERS:
         side = 1.0 if "left" in damper else -1.0
@@ -181,6 +185,53 @@ def _add_optional_elements(spec: mujoco.MjSpec, params: MachineParams) -> None:
             tendon.stiffness = [2.0 * s.strut_mount_lateral_stiffness, 0, 0]
             tendon.springlength = [s.strut_mount_spring_length, s.strut_mount_spring_length]
             tendon.rgba = [0.8, 0.7, 0.1, 0.5]
+
+
+def _add_damper_bushes(spec: mujoco.MjSpec, params: MachineParams) -> None:
+    """Put each damper's cabinet end on its rubber bushes (``suspension.damper_bush_*``).
+
+    The two bushes of a damper (one at each end) act in series; identical Kelvin-Voigt
+    bushes (stiffness k, damper c = eta k / omega) in series are exactly one of k/2, c/2,
+    so one slide joint along the damper's axis at its cabinet end carries both: a small
+    body (``damper_bush_mass``, taken from the cabinet's) on that joint holds the damper's
+    base site. The damper's own law (frictionloss, viscous part, MR force) then acts
+    between that body and the tub, in series with the bush: stuck friction strokes the
+    rubber, whose loss damps the tub (real friction dampers' mounts; issue 22). MuJoCo
+    integrates the joint's spring and damper itself (implicitly), as the feet's."""
+    s = params.suspension
+    if not s.bushes_built:
+        return
+    cabinet = spec.body(names.CABINET)
+    for damper, anchor in suspension_anchors(params).items():
+        if damper not in names.DAMPERS:
+            continue
+        cab_site, _ = names.element_sites(damper)
+        axis = (np.array([params.tub.center_x, 0.0, params.tub.center_z]) + anchor.tub) - anchor.cabinet
+        axis = axis / np.linalg.norm(axis)
+        body = cabinet.add_body(name=names.damper_bush(damper), pos=anchor.cabinet)
+        body.add_joint(
+            name=names.damper_bush_joint(damper),
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=axis,
+            stiffness=[s.bush_series_stiffness, 0, 0],
+            damping=[s.bush_series_damping, 0, 0],
+        )
+        body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[0.012, 0, 0],
+            mass=s.damper_bush_mass,
+            contype=0,
+            conaffinity=0,
+            group=2,
+            rgba=[0.1, 0.1, 0.1, 1],
+        )
+        spec.delete(spec.site(cab_site))
+        body.add_site(name=cab_site, pos=[0.0, 0.0, 0.0], group=3, size=[0.008, 0, 0])
+        # MuJoCo's soft friction constraint has a stiffness m_eff / timeconst^2, m_eff now the
+        # bush body's (not the cabinet's): the stiffest stable time constant, 2 steps, keeps it
+        # 30x the bushes' (washsim3d rig damper: the series loop's energy within 1 %)
+        spec.tendon(damper).solref_friction = [2.0 * params.physics.timestep, 1.0]
+    cabinet.mass = cabinet.mass - len(names.DAMPERS) * s.damper_bush_mass
 
 
 def box_shell_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarray:
@@ -610,11 +661,13 @@ def spring_preloads(params: MachineParams, suspended_com_x: float) -> tuple[floa
     """Load of each front and each rear spring at equilibrium, N: tension of a hanging
     spring, compression of a strut below the tub (``suspension.spring_mount``).
 
-    Vertical springs, unloaded bellows and strut-mount springs, force-free dampers:
-    vertical force balance and pitch-moment balance about the tub frame give the two loads.
+    Unloaded bellows and strut-mount springs, force-free dampers: vertical force balance and
+    pitch-moment balance about the tub frame give the two vertical loads; a spring leaning
+    ``spring_angle`` in the transverse plane carries its vertical load / cos(angle) (the
+    left and right springs' lateral pulls cancel, in force and in moment).
     """
     s = params.suspension
-    weight = params.suspended_mass * params.physics.gravity
+    weight = params.suspended_mass * params.physics.gravity / math.cos(s.spring_angle)
     span = s.spring_front_x - s.spring_rear_x
     front = weight * (suspended_com_x - s.spring_rear_x) / (2.0 * span)
     rear = weight * (s.spring_front_x - suspended_com_x) / (2.0 * span)
@@ -677,6 +730,7 @@ def build_spec(params: MachineParams, *, constraints: Constraints = FULL) -> muj
     spec = mujoco.MjSpec.from_file(str(names.SCENE_XML))
     _apply_values(spec, params)
     _add_optional_elements(spec, params)
+    _add_damper_bushes(spec, params)
     _apply_constraints(spec, constraints)
     for key in list(spec.keys):  # the file's home suits only its own values and joints
         spec.delete(key)

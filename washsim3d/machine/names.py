@@ -133,6 +133,16 @@ def optional_sites(element: str) -> tuple[str, str]:
     return f"{element}_cabinet", f"{element}_tub"
 
 
+def damper_bush(damper: str) -> str:
+    """The body that carries a damper's cabinet end on its rubber bushes."""
+    return f"{damper}_bush"
+
+
+def damper_bush_joint(damper: str) -> str:
+    """The slide joint of a damper's bushes (along the damper's axis)."""
+    return f"{damper}_bush_slide"
+
+
 def element_sites(element: str) -> tuple[str, str]:
     """(cabinet site, tub site) of any suspension element of SPRINGS, DAMPERS, BELLOWS or
     OPTIONAL_ELEMENTS."""

@@ -379,6 +379,15 @@ class SuspensionParams(Checked):
     spring_rear_x: float = quantity(-0.12, unit="m", source=_OURS + " (tub frame)")
     spring_y: float = quantity(0.15, unit="m", source=_OURS + " (tub frame, +/-)", gt=0)
     spring_length: float = quantity(0.13, unit="m", source=_OURS + " (at equilibrium)", gt=0)
+    spring_angle: float = quantity(
+        0.0,
+        unit="rad",
+        source=_OURS
+        + " (lean of each hanging spring from vertical in the transverse plane, > 0: top ends outwards,"
+        " a V seen from the front; 0: vertical, the thesis machine)",
+        ge=0,
+        lt=1.2,
+    )
     damper_kind: str = quantity(
         "viscous",
         unit="",
@@ -418,6 +427,36 @@ class SuspensionParams(Checked):
     )
     damper_y: float = quantity(0.13, unit="m", source=_OURS + " (tub frame, +/-)", gt=0)
     damper_length: float = quantity(0.26, unit="m", source=_OURS, gt=0)
+    damper_bush_stiffness: float = quantity(
+        0.0,
+        unit="N/m",
+        source=_OURS
+        + " (axial stiffness of the rubber bush at EACH end of a damper; the two act in series, k/2;"
+        " plausible 5e4-5e5 N/m for a damper eye bush, no source gives it; 0: rigid mounts, none built)",
+        ge=0,
+    )
+    damper_bush_loss_factor: float = quantity(
+        0.15,
+        unit="1",
+        source=_OURS + " (rubber loss factor eta, NR/SBR/EPDM compounds 0.05-0.3, as the feet's)",
+        ge=0,
+        le=1,
+    )
+    damper_bush_loss_freq_hz: float = quantity(
+        2.0,
+        unit="Hz",
+        source=_OURS
+        + " (where the bush's viscous damper c = eta k / omega has the rubber's loss: the suspension modes)",
+        gt=0,
+    )
+    damper_bush_mass: float = quantity(
+        0.3,
+        unit="kg",
+        source=_OURS
+        + " (the damper's body between its bushes, taken from the cabinet's mass: a washer friction"
+        " damper weighs 0.3-0.6 kg; MuJoCo's soft friction constraint is scaled by this mass)",
+        gt=0,
+    )
     bellows_stiffness: float = quantity(
         500.0, unit="N/m", source=_OURS + " (per radial element; 8 elements: radial 1500 N/m in all)", ge=0
     )
@@ -508,6 +547,34 @@ class SuspensionParams(Checked):
         return self.strut_mount_stiffness / self.spring_length**2
 
     @property
+    def bushes_built(self) -> bool:
+        """Whether each damper's mounts are rubber bushes (a compliant joint in series)."""
+        return self.damper_bush_stiffness > 0
+
+    @property
+    def bush_series_stiffness(self) -> float:
+        """The two end bushes of one damper in series, N/m: k/2 (identical Kelvin-Voigt bushes
+        have one time constant, so their series is exactly k/2 with c/2)."""
+        return self.damper_bush_stiffness / 2.0
+
+    @property
+    def bush_series_damping(self) -> float:
+        """The series bushes' viscous damper c = eta (k/2) / omega at damper_bush_loss_freq_hz, N s/m."""
+        omega = 2.0 * math.pi * self.damper_bush_loss_freq_hz
+        return self.damper_bush_loss_factor * self.bush_series_stiffness / omega
+
+    def spring_geometric_vertical_stiffness(self, weight: float) -> float:
+        """The leaning springs' geometric (tension) share of the vertical stiffness, N/m.
+
+        A spring of tension T and length L along the unit axis d has the stiffness
+        k d d^T + (T / L)(I - d d^T); vertically k cos^2 a + (T / L) sin^2 a. The four carry
+        the suspended weight W (N) between them, sum T cos a = W, so the tension share is
+        W sin^2 a / (L cos a) whatever the front/rear split (0 for hanging vertical springs;
+        the struts below the tub are vertical)."""
+        a = self.spring_angle
+        return weight * math.sin(a) ** 2 / (self.spring_length * math.cos(a))
+
+    @property
     def damper_vertical_cosine(self) -> float:
         """|d_z| of each damper's unit axis: cos(theta) cos(psi), 1."""
         return math.cos(self.damper_angle) * math.cos(self.damper_fore_aft_angle)
@@ -531,13 +598,14 @@ class SuspensionParams(Checked):
 
     @property
     def vertical_stiffness(self) -> float:
-        """Linear vertical stiffness at equilibrium: 4 k_s + the gasket's, N/m.
+        """Linear vertical stiffness at equilibrium: 4 k_s cos^2 a + the gasket's, N/m (a: the
+        springs' lean; their tension share is :meth:`spring_geometric_vertical_stiffness`).
 
         The springs (hanging or struts below) are vertical (no geometric term in z), the
         strut-mount springs and the side damper horizontal, and the gasket is unloaded at
         equilibrium, so this is exact for small vertical motion.
         """
-        return 4.0 * self.spring_stiffness + self.bellows_vertical_stiffness
+        return 4.0 * self.spring_stiffness * math.cos(self.spring_angle) ** 2 + self.bellows_vertical_stiffness
 
     @property
     def vertical_damping(self) -> float:
@@ -680,11 +748,19 @@ class MachineParams:
         length: half of its axial length, m (the model's geom and the drive's inertia)."""
         return 0.9 * self.drum.half_length
 
+    @property
+    def vertical_stiffness(self) -> float:
+        """k_eq: the suspension's linear vertical stiffness with the leaning springs' tension
+        share under the suspended weight, N/m."""
+        weight = self.suspended_mass * self.physics.gravity
+        s = self.suspension
+        return s.vertical_stiffness + s.spring_geometric_vertical_stiffness(weight)
+
     def to_sdof(self) -> SdofParams:
         """The SDOF reduction of this parameter set (thesis eq. 2.2): M, k_eq, c_eq, m_u."""
         return SdofParams(
             mass=self.suspended_mass,
-            stiffness=self.suspension.vertical_stiffness,
+            stiffness=self.vertical_stiffness,
             damping=self.suspension.vertical_damping,
             unbalance=self.load.unbalance_moment,
             machine_mass=self.machine_mass,
@@ -765,6 +841,50 @@ def thesis_2002_friction() -> MachineParams:
     return dataclasses.replace(base, name="thesis_2002_friction", suspension=suspension, cabinet=cabinet)
 
 
+DESIGNED_GEOMETRY = {
+    "suspension.spring_length": 0.22,
+    "suspension.spring_angle": math.radians(35.0),
+    "suspension.spring_front_x": 0.20,
+    "suspension.spring_rear_x": -0.20,
+    "suspension.spring_y": 0.12,
+    "suspension.damper_length": 0.17,
+    "suspension.damper_bush_stiffness": 1.0e5,
+    "suspension.side_damper_friction": 60.0,
+    "suspension.side_damper_x": -0.20,
+    "suspension.side_damper_z": -0.10,
+    "tub.center_x": 0.0,
+    "tub.center_z": 0.44,
+}
+"""What :func:`thesis_2002_designed` changes from :func:`thesis_2002_friction`: the invented
+geometry only, each value's reason in mjcf/washer/README.md ("The designed machine")."""
+
+
+def thesis_2002_designed() -> MachineParams:
+    """The thesis machine as an appliance engineer would lay it out (issue 22): the masses,
+    k_eq = 16000 N/m and the resonance damping of :func:`thesis_2002_friction` (dry-friction
+    dampers sized to c_eq = 515 N s/m at the SDOF resonance for the rated 0.7 kg m, gasket
+    hysteresis, rubber feet), with the geometry that the thesis leaves open re-derived so
+    that ``washsim3d check`` holds: top springs 0.22 m long leaning 35 deg outwards in a V
+    at x = +/-0.20, y = +/-0.12 m (the fore-aft pendulum mode between the 52 rpm tumble and
+    the 100 rpm distribution, every other suspension mode above 120 rpm in both the sliding
+    and the stuck state of the dampers), the tub centred fore and aft and 60 mm lower (rear
+    and top clearances for the resonance amplitude at the rated unbalance), 0.17 m dampers
+    on rubber bushes (1e5 N/m per end, loss factor 0.15), and a lateral dry-friction damper
+    (60 N, from the tub's lower rear right to the right wall, as Tuerkay et al. 1995's 99 N
+    one): the two bottom dampers leave the yaw, sway and pitch modes that the start-up ramp
+    crosses at 130-160 rpm undamped while they stick. The spring rate is derived so the
+    vertical reduction stays k_eq (the leaning springs' tension share included)."""
+    base = override(thesis_2002_friction(), DESIGNED_GEOMETRY)
+    target = SdofParams()
+    s = base.suspension
+    weight = base.suspended_mass * base.physics.gravity
+    share = s.bellows_vertical_stiffness + s.spring_geometric_vertical_stiffness(weight)
+    s = dataclasses.replace(
+        s, spring_stiffness=(target.stiffness - share) / (4.0 * math.cos(s.spring_angle) ** 2)
+    )
+    s = dataclasses.replace(s, damper_friction=resonance_friction(s, target))
+    return dataclasses.replace(base, name="thesis_2002_designed", suspension=s)
+
 
 def turkay_1995() -> MachineParams:
     """The machine of Tuerkay, Kiray, Tugcu and Suemer 1995 (MSSP 9(4) 359-377).
@@ -826,6 +946,7 @@ fields' own ``source`` metadata names the thesis machine's reasons)."""
 PARAMETER_SETS = {
     "thesis_2002": thesis_2002,
     "thesis_2002_friction": thesis_2002_friction,
+    "thesis_2002_designed": thesis_2002_designed,
     "turkay_1995": turkay_1995,
 }
 

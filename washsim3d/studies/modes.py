@@ -42,6 +42,8 @@ _WORDS = {
     "cabinet_roll": "cabinet side-to-side rocking",
     "cabinet_pitch": "cabinet front-to-back rocking",
     "cabinet_yaw": "cabinet yaw on its feet",
+    "damper_left_bush_slide": "left damper on its bushes",
+    "damper_right_bush_slide": "right damper on its bushes",
 }
 
 
@@ -243,9 +245,10 @@ def _label(weighted: np.ndarray, labels: list[str]) -> str:
     cabinet = [i for i, n in enumerate(labels) if n.startswith("cabinet")]
     pool = cabinet if cabinet and magnitude[cabinet].max() >= 0.5 * magnitude.max() else range(len(labels))
     order = sorted(pool, key=lambda i: -magnitude[i])
-    words = [_WORDS[labels[order[0]]]]
+    words = [_WORDS.get(labels[order[0]], labels[order[0]])]
     if len(order) > 1 and magnitude[order[1]] > 0.4 * magnitude[order[0]]:
-        words.append(_WORDS[labels[order[1]]].removeprefix("tub ").removeprefix("cabinet "))
+        second = _WORDS.get(labels[order[1]], labels[order[1]])
+        words.append(second.removeprefix("tub ").removeprefix("cabinet "))
     return " + ".join(words)
 
 

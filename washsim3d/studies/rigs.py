@@ -41,7 +41,7 @@ import numpy as np
 
 from washsim3d.errors import InputError
 from washsim3d.machine import names
-from washsim3d.machine.dampers import BinghamParams, check_voltage
+from washsim3d.machine.dampers import BinghamParams, bushed_friction_loop_energy, check_voltage
 from washsim3d.machine.geometry import _WALL_NORMALS, bumper_free_clearance
 from washsim3d.machine.geometry import foot_positions as _points_on_cabinet
 from washsim3d.machine.model import Constraints, build_model
@@ -272,6 +272,7 @@ def damper_loop(
             m.tendon_damping[t] = 0.0
     for attr in ("tendon_stiffness", "tendon_stiffnesspoly", "tendon_dampingpoly"):
         getattr(m, attr)[:] = 0.0
+    bushed = params.suspension.bushes_built
     mujoco.mj_forward(m, d)
     axis = _damper_axis(m, d, tendon)
     slides = [m.joint(j) for j in names.TUB_SLIDES]
@@ -289,7 +290,9 @@ def damper_loop(
             d.qvel[vadr] = amplitude_m * omega * math.cos(omega * t) * axis
             mujoco.mj_step(m, d)  # forces from the state set above; its integration is discarded
             force[k] = -sim.washer.tendon_forces()[_damper_index()]  # resisting extension: > 0
-            rate[k] = float(d.ten_velocity[tendon])
+            # with bushes the chain (bush + damper) is stroked: its rate is x', the damper's
+            # own stroke being x less the bushes' deflection
+            rate[k] = amplitude_m * omega * math.cos(omega * t) if bushed else float(d.ten_velocity[tendon])
     last = slice(n - per_cycle, n)
     energy = float(np.sum(force[last] * rate[last]) * dt)  # periodic: the rectangle rule is spectral
     if kind == "bingham":
@@ -307,8 +310,22 @@ def damper_loop(
         "damping_ns_per_m": law_damping if kind != "mr" else None,
     }
     if kind != "mr":
-        result["energy_expected_j"] = 4.0 * result["friction_n"] * amplitude_m + (
+        rigid = 4.0 * result["friction_n"] * amplitude_m + (
             math.pi * result["damping_ns_per_m"] * omega * amplitude_m**2
+        )
+        result["energy_without_bushes_j"] = rigid
+        result["energy_expected_j"] = rigid
+    s = params.suspension
+    result["bush_series_stiffness_n_per_m"] = s.bush_series_stiffness if bushed else None
+    if bushed and kind in ("viscous", "friction"):
+        # the series law: the damper (F_c, c) behind the bushes' k/2, c/2 (dampers.py)
+        result["energy_expected_j"] = bushed_friction_loop_energy(
+            amplitude_m=amplitude_m,
+            freq_hz=freq_hz,
+            friction=result["friction_n"],
+            damping=result["damping_ns_per_m"],
+            bush_stiffness=s.bush_series_stiffness,
+            bush_damping=s.bush_series_damping,
         )
     return result
 
