@@ -51,7 +51,8 @@ def mr_loops_figure(loops_npz: Path, out_png: Path) -> None:
 
 def walk_map_figure(results_csv: Path, out_png: Path, *, base) -> Path:  # noqa: ANN001
     """3D walk distance over (unbalance, spin speed) from a sweep's results.csv, with the
-    SDOF twin's F_rsf = 0 line (eq. 2.14): above it the SDOF predicts sliding."""
+    SDOF twin's F_rsf = 0 line (eq. 2.14, :func:`washsim3d.sdof.critical_unbalance` on the one
+    twin, the describing function for friction dampers): above it the SDOF predicts sliding."""
     import csv
 
     import matplotlib
@@ -76,12 +77,10 @@ def walk_map_figure(results_csv: Path, out_png: Path, *, base) -> Path:  # noqa:
     params = base.params
     radius = params.load.unbalance_radius
     line_speeds = np.linspace(50.0, max(speeds) * 1.05, 300)
-    unit = params.to_sdof()
-    f_ver_per_mu = np.array([sdof.vertical_force(w * sdof.RPM, unit) / unit.unbalance for w in line_speeds])
-    # F_rsf = mu W - 0.25 m_u T(w) = 0  ->  m_u = mu W / (0.25 T(w)); m_u / r is the mass
-    critical = (
-        unit.friction * unit.machine_mass * unit.gravity / (unit.horizontal_ratio * f_ver_per_mu) / radius
-    )
+    twin = params.to_sdof()
+    # the m_u at which the SDOF twin's F_rsf (eq. 2.14; the describing function for friction
+    # dampers, whose F_ver is not linear in m_u) is 0, per speed; m_u / r is the mass
+    critical = np.array([sdof.critical_unbalance(w * sdof.RPM, twin) for w in line_speeds]) / radius
     ax.plot(line_speeds, critical, "w--", label="SDOF F_rsf = 0 (eq. 2.14): slides above")
     ax.set_xlabel("spin speed [rpm]")
     ax.set_ylabel(f"unbalance mass at r = {radius:g} m [kg]")
@@ -123,21 +122,20 @@ def sdof_figure_data(path: Path) -> Path:
     data: dict[str, np.ndarray] = {"rpm": rpm}
     for k in (8000.0, 16000.0, 32000.0):
         q = SdofParams(stiffness=k)
-        data[f"x_k{k:.0f}"] = sdof.amplitude(w, q)
-        data[f"frsf_k{k:.0f}"] = sdof.resistive_sliding_force(w, q)
+        twin = sdof.steady_state(w, q)
+        data[f"x_k{k:.0f}"] = twin.amplitude_m
+        data[f"frsf_k{k:.0f}"] = twin.f_rsf_n
     for c in (515.0, 750.0, 1000.0):
         q = SdofParams(damping=c)
-        data[f"x_c{c:.0f}"] = sdof.amplitude(w, q)
-        data[f"frsf_c{c:.0f}"] = sdof.resistive_sliding_force(w, q)
-        data[f"fhor_c{c:.0f}"] = p.horizontal_ratio * sdof.vertical_force(w, q)
+        twin = sdof.steady_state(w, q)
+        data[f"x_c{c:.0f}"] = twin.amplitude_m
+        data[f"frsf_c{c:.0f}"] = twin.f_rsf_n
+        data[f"fhor_c{c:.0f}"] = p.horizontal_ratio * twin.f_ver_n
     optimum = sdof.optimum_damping(w, p)
     data["c_opt"] = optimum
-    data["x_opt"] = np.array(
-        [sdof.amplitude(wi, SdofParams(damping=ci)) for wi, ci in zip(w, optimum, strict=True)]
-    )
-    data["frsf_opt"] = np.array(
-        [sdof.resistive_sliding_force(wi, SdofParams(damping=ci)) for wi, ci in zip(w, optimum, strict=True)]
-    )
+    at_optimum = [sdof.steady_state(wi, SdofParams(damping=ci)) for wi, ci in zip(w, optimum, strict=True)]
+    data["x_opt"] = np.array([s.amplitude_m for s in at_optimum])
+    data["frsf_opt"] = np.array([s.f_rsf_n for s in at_optimum])
     r = np.linspace(0.0, 5.0, 500)
     data["r"] = r
     for zeta in (0.1, 0.261, 0.5, 1.0):
@@ -147,9 +145,7 @@ def sdof_figure_data(path: Path) -> Path:
         data[f"t_{speed:.0f}"] = traj.time
         data[f"xt_{speed:.0f}"] = traj.displacement
         force = -traj.suspension_force  # c x' + k x, the force into the base
-        data[f"frsft_{speed:.0f}"] = p.friction * p.machine_mass * p.gravity - p.horizontal_ratio * np.abs(
-            force
-        )
+        data[f"frsft_{speed:.0f}"] = sdof.sliding_margin(np.abs(force), p)
     np.savez_compressed(path, **data)
     return path
 

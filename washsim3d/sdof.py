@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 
 from washsim3d.machine import names
 from washsim3d.machine.params import SdofParams
-from washsim3d.units import RPM  # noqa: F401  (sdof.RPM: callers' rad/s per rpm)
+from washsim3d.units import RPM  # (also sdof.RPM: callers' rad/s per rpm)
 
 
 def frequency_ratio(omega: np.ndarray | float, p: SdofParams) -> np.ndarray | float:
@@ -90,16 +90,142 @@ def unbalance_from_amplitude(amplitude_m: float, mass: float, *, dynamic_factor_
     return mass * amplitude_m / dynamic_factor_value
 
 
+def sliding_margin(f_ver: np.ndarray | float, p: SdofParams) -> np.ndarray | float:
+    """mu W - h F_ver, N (eq. 2.14, W the machine weight, h = horizontal_ratio) for a
+    transmitted 1x force amplitude ``f_ver`` (N): eq. 2.14 for any F_ver (the friction
+    machine's describing-function force, a time-domain twin's base force)."""
+    return p.friction * p.machine_mass * p.gravity - p.horizontal_ratio * np.asarray(f_ver)
+
+
+# --- the one SDOF twin: every machine's steady state ----------------------------------------
+
+
+@dataclass(frozen=True)
+class SdofSteady:
+    """The SDOF twin's steady 1x state at ``omega`` (rad/s): the thesis's closed forms for a
+    viscous machine, the describing function for one with a Coulomb level.
+
+    Fields are floats for a scalar ``omega`` and arrays of its shape otherwise.
+    ``amplitude_m`` X (m), ``phase_rad`` the lag of x behind the forcing, ``f_ver_n`` the 1x
+    amplitude of the force into the base (N), ``f_rsf_n`` eq. 2.14's margin, ``f_rsf_dynamic_n``
+    the dynamic criterion's (N; both < 0: slides), ``equivalent_damping_ns_per_m`` c (viscous)
+    or c + 4 F_C / (pi omega X) (friction; inf where stuck), ``stuck`` True where the unbalance
+    force m_u omega^2 does not overcome the friction's first harmonic 4 F_C / pi (X = 0; the
+    whole unbalance force then reaches the base)."""
+
+    omega: np.ndarray | float
+    amplitude_m: np.ndarray | float
+    phase_rad: np.ndarray | float
+    f_ver_n: np.ndarray | float
+    f_rsf_n: np.ndarray | float
+    f_rsf_dynamic_n: np.ndarray | float
+    equivalent_damping_ns_per_m: np.ndarray | float
+    stuck: np.ndarray | bool
+
+
+def steady_state(omega: np.ndarray | float, p: SdofParams) -> SdofSteady:
+    """The one SDOF twin every output uses (``sdof``, ``summary.json``, the walk map, ``spin``,
+    ``compare-controllers``, ``check``): the steady state at ``omega`` (rad/s, scalar or
+    array) of M x'' + c x' + F_C sign x' + k x = m_u omega^2 sin omega t.
+
+    - ``p.damper_friction`` == 0 (viscous): thesis eqs. 2.5 (X), 2.7 (phase), 2.9 (F_ver) and
+      2.14 (F_rsf), and the dynamic criterion (:func:`dynamic_sliding_margin`);
+    - ``p.damper_friction`` > 0 (dry-friction dampers, eq. 2.1): the describing function
+      (:func:`friction_steady`, c_eq = c + 4 F_C / (pi omega X) solved with X), eq. 2.7 and
+      eq. 2.14 with that c_eq and its transmitted force; stuck speeds pass m_u omega^2 whole.
+    """
+    scalar = np.ndim(omega) == 0
+    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    if p.damper_friction > 0:
+        states = [friction_steady(float(wi), p) for wi in w]
+        stuck = np.array([s.stuck for s in states])
+        x = np.array([s.amplitude_m for s in states])
+        c_eq = np.array([s.equivalent_damping for s in states])
+        f_ver = np.where(stuck, p.unbalance * w**2, [s.vertical_force_n for s in states])
+        d = p.stiffness - p.mass * w**2
+        with np.errstate(invalid="ignore"):
+            phi = np.where(stuck, 0.0, np.arctan2(w * np.where(stuck, 0.0, c_eq), d))
+    else:
+        stuck = np.zeros(w.shape, dtype=bool)
+        x = np.asarray(amplitude(w, p), dtype=float)
+        phi = np.asarray(phase(w, p), dtype=float)
+        f_ver = np.asarray(vertical_force(w, p), dtype=float)
+        c_eq = np.full(w.shape, p.damping)
+    f_rsf = np.asarray(sliding_margin(f_ver, p), dtype=float)
+    f_dyn = np.asarray(dynamic_sliding_margin(f_ver, p), dtype=float)
+
+    def out(a: np.ndarray) -> np.ndarray | float:
+        return a.item() if scalar else a
+
+    return SdofSteady(
+        omega=out(w),
+        amplitude_m=out(x),
+        phase_rad=out(phi),
+        f_ver_n=out(f_ver),
+        f_rsf_n=out(f_rsf),
+        f_rsf_dynamic_n=out(f_dyn),
+        equivalent_damping_ns_per_m=out(c_eq),
+        stuck=bool(stuck[0]) if scalar else stuck,
+    )
+
+
+def first_slide_rpm(p: SdofParams, speeds_rpm: np.ndarray, *, dynamic: bool = False) -> float | None:
+    """Lowest speed of ``speeds_rpm`` (rpm, in the order given: a grid or a run's speed
+    history; its sign ignored) where the SDOF twin (:func:`steady_state`) predicts sliding,
+    F_rsf < 0 by eq. 2.14 (``dynamic`` False) or by the dynamic criterion (True); None if it
+    never does."""
+    speeds = np.abs(np.asarray(speeds_rpm, dtype=float))
+    first = _first_negative(p, speeds * RPM, dynamic=dynamic)
+    return None if first is None else float(speeds[first])
+
+
+def _first_negative(p: SdofParams, omega: np.ndarray, *, dynamic: bool) -> int | None:
+    """Index of the first speed of ``omega`` (rad/s) where the twin's margin is < 0, or None."""
+    if omega.size == 0:
+        return None
+    s = steady_state(omega, p)
+    negative = np.flatnonzero(np.atleast_1d(s.f_rsf_dynamic_n if dynamic else s.f_rsf_n) < 0.0)
+    return int(negative[0]) if negative.size else None
+
+
+def critical_unbalance(omega: float, p: SdofParams, *, dynamic: bool = False) -> float:
+    """The unbalance m_u (kg m) at which the SDOF twin's F_rsf at ``omega`` (rad/s) is 0 (eq.
+    2.14, or the dynamic criterion): above it the twin slides. Bisection on
+    :func:`steady_state` (F_ver rises with m_u for viscous and friction machines alike);
+    inf where even 1000 kg m does not slide it."""
+    from dataclasses import replace
+
+    def margin(mu: float) -> float:
+        s = steady_state(omega, replace(p, unbalance=mu))
+        return float(s.f_rsf_dynamic_n if dynamic else s.f_rsf_n)
+
+    if margin(0.0) < 0.0:
+        return 0.0
+    low, high = 0.0, 1e-3
+    while margin(high) >= 0.0:
+        low, high = high, 2.0 * high
+        if high > 1e3:
+            return math.inf
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if margin(mid) >= 0.0 else (low, mid)
+    return 0.5 * (low + high)
+
+
 def first_sliding_speed(p: SdofParams, speeds: np.ndarray) -> float | None:
-    """Lowest speed on the grid ``speeds`` (rad/s, ascending) where F_rsf < 0, or None."""
-    negative = np.nonzero(np.asarray(resistive_sliding_force(speeds, p)) < 0.0)[0]
-    return float(speeds[negative[0]]) if negative.size else None
+    """Lowest speed on the grid ``speeds`` (rad/s, ascending) where the SDOF twin's F_rsf
+    (eq. 2.14, :func:`steady_state`) < 0, or None."""
+    speeds = np.asarray(speeds, dtype=float)
+    first = _first_negative(p, speeds, dynamic=False)
+    return None if first is None else float(speeds[first])
 
 
 def first_sliding_speed_dynamic(p: SdofParams, speeds: np.ndarray) -> float | None:
-    """Lowest speed on the grid ``speeds`` (rad/s, ascending) where F_rsf,dyn < 0, or None."""
-    negative = np.nonzero(np.asarray(resistive_sliding_force_dynamic(speeds, p)) < 0.0)[0]
-    return float(speeds[negative[0]]) if negative.size else None
+    """Lowest speed on the grid ``speeds`` (rad/s, ascending) where the SDOF twin's F_rsf,dyn
+    (:func:`steady_state`) < 0, or None."""
+    speeds = np.asarray(speeds, dtype=float)
+    first = _first_negative(p, speeds, dynamic=True)
+    return None if first is None else float(speeds[first])
 
 
 # --- time domain --------------------------------------------------------------------------
@@ -227,7 +353,7 @@ def optimum_damping(
     for i, w in enumerate(np.atleast_1d(omega)):
 
         def f_rsf(c: float, w: float = w) -> float:
-            return float(resistive_sliding_force(w, replace(p, damping=c))) - margin_n
+            return float(steady_state(w, replace(p, damping=c)).f_rsf_n) - margin_n
 
         if f_rsf(high) >= 0:
             out[i] = high

@@ -72,16 +72,17 @@ def design_schedule(
     table = []
     for rpm in speeds:
         w = rpm * sdof.RPM
-        x_passive, f_passive = float(sdof.amplitude(w, p)), float(sdof.vertical_force(w, p))
+        passive = sdof.steady_state(w, p)
+        x_passive, f_passive = float(passive.amplitude_m), float(passive.f_ver_n)
         best, best_cost = 0.0, math.inf
         for v in grid:
             c = mr_equivalent_damping(params, w, max(x_passive * lean, 1e-4), float(v))
-            x = float(sdof.amplitude(w, replace(p, damping=c)))
+            x = float(sdof.steady_state(w, replace(p, damping=c)).amplitude_m)
             c = mr_equivalent_damping(params, w, max(x * lean, 1e-4), float(v))
-            q = replace(p, damping=c)
-            if float(sdof.resistive_sliding_force(w, q)) < margin_n:
+            q = sdof.steady_state(w, replace(p, damping=c))
+            if float(q.f_rsf_n) < margin_n:
                 continue
-            cost = float(sdof.amplitude(w, q)) / x_passive + float(sdof.vertical_force(w, q)) / f_passive
+            cost = float(q.amplitude_m) / x_passive + float(q.f_ver_n) / f_passive
             if cost < best_cost:
                 best, best_cost = float(v), cost
         table.append(best)

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from washsim3d import sdof
 from washsim3d.control import controllers as ctl
 from washsim3d.control.design import ACTIVE_DT, design_schedule, make_controller
 from washsim3d.control.registry import CONTROLLERS, KINDS
@@ -101,7 +102,7 @@ def run_sdof(
     band = (t.speed_rpm >= RESONANCE_BAND_RPM[0]) & (t.speed_rpm <= RESONANCE_BAND_RPM[1])
     spin = t.time >= t.time[-1] - 2.0
     f_ver = np.abs(t.base_force)
-    f_rsf = p.friction * p.machine_mass * p.gravity - p.horizontal_ratio * f_ver
+    f_rsf = np.asarray(sdof.sliding_margin(f_ver, p))  # eq. 2.14 on the twin's base force
     return {
         "peak_amplitude_m": float(np.abs(t.displacement[band]).max()) if band.any() else None,
         "steady_amplitude_m": float((t.displacement[spin].max() - t.displacement[spin].min()) / 2),

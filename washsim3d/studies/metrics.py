@@ -647,12 +647,18 @@ def sdof_comparison(
     """The SDOF twin's F_rsf(w) beside the measured margin, per speed bin, and the speed at
     which the SDOF first predicts sliding along this run's speed history: by eq. 2.14
     (static weight) and by the dynamic criterion (the vertical force modulating the normal
-    force, :func:`washsim3d.sdof.resistive_sliding_force_dynamic`)."""
+    force). The twin is :func:`washsim3d.sdof.steady_state` of the machine's reduction: the
+    thesis's closed forms for viscous dampers, the describing function for friction ones
+    (the dampers' Coulomb level counted), the same numbers ``washsim3d sdof --params`` gives.
+    ``sdof_peak_amplitude_m`` is the twin's largest steady amplitude along the run's speeds
+    (at ``sdof_peak_amplitude_rpm``): its resonance amplitude where the run passes it."""
     p = params.to_sdof()
     speed = np.abs(trajectory["drum_speed_rpm"])
     margin = sliding_margin(trajectory, params)
-    predicted = np.asarray(sdof.resistive_sliding_force(speed * RPM, p))
-    dynamic = np.asarray(sdof.resistive_sliding_force_dynamic(speed * RPM, p))
+    twin = sdof.steady_state(speed * RPM, p)
+    predicted = np.atleast_1d(twin.f_rsf_n)
+    dynamic = np.atleast_1d(twin.f_rsf_dynamic_n)
+    amplitude = np.atleast_1d(twin.amplitude_m)
     negative = np.flatnonzero(predicted < 0)
     negative_dynamic = np.flatnonzero(dynamic < 0)
     rows = []
@@ -661,20 +667,24 @@ def sdof_comparison(
         inside = (speed >= low) & (speed < low + bin_rpm)
         if inside.any():
             centre = low + bin_rpm / 2
+            at_centre = sdof.steady_state(centre * RPM, p)
             rows.append(
                 {
                     "speed_rpm": float(centre),
-                    "sdof_f_rsf_n": float(sdof.resistive_sliding_force(centre * RPM, p)),
-                    "sdof_f_rsf_dynamic_n": float(sdof.resistive_sliding_force_dynamic(centre * RPM, p)),
+                    "sdof_f_rsf_n": float(at_centre.f_rsf_n),
+                    "sdof_f_rsf_dynamic_n": float(at_centre.f_rsf_dynamic_n),
                     "measured_min_f_rsf_n": float(margin[inside].min()),
                 }
             )
     time = trajectory["time"]
+    peak = int(np.argmax(amplitude)) if amplitude.size else None
     return {
         "sdof_first_slide_rpm": float(speed[negative[0]]) if negative.size else None,
         "sdof_first_slide_s": float(time[negative[0]]) if negative.size else None,
         "sdof_dynamic_first_slide_rpm": float(speed[negative_dynamic[0]]) if negative_dynamic.size else None,
         "sdof_dynamic_first_slide_s": float(time[negative_dynamic[0]]) if negative_dynamic.size else None,
+        "sdof_peak_amplitude_m": float(amplitude[peak]) if peak is not None else None,
+        "sdof_peak_amplitude_rpm": float(speed[peak]) if peak is not None else None,
         "f_rsf_by_speed": rows,
     }
 

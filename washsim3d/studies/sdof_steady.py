@@ -1,17 +1,18 @@
-"""``washsim3d sdof``: the thesis's steady state (eqs. 2.5, 2.7, 2.9, 2.14) at a list of speeds,
-beside eq. 2.14 the dynamic sliding criterion (``f_rsf_dynamic_n``,
-:func:`washsim3d.sdof.resistive_sliding_force_dynamic`), with the option that makes a
-closed form overflow named.
+"""``washsim3d sdof``: the SDOF twin's steady state (:func:`washsim3d.sdof.steady_state`: eqs.
+2.5, 2.7, 2.9, 2.14) at a list of speeds, beside eq. 2.14 the dynamic sliding criterion
+(``f_rsf_dynamic_n``), with the option that makes a closed form overflow named.
 
 With ``--params`` the SDOF is that parameter set's reduction (``MachineParams.to_sdof``); a
 machine with dry-friction dampers (eq. 2.1) is answered by the describing function
-(:func:`washsim3d.sdof.friction_steady`: c_eq = 4 F_C / (pi omega X) solved with X), its
+(the same :func:`washsim3d.sdof.steady_state`: c_eq = 4 F_C / (pi omega X) solved with X), its
 rows flagged ``stuck`` where the unbalance cannot overcome the friction."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
+
+import numpy as np
 
 from washsim3d import sdof
 from washsim3d.errors import InputError
@@ -51,21 +52,19 @@ def steady_rows(
 
 
 def friction_row(rpm: float, p: SdofParams) -> dict[str, float]:
-    """The describing-function steady state at ``rpm`` (m, rad, N): eq. 2.5 / 2.7 / 2.9 with
-    c_eq(omega, X) in place of c, eq. 2.14 with that F_ver; ``stuck`` 1.0 where no
-    continuous motion exists (X = 0, the unbalance force m_u omega^2 reaches the base whole)."""
-    omega = rpm * sdof.RPM
-    s = sdof.friction_steady(omega, p)
-    d = p.stiffness - p.mass * omega**2
-    f_ver = p.unbalance * omega**2 if s.stuck else s.vertical_force_n
+    """The describing-function steady state at ``rpm`` (m, rad, N; :func:`washsim3d.sdof.steady_state`):
+    eq. 2.5 / 2.7 / 2.9 with c_eq(omega, X) in place of c, eq. 2.14 with that F_ver; ``stuck``
+    True where no continuous motion exists (X = 0, the unbalance force m_u omega^2 reaches
+    the base whole)."""
+    s = sdof.steady_state(rpm * sdof.RPM, p)
     return {
         "speed_rpm": rpm,
         "amplitude_m": s.amplitude_m,
-        "phase_rad": 0.0 if s.stuck else math.atan2(omega * s.equivalent_damping, d),
-        "f_ver_n": f_ver,
-        "f_rsf_n": p.friction * p.machine_mass * p.gravity - p.horizontal_ratio * f_ver,
-        "f_rsf_dynamic_n": float(sdof.dynamic_sliding_margin(f_ver, p)),
-        "equivalent_damping_ns_per_m": None if s.stuck else s.equivalent_damping,
+        "phase_rad": s.phase_rad,
+        "f_ver_n": s.f_ver_n,
+        "f_rsf_n": s.f_rsf_n,
+        "f_rsf_dynamic_n": s.f_rsf_dynamic_n,
+        "equivalent_damping_ns_per_m": None if s.stuck else s.equivalent_damping_ns_per_m,
         "stuck": s.stuck,
     }
 
@@ -93,19 +92,21 @@ def table(rows: list[dict[str, float]]) -> list[str]:
 
 
 def _row(rpm: float, p: SdofParams) -> dict[str, float] | None:
-    """The steady state at ``rpm`` (m, rad, N); None where a closed form overflows."""
-    omega = rpm * sdof.RPM
+    """The steady state at ``rpm`` (m, rad, N; :func:`washsim3d.sdof.steady_state`); None
+    where a closed form overflows."""
     try:
-        row = {
-            "speed_rpm": rpm,
-            "amplitude_m": float(sdof.amplitude(omega, p)),
-            "phase_rad": float(sdof.phase(omega, p)),
-            "f_ver_n": float(sdof.vertical_force(omega, p)),
-            "f_rsf_n": float(sdof.resistive_sliding_force(omega, p)),
-            "f_rsf_dynamic_n": float(sdof.resistive_sliding_force_dynamic(omega, p)),
-        }
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            s = sdof.steady_state(rpm * sdof.RPM, p)
     except OverflowError:  # math's float overflow (a bug elsewhere still crashes: exit 1)
         return None
+    row = {
+        "speed_rpm": rpm,
+        "amplitude_m": float(s.amplitude_m),
+        "phase_rad": float(s.phase_rad),
+        "f_ver_n": float(s.f_ver_n),
+        "f_rsf_n": float(s.f_rsf_n),
+        "f_rsf_dynamic_n": float(s.f_rsf_dynamic_n),
+    }
     return row if all(math.isfinite(v) for v in row.values()) else None
 
 

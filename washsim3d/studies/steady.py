@@ -118,7 +118,8 @@ def check_spin(*, speed_rpm: float, settle_s: float) -> None:
 
 def spin(params: MachineParams, *, speed_rpm: float, settle_s: float) -> dict[str, float]:
     """``washsim3d spin``: the machine held at ``speed_rpm`` (:func:`run_constant_speed`)
-    beside the SDOF reduction's amplitude (eq. 2.5) and F_rsf (eq. 2.14); a flat row (m,
+    beside the SDOF twin's amplitude and F_rsf (:func:`washsim3d.sdof.steady_state`: eqs.
+    2.5 and 2.14, the describing function for friction dampers); a flat row (m,
     rad, N, s)."""
     from washsim3d import sdof
 
@@ -126,8 +127,9 @@ def spin(params: MachineParams, *, speed_rpm: float, settle_s: float) -> dict[st
     row = steady.as_dict()
     p = params.to_sdof()
     omega = speed_rpm * RPM
-    row["sdof_amplitude_m"] = float(sdof.amplitude(omega, p))
-    row["sdof_f_rsf_n"] = float(sdof.resistive_sliding_force(omega, p))
+    twin = sdof.steady_state(omega, p)  # the one SDOF twin (describing function for friction)
+    row["sdof_amplitude_m"] = float(twin.amplitude_m)
+    row["sdof_f_rsf_n"] = float(twin.f_rsf_n)
     row["duration_s"] = float(steady.time[-1])
     return row
 

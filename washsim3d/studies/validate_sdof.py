@@ -8,7 +8,7 @@ A machine with dry-friction dampers (``suspension.damper_kind = "friction"``, th
 eq. 2.1) has no closed form: its reference is the time-domain friction twin
 (:func:`washsim3d.sim.twin.simulate_twin`, event-based stick/slip, the same start from rest
 and the same measuring window as the 3D run), and the describing-function amplitude
-(:func:`washsim3d.sdof.friction_steady`) is reported beside it, not compared. Where the
+(:func:`washsim3d.sdof.steady_state`) is reported beside it, not compared. Where the
 unbalance force cannot overcome the friction the twin's tub sticks (X = 0): that row has
 no relative error, and its 3D amplitude is reported in m.
 """
@@ -142,7 +142,9 @@ def run_ladder(
                         sdof_amplitude_m=twin_amplitude(params, steady, settle_s=settle_s),
                         mjcf_amplitude_m=float(steady.tub_amplitude[2]),
                         reference=TWIN_REFERENCE,
-                        describing_function_m=sdof.friction_steady(rpm * sdof.RPM, sdof_params).amplitude_m,
+                        describing_function_m=float(
+                            sdof.steady_state(rpm * sdof.RPM, sdof_params).amplitude_m
+                        ),
                     )
                 )
                 continue
@@ -150,7 +152,7 @@ def run_ladder(
                 Comparison(
                     configuration=name,
                     speed_rpm=rpm,
-                    sdof_amplitude_m=float(sdof.amplitude(rpm * sdof.RPM, sdof_params)),
+                    sdof_amplitude_m=float(sdof.steady_state(rpm * sdof.RPM, sdof_params).amplitude_m),
                     mjcf_amplitude_m=float(steady.tub_amplitude[2]),
                 )
             )
