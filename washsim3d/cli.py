@@ -67,7 +67,7 @@ def cmd_modes(args: argparse.Namespace) -> None:
         raise InputError("--max-freq-hz", args.max_freq_hz, "a frequency > 0 Hz")
     if args.stroke_m is not None and not args.stroke_m > 0:
         raise InputError("--stroke-m", args.stroke_m, "a stroke amplitude > 0 m")
-    found = modes(machine(args), max_freq_hz=args.max_freq_hz, stroke_m=args.stroke_m)
+    found = modes(machine(args), max_freq_hz=args.max_freq_hz, stroke_m=args.stroke_m, state=args.state)
     _emit(args, [m.as_dict() for m in found], table(found))
 
 

@@ -156,6 +156,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=real,
         help="stroke amplitude at which friction is linearised, m (default: the SDOF resonance stroke)",
     )
+    p.add_argument(
+        "--state",
+        choices=("describing", "stuck"),
+        default="describing",
+        help="describing: every friction element linearised at --stroke-m (default); stuck: the"
+        " friction dampers (and struts, side damper) held at their home length, the gasket linearised",
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="modes")
 

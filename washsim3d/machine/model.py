@@ -32,7 +32,13 @@ class Constraints:
     removes the bumpers' contact pairs (the free suspension: the tub passes through the
     cabinet, e.g. for a lossless energy check); ``pads_locked`` welds the bumper pads to
     the tub (their slide joints removed: for modal analysis, where the pads are off their
-    walls and their own stiff, overdamped modes are local).
+    walls and their own stiff, overdamped modes are local; the rubber feet's pads keep
+    their joints). ``friction_stuck`` holds every friction element that sticks at small
+    strokes (:data:`STICKING_TENDONS` with a ``frictionloss``: the friction dampers, the
+    friction struts and the side damper) at its home length by a tendon equality
+    constraint, its friction removed: the machine as it is while they stick (for modal
+    analysis; a compliance in series with the element, between its ends and their bodies,
+    stays compliant). The gasket is not held (its friction is rubber hysteresis).
     """
 
     cabinet_fixed: bool = False
@@ -40,6 +46,7 @@ class Constraints:
     drum_locked: bool = False
     contacts: bool = True
     pads_locked: bool = False
+    friction_stuck: bool = False
 
     def __post_init__(self) -> None:
         for dof in self.tub_dofs:
@@ -48,6 +55,18 @@ class Constraints:
 
 
 FULL = Constraints()
+
+STICKING_TENDONS = (*names.DAMPERS, *names.SPRINGS, names.SIDE_DAMPER)
+"""Tendons whose dry friction sticks at small strokes (``Constraints.friction_stuck``): the
+friction dampers (thesis eq. 2.1), the friction struts and the side damper (Tuerkay et al.
+1995). The gasket's 0.5 N elements are left out: their friction stands for the rubber's
+hysteresis (a loss factor), a bellows does not lock into a rigid link at small strokes, and
+its 0.5 N is overcome by any tub motion (linearised by its describing function instead)."""
+
+STUCK_TIMECONST_STEPS = 2.0
+"""The stuck elements' equality constraints: solref time constant in physics steps (MuJoCo's
+stiffest stable setting, 2 steps): at 0.25 ms a constraint mode near 300 Hz, far above the
+suspension's 1-3 Hz modes, so the held element is rigid for them."""
 
 
 @dataclass(frozen=True)
@@ -783,7 +802,37 @@ def build_model(params: MachineParams, *, constraints: Constraints = FULL) -> mu
     model = spec.compile()
     home = spec.add_key(name=names.HOME_KEY, qpos=_settle_cabinet(model))
     del home
-    return spec.compile()
+    model = spec.compile()
+    if constraints.friction_stuck:
+        _hold_sticking_tendons(spec, model)
+        model = spec.compile()
+    return model
+
+
+def _hold_sticking_tendons(spec: mujoco.MjSpec, model: mujoco.MjModel) -> None:
+    """Hold each of :data:`STICKING_TENDONS` that has dry friction at its home length: a
+    tendon equality constraint L - L_0 = a_0 (L_0 the length at qpos0, a_0 = L_home - L_0),
+    its frictionloss removed (a held element does not slide). Home stays an equilibrium:
+    the constraint holds there and carries no force (the machine is in equilibrium
+    without it)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    timeconst = STUCK_TIMECONST_STEPS * float(model.opt.timestep)
+    for name in STICKING_TENDONS:
+        t = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, name)
+        if t < 0 or model.tendon_frictionloss[t] <= 0:
+            continue
+        offset = float(data.ten_length[t] - model.tendon_length0[t])
+        spec.add_equality(
+            name=f"{name}_stuck",
+            type=mujoco.mjtEq.mjEQ_TENDON,
+            objtype=mujoco.mjtObj.mjOBJ_TENDON,
+            name1=name,
+            data=[offset] + [0.0] * 11,
+            solref=[timeconst, 1.0],
+        )
+        spec.tendon(name).frictionloss = 0.0
 
 
 def check_buildable(params: MachineParams) -> None:

@@ -11,6 +11,16 @@ element is therefore replaced by its describing-function equivalent
 c = 4 F / (pi omega X_s) along its axis (energy 4 F X_s per cycle at stroke amplitude X_s),
 at one stated stroke amplitude X_s (``stroke_m``, default :func:`resonance_stroke`) and at
 each mode's own frequency omega, iterated until the frequency settles.
+
+Two states (``state``): ``describing`` linearises every friction element so; ``stuck`` is the
+machine while the elements that stick at small strokes do (the friction dampers, and
+turkay_1995's friction struts and side damper): each held as a rigid link at its home length
+(``Constraints(friction_stuck=True)``, a tendon equality constraint; a stiff spring instead
+would wreck the finite-difference linearisation), the gasket still linearised at ``stroke_m``
+(its 0.5 N is rubber hysteresis, not a slip joint, and any tub motion overcomes it). At a
+plateau speed below the resonance the dampers stroke millimetres and stick most of each
+cycle (credibility review section 1: 4.0 / 0.3 mm at 100 rpm, stuck 34 / 74 % of the time),
+so the stuck state's modes are the ones the plateau can excite.
 """
 
 from __future__ import annotations
@@ -24,6 +34,9 @@ import numpy as np
 from washsim3d.errors import InputError
 from washsim3d.machine.model import Constraints, build_model
 from washsim3d.machine.params import MachineParams
+
+STATES = ("describing", "stuck")
+"""The states ``modes`` linearises in (module docstring)."""
 
 CHARACTERISTIC_LENGTH = 0.3
 """m: rotations are compared with translations as the motion they cause at about the tub
@@ -54,7 +67,8 @@ class Mode:
     ``shape`` holds the real part of the eigenvector's position components, scaled so the
     largest (rotations weighted by CHARACTERISTIC_LENGTH) is 1; translations in m per
     unit, rotations in rad per unit. ``stroke_m``: the stroke amplitude X_s at which the
-    friction elements were linearised (m, along each element's axis).
+    friction elements were linearised (m, along each element's axis); ``state``: "describing"
+    or "stuck" (:data:`STATES`).
     """
 
     freq_hz: float
@@ -62,6 +76,7 @@ class Mode:
     label: str
     shape: dict[str, float]
     stroke_m: float = 0.0
+    state: str = "describing"
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -70,6 +85,7 @@ class Mode:
             "label": self.label,
             "shape": self.shape,
             "stroke_m": self.stroke_m,
+            "state": self.state,
         }
 
 
@@ -129,6 +145,7 @@ def modes(
     max_freq_hz: float = 60.0,
     stroke_m: float | None = None,
     iterations: int = 30,
+    state: str = "describing",
 ) -> list[Mode]:
     """Vibration modes below ``max_freq_hz`` at static equilibrium, ascending in frequency.
 
@@ -136,8 +153,14 @@ def modes(
     ``stroke_m`` (m along each element's axis; default :func:`resonance_stroke`), each
     mode at its own frequency (fixed-point iteration, at most ``iterations``, to 1e-6
     relative; the mode followed by its shape, MAC). Overdamped roots (the cabinet on its
-    feet) keep the start's equivalent, at the SDOF's natural frequency."""
+    feet) keep the start's equivalent, at the SDOF's natural frequency. ``state`` "stuck":
+    the sticking elements held at their home length first (module docstring); the rest (the
+    gasket) linearised as above."""
+    if state not in STATES:
+        raise InputError("--state", state, " or ".join(STATES))
     constraints = constraints or Constraints(drum_locked=True, pads_locked=True)
+    if state == "stuck":
+        constraints = replace(constraints, friction_stuck=True)
     stroke = resonance_stroke(params) if stroke_m is None else stroke_m
     if not (math.isfinite(stroke) and stroke > 0):
         raise InputError("--stroke-m", stroke, "a stroke amplitude > 0 m")
@@ -198,6 +221,7 @@ def modes(
                 label=("overdamped " if overdamped else "") + _label(shape * weight, labels),
                 shape={n: float(v) for n, v in zip(labels, shape, strict=True)},
                 stroke_m=float(stroke),
+                state=state,
             )
         )
     return sorted(out, key=lambda m: m.freq_hz)
@@ -259,10 +283,16 @@ def vertical_bounce(found: list[Mode]) -> Mode:
 
 def table(found: list[Mode]) -> list[str]:
     """The lines ``washsim3d modes`` prints (Hz, rpm, damping ratio, label), after the
-    stroke amplitude at which friction elements were linearised."""
+    state and the stroke amplitude at which friction elements were linearised."""
     stroke = found[0].stroke_m if found else 0.0
+    state = found[0].state if found else "describing"
+    head = (
+        "state stuck: friction dampers, struts and side damper held at their home length; the rest"
+        if state == "stuck"
+        else "state describing: every friction element"
+    )
     lines = [
-        f"friction linearised at stroke X_s = {stroke * 1e3:.2f} mm (c = 4 F / (pi omega X_s), per mode)",
+        f"{head} linearised at stroke X_s = {stroke * 1e3:.2f} mm (c = 4 F / (pi omega X_s), per mode)",
         f"{'f [Hz]':>8} {'rpm':>7} {'zeta':>6}  mode",
     ]
     return lines + [
