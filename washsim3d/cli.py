@@ -30,6 +30,7 @@ from washsim3d.studies.rundir import check_directory
 __all__ = ["EXIT_CRASH", "EXIT_DIVERGED", "EXIT_INPUT", "EXIT_INTERRUPTED", "build_parser", "main"]
 
 EXIT_CRASH = 1
+EXIT_CHECK_FAILED = 1  # washsim3d check: a design rule fails (the table says which)
 EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report Ctrl-C
 
@@ -69,6 +70,23 @@ def cmd_modes(args: argparse.Namespace) -> None:
         raise InputError("--stroke-m", args.stroke_m, "a stroke amplitude > 0 m")
     found = modes(machine(args), max_freq_hz=args.max_freq_hz, stroke_m=args.stroke_m, state=args.state)
     _emit(args, [m.as_dict() for m in found], table(found))
+
+
+class _CheckFailed(Exception):
+    """``check`` found a rule that fails: exit 1 after the table (not a crash)."""
+
+
+def cmd_check(args: argparse.Namespace) -> None:
+    from washsim3d.cli_parser import set_changes
+    from washsim3d.studies import check
+
+    if args.scenario is not None:
+        _path("SCENARIO", args.scenario)
+    params, program = check.machine_and_program(args.scenario, args.params, set_changes(args.set))
+    rows = check.check(params, program)
+    _emit(args, rows, check.table(rows, params=params, program=program))
+    if not check.passed(rows):
+        raise _CheckFailed
 
 
 def cmd_validate_sdof(args: argparse.Namespace) -> None:
@@ -434,6 +452,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             refused = True
             print(f"washsim3d: error: {attributed(err, args)}", file=sys.stderr)
             return EXIT_INPUT
+        except _CheckFailed:
+            return EXIT_CHECK_FAILED
         except SimulationDiverged as err:
             print(f"washsim3d: {err}", file=sys.stderr)
             return EXIT_DIVERGED

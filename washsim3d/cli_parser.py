@@ -94,8 +94,14 @@ def machine(args: argparse.Namespace) -> MachineParams:
         params = parameter_set(args.params)
     except InputError as err:
         raise InputError("--params", err.value, err.allowed) from None
+    return override(params, set_changes(args.set))
+
+
+def set_changes(items: list[str] | None) -> dict[str, Any]:
+    """The ``--set PATH=VALUE`` options as {path: value}; InputError names a malformed or
+    repeated one."""
     changes: dict[str, Any] = {}
-    for item in args.set or []:
+    for item in items or []:
         path, sep, value = item.partition("=")
         path = path.strip()
         if not sep or not path:
@@ -103,7 +109,7 @@ def machine(args: argparse.Namespace) -> MachineParams:
         if path in changes:  # the last would win silently
             raise InputError("--set", item, f"each PATH once ({path} is set twice)")
         changes[path] = parse_value(value.strip())
-    return override(params, changes)
+    return changes
 
 
 def attributed(err: InputError, args: argparse.Namespace) -> InputError:
@@ -165,6 +171,32 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="modes")
+
+    p = sub.add_parser(
+        "check",
+        help="design rules (modes clear of plateaus, sliding margin, clearance, levels): exit 1 if one fails",
+    )
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        metavar="SCENARIO",
+        help="scenario file (experiments/*.toml): its machine, load and program; else --params",
+    )
+    p.add_argument(
+        "--params",
+        help="parameter set to check on the default program experiments/programs/default_1000.toml"
+        " (instead of a SCENARIO)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="PATH=VALUE",
+        help="override a machine parameter, e.g. load.rated_unbalance=0.5 or cabinet.width=0.65",
+    )
+    p.add_argument(
+        "--json", action="store_true", help="the rows as JSON (rule, ok, value, limit, unit, detail, warning)"
+    )
+    p.set_defaults(run="check")
 
     p = sub.add_parser("validate-sdof", help="3D machine constrained to 1 DOF (and released) vs eq. 2.5")
     _add_machine_options(p)

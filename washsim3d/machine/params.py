@@ -341,6 +341,13 @@ class LoadParams(Checked):
     unbalance_axial_offset: float = quantity(
         0.12, unit="m", source=_OURS + " (front/rear distance from drum centre)", ge=0
     )
+    rated_unbalance: float = quantity(
+        0.7,
+        unit="kg m",
+        source=_THESIS + " Table 2.1 / ch. 5: 'the maximum unbalanced mass of 3.5 kg ... radius of"
+        " 0.2 m' (the design load of washsim3d check; the load above is what the run spins)",
+        ge=0,
+    )
 
     @property
     def unbalance_moment(self) -> float:
