@@ -47,8 +47,10 @@ def test_modes_json_keys():
     out = run_cli("modes", "--params", "thesis_2002", "--json")
     assert out.returncode == 0, out.stderr
     rows = json.loads(out.stdout)
-    # stroke_m: the stroke at which friction elements are linearised (issue 14), every row
-    assert rows and all(set(r) == {"freq_hz", "damping_ratio", "label", "shape", "stroke_m"} for r in rows)
+    # stroke_m: the stroke at which friction elements are linearised (issue 14); state: the
+    # dampers' state linearised in (issue 22), every row
+    keys = {"freq_hz", "damping_ratio", "label", "shape", "stroke_m", "state"}
+    assert rows and all(set(r) == keys for r in rows)
     assert any(r["label"] == "tub vertical bounce" for r in rows)
 
 
