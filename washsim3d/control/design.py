@@ -67,19 +67,24 @@ def design_schedule(
         dtype=float,
     )
     grid = np.asarray(volts_grid if volts_grid is not None else np.linspace(*VOLTAGE_RANGE, 10))
-    p = params.to_sdof()
+    p = params.to_sdof()  # the passive machine: its own dampers (a friction pair by the describing function)
+    # with MR dampers in place of the machine's own, the Coulomb part left is the rest of the
+    # suspension's (gasket, struts); the MR pair is its equivalent viscous damping c
+    mr_base = replace(p, damper_friction=replace(params.suspension, damper_friction=0.0).vertical_friction)
     lean = params.suspension.damper_vertical_cosine
     table = []
     for rpm in speeds:
         w = rpm * sdof.RPM
         passive = sdof.steady_state(w, p)
-        x_passive, f_passive = float(passive.amplitude_m), float(passive.f_ver_n)
+        # the passive reference; where a friction pair sticks (X = 0) its amplitude is floored
+        # at 0.1 mm, the stroke floor below, so the cost stays finite
+        x_passive, f_passive = max(float(passive.amplitude_m), 1e-4), float(passive.f_ver_n)
         best, best_cost = 0.0, math.inf
         for v in grid:
             c = mr_equivalent_damping(params, w, max(x_passive * lean, 1e-4), float(v))
-            x = float(sdof.steady_state(w, replace(p, damping=c)).amplitude_m)
+            x = float(sdof.steady_state(w, replace(mr_base, damping=c)).amplitude_m)
             c = mr_equivalent_damping(params, w, max(x * lean, 1e-4), float(v))
-            q = sdof.steady_state(w, replace(p, damping=c))
+            q = sdof.steady_state(w, replace(mr_base, damping=c))
             if float(q.f_rsf_n) < margin_n:
                 continue
             cost = float(q.amplitude_m) / x_passive + float(q.f_ver_n) / f_passive

@@ -156,9 +156,11 @@ def mode_rules(params: MachineParams, stops: list[Plateau]) -> list[dict[str, An
     """One row per state and plateau: the nearest mode with zeta < MODE_ZETA, its relative
     distance |f 60 - rpm| / rpm against MODE_SEPARATION."""
     stroke = modal.resonance_stroke(params)
+    # modes up to 1.5 x the top plateau (60 Hz at least): every mode within 20 % of one counts
+    top_hz = max(60.0, 1.5 * max(s.speed_rpm for s in stops) / 60.0)
     rows = []
     for state in modal.STATES:
-        found = modal.modes(params, stroke_m=stroke, state=state)
+        found = modal.modes(params, stroke_m=stroke, state=state, max_freq_hz=top_hz)
         light = [m for m in found if m.damping_ratio < MODE_ZETA]
         for stop in stops:
             where = f"{state} state (friction at X_s = {stroke * 1e3:.2f} mm)"
