@@ -141,3 +141,18 @@ def test_critical_unbalance_is_where_the_margin_crosses_zero():
     assert float(sdof.steady_state(w, dataclasses.replace(q, unbalance=mu)).f_rsf_n) == pytest.approx(
         0.0, abs=1e-6
     )
+
+
+def test_the_mr_schedule_designs_on_a_friction_machines_twin():
+    """design_schedule on thesis_2002_friction: below the resonance the friction pair's twin
+    sticks (X = 0), which once divided by zero; the table is finite and, as on the viscous
+    machine (test_controllers), high through resonance (the top voltage, 2.25 V) and off at
+    the spin (thesis ch. 6: damping lowers the transmitted force only below sqrt(2) w_n)."""
+    from washsim3d.control.design import design_schedule
+    from washsim3d.machine.dampers import VOLTAGE_RANGE
+
+    speeds, volts = design_schedule(
+        parameter_set("thesis_2002_friction"), speeds_rpm=np.array([60.0, 155.0, 1000.0])
+    )
+    assert list(speeds) == [60.0, 155.0, 1000.0]
+    assert volts[0] == volts[1] == VOLTAGE_RANGE[1] and volts[2] == VOLTAGE_RANGE[0]
