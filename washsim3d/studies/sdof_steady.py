@@ -95,9 +95,9 @@ def _row(rpm: float, p: SdofParams) -> dict[str, float] | None:
     """The steady state at ``rpm`` (m, rad, N; :func:`washsim3d.sdof.steady_state`); None
     where a closed form overflows."""
     try:
-        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", over="raise", invalid="ignore"):
             s = sdof.steady_state(rpm * sdof.RPM, p)
-    except OverflowError:  # math's float overflow (a bug elsewhere still crashes: exit 1)
+    except (OverflowError, FloatingPointError):  # a float overflow (a bug elsewhere still crashes: exit 1)
         return None
     row = {
         "speed_rpm": rpm,
