@@ -21,7 +21,7 @@ radius of 0.2 m"), not at the load a run spins:
   (the ramp passes the resonance), plus :data:`CLEARANCE_MARGIN_M`, within each wall's free
   clearance (:func:`washsim3d.machine.geometry.bumper_free_clearance`, smallest per wall).
 - component levels, warnings (``ok`` stays True, ``warning`` True where outside): friction
-  per damper within :data:`DAMPER_FRICTION_RANGE_N`, machine mass within
+  per damper (or friction strut, side damper) within :data:`DAMPER_FRICTION_RANGE_N`, machine mass within
   :data:`MACHINE_MASS_RANGE_KG`, the bounce mode within 2 % of sqrt(k_eq / M).
 
 Exit status (``cli``): 0 when every rule holds, 1 when one fails; warnings do not fail.
@@ -256,22 +256,33 @@ def level_rules(params: MachineParams) -> list[dict[str, Any]]:
     s = params.suspension
     rows = []
     low, high = DAMPER_FRICTION_RANGE_N
+    # the friction dampers: the damper pair (thesis eq. 2.1), else turkay_1995's friction
+    # struts and side damper (each element's own Coulomb level)
+    elements = {}
     if s.damper_kind == "friction":
-        inside = low <= s.damper_friction <= high
+        elements["damper"] = s.damper_friction
+    if s.spring_friction > 0:
+        elements["friction strut"] = s.spring_friction
+    if s.side_damper_friction > 0:
+        elements["side damper"] = s.side_damper_friction
+    source = (
+        "Tuerkay 1995 44 N; 100 N per damper on a production Indesit/Ariston machine"
+        " (term paper summarising Spelta et al. 2008); CN107636222B 5-150 N operating range"
+    )
+    for element, level in elements.items():
+        inside = low <= level <= high
         rows.append(
             _row(
-                "level: friction per damper",
+                f"level: friction per {element}",
                 True,
-                float(s.damper_friction),
+                float(level),
                 [low, high],
                 "N",
-                ("" if inside else "WARNING: outside the published range; ")
-                + "Tuerkay 1995 44 N; 100 N per damper on a production Indesit/Ariston machine"
-                " (term paper summarising Spelta et al. 2008); CN107636222B 5-150 N operating range",
+                ("" if inside else "WARNING: outside the published range; ") + source,
                 warning=not inside,
             )
         )
-    else:
+    if not elements:
         rows.append(
             _row(
                 "level: friction per damper",
@@ -279,8 +290,7 @@ def level_rules(params: MachineParams) -> list[dict[str, Any]]:
                 None,
                 [low, high],
                 "N",
-                f"not applicable: {s.damper_kind} dampers (no Coulomb level); range from Tuerkay 1995,"
-                " Spelta et al. 2008 (secondary), CN107636222B",
+                f"not applicable: {s.damper_kind} dampers, no friction element; {source}",
             )
         )
     low, high = MACHINE_MASS_RANGE_KG
