@@ -861,6 +861,8 @@ DESIGNED_GEOMETRY = {
     "suspension.side_damper_z": -0.10,
     "tub.center_x": 0.0,
     "tub.center_z": 0.44,
+    "tub.radius": 0.25,
+    "drum.radius": 0.235,
 }
 """What :func:`thesis_2002_designed` changes from :func:`thesis_2002_friction`: the invented
 geometry only, each value's reason in mjcf/washer/README.md ("The designed machine")."""

@@ -114,13 +114,17 @@ def plateaus(program: Program) -> list[Plateau]:
 
 def rated(params: MachineParams) -> MachineParams:
     """The machine loaded with its rated maximum unbalance (``load.rated_unbalance`` at the
-    load's radius)."""
+    load's radius), out of the same load: the extra unbalance mass is taken from the balanced
+    laundry as far as it goes (a scenario's 7 kg balanced + 1 kg lump is rated as 4.5 + 3.5
+    kg, the thesis's 61 kg suspended mass, not as 10.5 kg of laundry)."""
     load = params.load
     if load.unbalance_radius <= 0:
         raise InputError(
             "load.unbalance_radius", load.unbalance_radius, "a radius > 0 m (the rated unbalance sits there)"
         )
-    load = dataclasses.replace(load, unbalance_mass=load.rated_unbalance / load.unbalance_radius)
+    mass = load.rated_unbalance / load.unbalance_radius
+    balanced = max(load.balanced_mass + load.unbalance_mass - mass, 0.0)
+    load = dataclasses.replace(load, unbalance_mass=mass, balanced_mass=balanced)
     return dataclasses.replace(params, load=load)
 
 
