@@ -876,8 +876,9 @@ def thesis_2002_designed() -> MachineParams:
     that ``washsim3d check`` holds: top springs 0.22 m long leaning 35 deg outwards in a V
     at x = +/-0.20, y = +/-0.12 m (the fore-aft pendulum mode between the 52 rpm tumble and
     the 100 rpm distribution, every other suspension mode above 120 rpm in both the sliding
-    and the stuck state of the dampers), the tub centred fore and aft and 60 mm lower (rear
-    and top clearances for the resonance amplitude at the rated unbalance), 0.17 m dampers
+    and the stuck state of the dampers), the tub centred fore and aft, 60 mm lower and of
+    radius 0.25 m (every clearance >= 40 mm against the rated unbalance's 27.8 mm resonance
+    amplitude + 5 mm; the drum 0.235 m inside it), 0.17 m dampers
     on rubber bushes (1e5 N/m per end, loss factor 0.15), and a lateral dry-friction damper
     (60 N, from the tub's lower rear right to the right wall, as Tuerkay et al. 1995's 99 N
     one): the two bottom dampers leave the yaw, sway and pitch modes that the start-up ramp
