@@ -16,6 +16,9 @@ from washsim3d.studies import check
 
 KEYS = {"rule", "ok", "value", "limit", "unit", "detail"}
 NOMINAL = Path(__file__).resolve().parents[1] / "experiments" / "walk_nominal.toml"
+OLD_NOMINAL = Path(__file__).resolve().parents[1] / "experiments" / "walk_thesis_2002_friction.toml"
+"""The main job until 2026-12 (thesis_2002_friction at the rated unbalance), kept as the
+failing example."""
 
 
 def _check(capsys: pytest.CaptureFixture[str], argv: list[str]) -> tuple[int, list[dict]]:
@@ -98,10 +101,10 @@ def test_a_component_level_outside_its_range_warns_without_failing(capsys):
 
 
 def test_a_scenario_gives_the_machine_floor_and_program(capsys):
-    """walk_nominal.toml: mu 0.3 from its [floor] (the sliding margin at 100 rpm is mu W - ...
+    """walk_thesis_2002_friction.toml: mu 0.3 from its [floor] (the sliding margin at 100 rpm is mu W - ...
     lower than on the parameter set's mu 0.4 by 0.1 x 77 x 9.81 = 75.5 N exactly, since the
     twin sticks there and F_ver does not depend on mu), its program's plateaus."""
-    code, rows = _check(capsys, [str(NOMINAL)])
+    code, rows = _check(capsys, [str(OLD_NOMINAL)])
     assert code == 1
     _, default = _check(capsys, ["--params", "thesis_2002_friction"])
     rule = "sliding margin (eq. 2.14): distribution 100 rpm"
@@ -160,3 +163,15 @@ def test_plateaus_of_the_default_program():
         ("distribution", 100.0),
         ("spin", 1000.0),
     ]
+
+
+def test_the_main_jobs_machine_passes_every_rule(capsys):
+    """Issue 22: `washsim3d check experiments/walk_nominal.toml` exits 0 on the designed
+    machine (thesis_2002_designed): every mode with zeta < 0.2 at least 20 % from 52, 100 and
+    1000 rpm in both states, F_rsf >= 50 N at the rated 0.7 kg m, every clearance above the
+    rated resonance amplitude + 5 mm, and the component levels in range."""
+    code, rows = _check(capsys, [str(NOMINAL)])
+    assert code == 0, [r["rule"] for r in rows if not r["ok"]]
+    assert all(r["ok"] and not r.get("warning") for r in rows)
+    nearest = min(r["value"] for r in rows if r["rule"].startswith("modes clear"))
+    assert nearest >= 0.25  # the design's margin (25.5 %): the rule's 20 % with room
