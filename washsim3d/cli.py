@@ -422,16 +422,41 @@ def _crash(args: argparse.Namespace, err: Exception) -> str:
     return f"{what} (the traceback could not be written to {' or '.join(map(str, places))})"
 
 
+MAX_WARNINGS = 20
+"""The most distinct warnings a command prints after its result (the rest are counted)."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    # warnings (MuJoCo's on an absurd model) are shown after the command, but not beside the
-    # one line of a refused input: that line says what is wrong
-    refused = False
-    with interrupts.installed(), warnings.catch_warnings(record=True) as caught:
+    # warnings (MuJoCo's on an absurd model, a live viewer that went away) are recorded while
+    # the command runs and shown once each after it, outside the recording context (shown
+    # inside it, each one would be recorded again: an endless loop), with the command's own
+    # exit code; not beside the one line of a refused input: that line says what is wrong
+    with warnings.catch_warnings(record=True) as caught:
+        code = _dispatch(args)
+    if code != EXIT_INPUT:
+        show_warnings(caught)
+    return code
+
+
+def show_warnings(caught: Sequence[warnings.WarningMessage], *, limit: int = MAX_WARNINGS) -> None:
+    """Each distinct warning once, one line each (``washsim3d: warning: ...``), at most ``limit``."""
+    seen: dict[tuple[str, str], None] = {}
+    for w in caught:
+        seen.setdefault((w.category.__name__, " ".join(str(w.message).split())), None)
+    lines = list(seen)
+    for category, message in lines[:limit]:
+        print(f"washsim3d: warning: {message} ({category})", file=sys.stderr)
+    if len(lines) > limit:
+        print(f"washsim3d: warning: {len(lines) - limit} more distinct warnings not shown", file=sys.stderr)
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    """Run the command; its exit code (every error becomes one line)."""
+    with interrupts.installed():
         try:
             globals()[f"cmd_{args.run}"](args)
         except InputError as err:
-            refused = True
             print(f"washsim3d: error: {attributed(err, args)}", file=sys.stderr)
             return EXIT_INPUT
         except SimulationDiverged as err:
@@ -446,9 +471,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         except Exception as err:  # a bug or the system (a full disk): one line, the rest in a file
             print(f"washsim3d: error: {_crash(args, err)}", file=sys.stderr)
             return EXIT_CRASH
-        finally:
-            for w in [] if refused else caught:
-                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     return 0
 
 
