@@ -295,9 +295,33 @@ def run_sweep(
     are cancelled, not marked.
     """
     sweep = load_sweep(sweep_path)
-    base_path = str(sweep.base.path)
     with DirLock(out):  # this sweep's; each run directory is locked by the process running it
-        return _sweep(sweep, base_path, out, workers=workers, scheduler=scheduler, on_done=on_done)
+        base_path = store_base(sweep, out)
+        return _sweep(sweep, str(base_path), out, workers=workers, scheduler=scheduler, on_done=on_done)
+
+
+SETUP_FILE = "sweep_setup.json"
+BASE_FILE = "sweep_base.toml"
+
+
+def store_base(sweep: Sweep, out: Path) -> Path:
+    """The sweep's base scenario as run, stored in ``out`` the first time (``sweep_setup.json``)
+    and compared on every resume: another base (an edited scenario, a copied sweep file of
+    the same name) is refused naming the first difference. The runs are simulated from the
+    copy (``sweep_base.toml``), so an edit while the sweep runs does not reach them either."""
+    import tomli_w
+
+    from washsim3d.studies.setup_record import check_setup
+
+    data = sweep.base.as_run()
+    check_setup(
+        out / SETUP_FILE, {"base": data}, field="scenario", value=str(sweep.base.path), what="base scenario"
+    )
+    path = out / BASE_FILE
+    text = tomli_w.dumps(data)
+    if not path.is_file() or path.read_text() != text:
+        write_text(path, text)
+    return path
 
 
 def run_prepared(
