@@ -62,6 +62,7 @@ from washsim3d.inputs.ensemble import Ensemble, load_ensemble
 from washsim3d.inputs.scenario import pydantic_error
 from washsim3d.studies import evaluate
 from washsim3d.studies.rundir import DirLock
+from washsim3d.studies.setup_record import check_setup
 
 FAILED_OBJECTIVE = 10.0
 """m: the objective of a trial none of whose cases finished (ten metres of walk)."""
@@ -79,9 +80,9 @@ class ScheduleSection(BaseModel):
 class ObjectiveSection(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
-    amplitude_weight: Annotated[float, Field(ge=0)] = 10.0
-    strike_weight: Annotated[float, Field(ge=0)] = 0.002
-    stopped_weight: Annotated[float, Field(ge=0)] = 1.0
+    amplitude_weight: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 10.0
+    strike_weight: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.002
+    stopped_weight: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 1.0
 
 
 class SpecFile(BaseModel):
@@ -276,7 +277,20 @@ OBJECTIVE_TEXT = (
 # --- the study --------------------------------------------------------------------------------
 
 
-def _sampler(spec: Spec) -> Any:
+def trial_seed(seed: int, number: int) -> int:
+    """The sampler's seed for trial ``number``: ``seed`` itself for trial 0, then a digest of
+    both. The sampler is made afresh before each trial with it, so each trial's draw depends
+    only on the study's history and its number: a study resumed or extended in another
+    process asks what the uninterrupted study asks (a sampler seeded once per process
+    restarted its start-up draws: trial 1 repeated trial 0)."""
+    if number == 0:
+        return seed
+    import hashlib
+
+    return int.from_bytes(hashlib.sha256(f"{seed}:{number}".encode()).digest()[:4], "little")
+
+
+def _sampler(spec: Spec, number: int = 0) -> Any:
     import optuna
 
     if spec.data.sampler == "cmaes":
@@ -289,9 +303,9 @@ def _sampler(spec: Spec) -> Any:
                 "'tpe', or install the cmaes package (pip install cmaes)",
                 where=str(spec.path),
             ) from None
-        return optuna.samplers.CmaEsSampler(seed=spec.data.seed)
+        return optuna.samplers.CmaEsSampler(seed=trial_seed(spec.data.seed, number))
     return optuna.samplers.TPESampler(
-        seed=spec.data.seed, multivariate=True, n_startup_trials=min(10, spec.data.trials)
+        seed=trial_seed(spec.data.seed, number), multivariate=True, n_startup_trials=min(10, spec.data.trials)
     )
 
 
@@ -318,6 +332,7 @@ def run_design(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     total = trials or spec.data.trials
     with DirLock(out):
+        check_setup(out / SETUP_FILE, setup(spec), field="SPEC", value=str(spec.path), what="design spec")
         runs = out / "runs"
         ensemble = spec.ensemble
         passive_entry = evaluate.entry("passive", ensemble)
@@ -366,7 +381,12 @@ def run_design(
             stats = {s["controller"]: s for s in evaluate.statistics(rows)}
             for trial, e in found:
                 trial.set_user_attr("stats", stats[e.label])
-                study.tell(trial, objective(stats[e.label], passive, spec.data.objective))
+                value = objective(stats[e.label], passive, spec.data.objective)
+                if not math.isfinite(value):  # optuna fails it anyway: say why
+                    trial.set_user_attr("failed", f"J = {value} (a statistic is not finite)")
+                    study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                else:
+                    study.tell(trial, value)
 
         def complete() -> int:
             return len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
@@ -394,11 +414,71 @@ def run_design(
         while complete() < total:
             batch = []
             for _ in range(min(spec.data.batch, total - complete())):
+                study.sampler = _sampler(spec, len(study.get_trials(deepcopy=False)))  # F4: trial_seed
                 trial = study.ask()  # TPE's constant liar keeps the asked ones apart
                 batch.append((trial, _suggest(trial, spec)))
             evaluate_batch(batch)
             report()
+            _check_failures(study, spec)
         return _write_best(spec, study, passive, out)
+
+
+MAX_FAILED_IN_A_ROW = 10
+"""A design stops (exit 2, saying why) after this many trials in a row failed: a box or an
+objective no trial can satisfy would otherwise ask for trials forever."""
+
+SETUP_FILE = "design_setup.json"
+
+
+def setup(spec: Spec) -> dict[str, Any]:
+    """What a design's trials depend on (washsim3d.studies.setup_record): kind, knots, box, fixed
+    gains, weights, sampler and seed, and the training ensemble's cases (their count, seed,
+    base scenario and draw, digested). ``trials`` and ``batch`` may change on a resume."""
+    import hashlib
+
+    def digest(value: Any) -> str:
+        return hashlib.sha1(json.dumps(value, sort_keys=True, default=str).encode()).hexdigest()[:12]
+
+    ensemble = spec.ensemble
+    data = spec.data
+    return {
+        "kind": data.kind,
+        "schedule": data.schedule.model_dump() if data.schedule is not None else None,
+        "parameters": [[p.name, p.low, p.high, p.log] for p in spec.parameters],
+        "fixed": dict(data.fixed),
+        "objective": data.objective.model_dump(),
+        "sampler": data.sampler,
+        "seed": data.seed,
+        "ensemble": {
+            "name": ensemble.name,
+            "seed": ensemble.seed,
+            "cases": len(ensemble.cases),
+            "base": digest(ensemble.base.as_run()),
+            "draw": digest([c.changes for c in ensemble.cases]),
+        },
+    }
+
+
+def _check_failures(study: Any, spec: Spec) -> None:
+    """Stop after :data:`MAX_FAILED_IN_A_ROW` failed trials in a row, naming the last reason."""
+    import optuna
+
+    trials = study.get_trials(deepcopy=False)
+    tail = 0
+    for t in reversed(trials):
+        if t.state != optuna.trial.TrialState.FAIL:
+            break
+        tail += 1
+    if tail >= MAX_FAILED_IN_A_ROW:
+        last = trials[-1].user_attrs
+        why = last.get("refused") or last.get("failed") or "the objective failed"
+        raise InputError(
+            "trials",
+            f"{tail} failed in a row",
+            f"a spec whose trials can succeed (a design stops after {MAX_FAILED_IN_A_ROW} failed trials "
+            f"in a row; the last: {why})",
+            where=str(spec.path),
+        )
 
 
 def _write_best(spec: Spec, study: Any, passive: dict[str, Any], out: Path) -> dict[str, Any]:
