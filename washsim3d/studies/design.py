@@ -230,6 +230,8 @@ def load_spec(path: str | Path) -> Spec:
             raise InputError(
                 f"fixed.{name}", value, f"a gain of {data.kind} that is not designed: {allowed}", where=where
             )
+    if "ctrl_dt_s" in data.fixed:  # before any arithmetic on it (evaluate.machine_changes)
+        evaluate.check_period(data.fixed["ctrl_dt_s"], field="fixed.ctrl_dt_s", where=where)
     ensemble_path = Path(data.ensemble)
     if not ensemble_path.is_absolute():
         ensemble_path = path.parent / ensemble_path

@@ -30,6 +30,7 @@ import csv
 import hashlib
 import io
 import json
+import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -110,6 +111,26 @@ class ControllerEntry:
         return f"{self.label}-{self.digest}__{case_id}"
 
 
+MAX_CTRL_DT_S = 0.1
+"""s: the longest control period (as the scenario's ``controller.ctrl_dt_s``)."""
+
+
+def check_period(value: Any, *, field: str = "controller.ctrl_dt_s", where: str = "") -> float | None:
+    """A control period before any arithmetic on it: None, or a finite number of seconds in
+    (0, :data:`MAX_CTRL_DT_S`] (NaN, inf, a string or a list crashed ``round(period / step)``)."""
+    if value is None:
+        return None
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or not 0.0 < value <= MAX_CTRL_DT_S
+    ):
+        allowed = f"a control period > 0 s, at most {MAX_CTRL_DT_S:g} s (a number)"
+        raise InputError(field, value, allowed, where=where)
+    return float(value)
+
+
 def machine_changes(kind: str, ensemble: Ensemble, ctrl_dt: float | None = None) -> dict[str, Any]:
     """The scenario changes the machine needs for ``kind``: MR dampers for a semi-active law,
     a physics step dividing an active law's control period (``ctrl_dt``: its own, if set)."""
@@ -141,6 +162,7 @@ def entry(
     """A controller entry of ``kind`` with ``gains`` (None: the kind's defaults; a bare
     ``mr_scheduled``: the table designed on the nominal machine)."""
     gains = dict(gains or {})
+    ctrl_dt = check_period(ctrl_dt, where=source)
     changes: dict[str, Any] = {"controller.kind": kind, **machine_changes(kind, ensemble, ctrl_dt)}
     if kind == "mr_scheduled" and not gains:
         from washsim3d.control.design import design_schedule
