@@ -337,17 +337,11 @@ def run_design(
         check_setup(out / SETUP_FILE, setup(spec), field="SPEC", value=str(spec.path), what="design spec")
         runs = out / "runs"
         ensemble = spec.ensemble
+        study = _open_study(spec, out)
         passive_entry = evaluate.entry("passive", ensemble)
         passive = evaluate.statistics(
             evaluate.run_entries(ensemble, [passive_entry], runs, workers=workers, scheduler=scheduler)
         )[0]
-        study = optuna.create_study(
-            study_name=spec.name,
-            storage=f"sqlite:///{(out / 'study.db').absolute()}",
-            sampler=_sampler(spec),
-            direction="minimize",
-            load_if_exists=True,
-        )
 
         refused: list[str] = []
 
@@ -459,6 +453,31 @@ def setup(spec: Spec) -> dict[str, Any]:
             "draw": digest([c.changes for c in ensemble.cases]),
         },
     }
+
+
+def _open_study(spec: Spec, out: Path) -> Any:
+    """The optuna study in ``<out>/study.db`` (created, or continued); a file that is not an
+    optuna SQLite study (truncated, overwritten) is refused naming it."""
+    import optuna
+    from sqlalchemy.exc import SQLAlchemyError
+
+    path = (out / "study.db").absolute()
+    try:
+        return optuna.create_study(
+            study_name=spec.name,
+            storage=f"sqlite:///{path}",
+            sampler=_sampler(spec),
+            direction="minimize",
+            load_if_exists=True,
+        )
+    except SQLAlchemyError as err:
+        cause = " ".join(str(getattr(err, "orig", None) or err).split())[:120]
+        raise InputError(
+            "--out",
+            str(out),
+            f"a directory whose study.db is an optuna study ({path}: {cause}); "
+            "move it away and the design starts afresh, its finished runs reused",
+        ) from None
 
 
 def _check_failures(study: Any, spec: Spec) -> None:

@@ -306,10 +306,33 @@ def case_rows(ensemble: Ensemble, entries: list[ControllerEntry], out: Path) -> 
                 "time_s": summary.get("time_s"),
                 "cause": summary.get("cause") or summary.get("stage"),
             }
+            if status == "ok":
+                check_metrics(summary, out / run_id / "summary.json")
             row.update({k: summary.get(k) if status == "ok" else None for k in METRICS})
             row["spin_rpm"] = _spin_rpm(summary) if status == "ok" else None
             rows.append(row)
     return rows
+
+
+REQUIRED_METRICS = ("walk_m", "max_tub_amplitude_m", "strike_count")
+"""The metrics every "ok" summary holds (washsim3d.studies.metrics)."""
+
+
+def check_metrics(summary: dict[str, Any], path: Path) -> None:
+    """An "ok" summary counted in the statistics holds its metrics, each a finite number (or
+    None where the metric may be absent): a summary edited or written by something else is
+    refused naming its file, not counted as a case over fewer values, nor printed as nan."""
+    for key in (*METRICS, "spin_rpm"):
+        value = summary.get(key)
+        if value is None and key not in REQUIRED_METRICS:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(
+                key,
+                value,
+                f'a finite number in an "ok" summary ({path}: not written by a finished run; '
+                "delete its run directory and the same command redoes it)",
+            )
 
 
 def _spin_rpm(summary: dict[str, Any]) -> float | None:

@@ -82,8 +82,13 @@ def columns(trajectory: Trajectory) -> list[tuple[str, str, np.ndarray]]:
 def _table_columns(path: Path) -> list[tuple[str, str, np.ndarray]]:
     """A sweep's results.csv as (column, unit, values): numbers as float (empty: NaN),
     text columns (run_id, status, grid values that are not numbers) as str."""
-    with path.open(newline="") as f:
-        rows = list(csv.reader(f))
+    try:
+        with path.open(newline="") as f:
+            rows = list(csv.reader(f))
+    except (OSError, UnicodeDecodeError, csv.Error) as err:
+        raise InputError("results.csv", str(path), f"a sweep's results table (CSV; {err})") from None
+    if not rows or not rows[0]:
+        raise InputError("results.csv", str(path), "a sweep's results table (a header row; it is empty)")
     header, body = rows[0], rows[1:]
     out = []
     for j, key in enumerate(header):
@@ -152,20 +157,20 @@ def export(run_dir: str | Path, *, fmt: str, out: str | Path | None = None) -> l
     target = Path(out) if out is not None else run_dir
     trajectory_path, table_path = run_dir / "trajectory.npz", run_dir / "results.csv"
     summary_path = run_dir / "summary.json"
-    if summary_path.exists() and trajectory_path.exists():
-        status = json.loads(summary_path.read_text()).get("status", "ok")
-        if status != "ok":
-            raise InputError("RUN_DIR", str(run_dir), f'a finished run (status "ok"), not this {status} one')
     if not trajectory_path.exists() and not table_path.exists():
         raise InputError(
             "RUN_DIR",
             str(run_dir),
             "a run directory with trajectory.npz (outputs.trajectory) or a sweep directory with results.csv",
         )
-    target.mkdir(parents=True, exist_ok=True)
+    if trajectory_path.exists():  # a run's signals: only a finished run's
+        status = _summary(summary_path).get("status", "ok")
+        if status != "ok":
+            raise InputError("RUN_DIR", str(run_dir), f'a finished run (status "ok"), not this {status} one')
+    _target(target)
     written = []
     if trajectory_path.exists():
-        trajectory = Trajectory.load(trajectory_path)
+        trajectory = _trajectory(trajectory_path)
         written.append(_write(target / f"trajectory.{fmt}", fmt, trajectory.signals, trajectory.units,
                               columns(trajectory)))  # fmt: skip
     if table_path.exists():
@@ -178,15 +183,67 @@ def export(run_dir: str | Path, *, fmt: str, out: str | Path | None = None) -> l
 Column = tuple[str, str, np.ndarray]
 
 
+def _summary(path: Path) -> dict[str, Any]:
+    """The run's summary.json, an object; missing (the run never finished) or unreadable:
+    an InputError naming the file."""
+    if not path.exists():
+        allowed = "a finished run (its summary.json is missing: the run did not finish)"
+        raise InputError("RUN_DIR", str(path.parent), allowed)
+    try:
+        summary = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise InputError("summary.json", str(path), f"a run's summary (JSON; {err})") from None
+    if not isinstance(summary, dict):
+        allowed = f"a run's summary (a JSON object, not {type(summary).__name__})"
+        raise InputError("summary.json", str(path), allowed)
+    return summary
+
+
+def _trajectory(path: Path) -> Trajectory:
+    """The run's trajectory.npz; a corrupt file is an InputError naming it (never advice to
+    unpickle it)."""
+    import zipfile
+
+    try:
+        return Trajectory.load(path)
+    except (zipfile.BadZipFile, EOFError, ValueError, OSError, KeyError) as err:
+        why = "not a numpy .npz archive" if "pickle" in str(err) else " ".join(str(err).split())[:100]
+        raise InputError(
+            "trajectory.npz", str(path), f"a run's trajectory (numpy .npz; this file is corrupt: {why})"
+        ) from None
+
+
+def _target(target: Path) -> None:
+    """``--out``: a directory that is or can be made, and written to (not a file, /dev/null,
+    /proc or /sys)."""
+    import errno
+    import os
+
+    from washsim3d.studies.rundir import check_directory
+
+    check_directory(target)
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise InputError("--out", str(target), f"a directory this user can make ({err.strerror})") from None
+    if not os.access(target, os.W_OK | os.X_OK):
+        allowed = f"a directory this user can write ({os.strerror(errno.EACCES)})"
+        raise InputError("--out", str(target), allowed)
+
+
 def _write(
     path: Path, fmt: str, variables: dict[str, Any], units: dict[str, str], cols: list[Column]
 ) -> Path:
+    from washsim3d.files import atomic_write
+
+    # written under a temporary name and renamed: a full disk leaves no file under the final
+    # name (and an older good export stays whole)
     if fmt == "mat":
-        _write_mat(path, variables, units)
+        atomic_write(path, lambda tmp: _write_mat(tmp, variables, units))
     elif fmt == "csv":
-        _write_csv(path, cols)
+        atomic_write(path, lambda tmp: _write_csv(tmp, cols))
     else:
-        _write_parquet(path, cols)
+        atomic_write(path, lambda tmp: _write_parquet(tmp, cols))
     return path
 
 

@@ -243,9 +243,10 @@ def finished_summary(run_dir: Path) -> dict[str, Any] | None:
     if not path.exists():
         return None
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError:  # never half-written (atomic), but be safe
+        summary = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError):  # never half-written (atomic), but be safe
         return None
+    return summary if isinstance(summary, dict) else None  # not an object: not a run's summary
 
 
 def finished_run(run_dir: Path) -> dict[str, Any] | None:
