@@ -215,7 +215,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
             ensemble, entries, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done
         )
     except SweepInterrupted as err:
-        raise _Interrupted(str(err)) from None
+        raise _Interrupted(err.message("evaluate")) from None
     stats = evaluate.statistics(rows)
     lines = evaluate.table(stats, ensemble=ensemble, out=out)
     from viz.figures import have_matplotlib
@@ -254,7 +254,7 @@ def cmd_design(args: argparse.Namespace) -> None:
             spec, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler, progress=progress
         )
     except SweepInterrupted as err:
-        raise _Interrupted(f"{err} (the study resumes from its finished trials)") from None
+        raise _Interrupted(f"{err.message('design')} (the study resumes from its finished trials)") from None
     finally:
         bar.close()
     _emit(args, result, design.table(result))

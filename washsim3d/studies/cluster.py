@@ -28,6 +28,7 @@ system): runs write their directories there, and the sweep reads them back.
 
 from __future__ import annotations
 
+import logging
 import os
 import pickle
 import signal
@@ -37,7 +38,8 @@ import tempfile
 import threading
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -52,12 +54,20 @@ WORKERS_HINT = "dask worker ADDRESS --nthreads 1 --nworkers N"
 _REQUEST, _RESULT = "request.pkl", "result.pkl"
 
 
+HANDSHAKE_MARGIN_S = 2
+"""s beyond CONNECT_TIMEOUT_S for Dask's handshake: Dask's own timeout does not bound it, so
+a TCP service that is not Dask (an HTTP server, the dashboard's port) held the client forever."""
+
+
 def connect(address: str) -> Any:
     """A ``distributed.Client`` on the scheduler at ``address``.
 
     Raises :class:`InputError` on ``--scheduler`` (the CLI: one line, exit 2) when the
-    ``dask`` extra is missing, the address is malformed, or no scheduler answers within
-    :data:`CONNECT_TIMEOUT_S` s.
+    ``dask`` extra is missing, the address is malformed, no scheduler answers within
+    :data:`CONNECT_TIMEOUT_S` s, or what answers is not a Dask scheduler (no handshake within
+    :data:`HANDSHAKE_MARGIN_S` s more, or a reply Dask cannot read: an SSH banner). The
+    attempt runs in a thread while this one waits, so Ctrl-C and SIGTERM stop it at any
+    moment (a KeyboardInterrupt here; the thread is a daemon and is dropped).
     """
     try:
         from dask.distributed import Client
@@ -67,19 +77,125 @@ def connect(address: str) -> Any:
             address,
             "an address usable with the 'dask' extra installed (pip install -e '.[dask]')",
         ) from None
+    outcome: dict[str, Any] = {}
+    abandoned = threading.Event()
+
+    def attempt() -> None:
+        try:
+            client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except BaseException as err:  # carried to the waiting thread
+            outcome["error"] = err
+            return
+        if abandoned.is_set():  # connected after all, too late: nobody will use it
+            client.close()
+        else:
+            outcome["client"] = client
+
+    thread = threading.Thread(target=attempt, name="washsim3d-dask-connect", daemon=True)
+    thread.start()
     try:
-        return Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
-    except ValueError as err:  # "missing port number", "unknown address scheme"
+        thread.join(CONNECT_TIMEOUT_S + HANDSHAKE_MARGIN_S)  # a signal interrupts the wait
+    finally:
+        if thread.is_alive():
+            abandoned.set()
+    if "client" in outcome:
+        return outcome["client"]
+    error = outcome.get("error")
+    not_dask = (
+        "a Dask scheduler's address (the service there is not one: {}; a scheduler listens on "
+        "tcp://HOST:8786 by default, its dashboard on 8787)"
+    )
+    if error is None:  # still waiting: it accepted the connection but never spoke Dask
         raise InputError(
-            "--scheduler", address, f"a scheduler address such as tcp://HOST:8786 ({err})"
+            "--scheduler",
+            address,
+            not_dask.format(f"no Dask handshake within {CONNECT_TIMEOUT_S + HANDSHAKE_MARGIN_S} s"),
+        )
+    if isinstance(error, ValueError) and not isinstance(error, UnicodeError):
+        raise InputError(  # "missing port number", "unknown address scheme"
+            "--scheduler", address, f"a scheduler address such as tcp://HOST:8786 ({error})"
         ) from None
-    except OSError:  # TimeoutError included: nothing answered
+    if isinstance(error, OSError):  # TimeoutError included: nothing answered
         raise InputError(
             "--scheduler",
             address,
             f"the address of a running Dask scheduler (none answered within {CONNECT_TIMEOUT_S} s; "
             f"start one with 'dask scheduler' and workers with '{WORKERS_HINT}')",
         ) from None
+    if isinstance(error, (KeyboardInterrupt, SystemExit)):
+        raise error
+    # MemoryError ("Unable to allocate 2.82 EiB": a banner read as a frame length), a decode error...
+    raise InputError(
+        "--scheduler", address, not_dask.format(f"its reply is not Dask's, {type(error).__name__}")
+    ) from None
+
+
+NO_WORKER_NOTE_S = 10.0
+"""s without a connected worker after which a sweep on a cluster says so (once)."""
+
+
+class Watch:
+    """The client's scheduler while a sweep waits on it: ``alive()`` false once the connection
+    is lost (the client gives up reconnecting, or a future was cancelled with it), and a note
+    on stderr once no worker has been connected for :data:`NO_WORKER_NOTE_S` s."""
+
+    def __init__(self, client: Any, address: str, *, note_after_s: float | None = None) -> None:
+        self.client, self.address = client, address
+        self.note_after_s = NO_WORKER_NOTE_S if note_after_s is None else note_after_s
+        self.since = time.monotonic()
+        self.checked = self.since
+        self.noted = False
+        self.gone = False
+
+    def alive(self) -> bool:
+        if self.gone:
+            return False
+        status = getattr(self.client, "status", "running")
+        if status in ("closed", "closing", "failed"):
+            self.gone = True
+            return False
+        now = time.monotonic()
+        if not self.noted and now - self.checked >= 1.0:
+            self.checked = now
+            try:
+                workers = len(self.client.scheduler_info().get("workers", {}))
+            except Exception:  # reconnecting: asked again next time
+                workers = 1
+            if workers:
+                self.since = now
+            elif now - self.since >= self.note_after_s:
+                self.noted = True
+                print(
+                    f"washsim3d: note: no Dask worker is connected to {self.address} (for "
+                    f"{now - self.since:.0f} s); the runs wait for one: {WORKERS_HINT}",
+                    file=sys.stderr,
+                    flush=True,
+                )
+        return True
+
+    def lost_line(self) -> str:
+        return f"the Dask scheduler at {self.address} was lost (connection closed)"
+
+
+def lost(error: BaseException) -> bool:
+    """A future's error that says its scheduler went away (not the run's own error)."""
+    text = f"{type(error).__name__} {error}"
+    return "connection-lost" in text or "CancelledError" in text or "CommClosedError" in text
+
+
+@contextmanager
+def quiet_distributed() -> Iterator[None]:
+    """distributed's loggers below CRITICAL while a sweep uses the cluster: a lost scheduler is
+    the sweep's one line, not 35 lines of reconnection tracebacks."""
+    loggers = [logging.getLogger(name) for name in ("distributed", "distributed.client", "tornado")]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
 
 
 def run_in_own_process(
@@ -98,10 +214,11 @@ def run_in_own_process(
     earlier attempt, and its summary is returned without running again. An exception
     of the run is raised here, with the child's traceback as a note.
     """
+    remove_stale_temporaries()
     summary = finished(Path(out))
     if summary is not None:
         return summary
-    with tempfile.TemporaryDirectory(prefix="washsim3d-run-") as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"{TEMP_PREFIX}{os.getpid()}-") as tmp:
         work = Path(tmp)
         (work / _REQUEST).write_bytes(pickle.dumps((run, base_path, changes, out, os.getpid())))
         proc = subprocess.Popen(
@@ -124,6 +241,35 @@ def run_in_own_process(
         value.add_note(f"in the run's own process ({sys.executable} -m washsim3d.studies.cluster):\n{trace}")
         raise value
     return value
+
+
+TEMP_PREFIX = "washsim3d-run-"
+"""A task's temporary directory: ``washsim3d-run-<worker pid>-<random>``."""
+
+
+def remove_stale_temporaries() -> None:
+    """Remove this user's task directories whose worker process is gone (a task killed with
+    its worker cannot remove its own); any other is left alone."""
+    import re
+    import shutil
+
+    root = Path(tempfile.gettempdir())
+    try:
+        entries = list(root.glob(f"{TEMP_PREFIX}*"))
+    except OSError:
+        return
+    for path in entries:
+        found = re.fullmatch(rf"{re.escape(TEMP_PREFIX)}(\d+)-.+", path.name)
+        if found is None or int(found[1]) == os.getpid():
+            continue
+        try:
+            if path.lstat().st_uid != os.getuid() or not path.is_dir():
+                continue
+            os.kill(int(found[1]), 0)
+        except ProcessLookupError:  # its worker is gone
+            shutil.rmtree(path, ignore_errors=True)
+        except (OSError, OverflowError):  # another user's process, or not ours to judge
+            continue
 
 
 def _die_with_parent(parent: int) -> None:

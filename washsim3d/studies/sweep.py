@@ -39,6 +39,7 @@ import json
 import math
 import os
 import signal
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -212,9 +213,15 @@ class SweepInterrupted(RuntimeError):
         self.finished = finished
         self.interrupted = interrupted
         self.total = total
-        super().__init__(
-            f"sweep {cause or 'interrupted'}: {finished} of {total} runs finished, {interrupted} marked "
-            f"interrupted, {results} rewritten; run the same command again to resume"
+        self.cause = cause
+        super().__init__(self.message("sweep"))
+
+    def message(self, what: str) -> str:
+        """The line, for ``what`` stopped ("sweep", "evaluate", "design")."""
+        return (
+            f"{what} {self.cause or 'interrupted'}: {self.finished} of {self.total} runs finished, "
+            f"{self.interrupted} marked interrupted, {self.results} rewritten; run the same command "
+            "again to resume"
         )
 
 
@@ -506,12 +513,16 @@ def _execute_dask(
     """
     from washsim3d.studies import cluster
 
-    client = cluster.connect(scheduler)  # InputError on --scheduler: no dask, bad or silent address
+    stop.waiting = True  # Ctrl-C or SIGTERM interrupt the connect and its handshake (issue 27, F6)
+    try:
+        client = cluster.connect(scheduler)  # InputError on --scheduler: no dask, bad, silent or not Dask
+    finally:
+        stop.waiting = False
     from dask.distributed import as_completed as dask_completed
 
     base_path = os.path.abspath(base_path)
     token = os.urandom(4).hex()  # keys unique per invocation, readable in the dashboard
-    with client:
+    with cluster.quiet_distributed(), client:  # quiet until the client is closed too
         pending = {
             client.submit(
                 cluster.run_in_own_process,
@@ -525,18 +536,32 @@ def _execute_dask(
             for r in todo
         }
         completed = dask_completed(list(pending))
+        watch = cluster.Watch(client, scheduler)
         while True:
             try:
                 stop.waiting = True
-                future = next(completed, None)
+                while not completed.has_ready() and not completed.is_empty() and watch.alive():
+                    time.sleep(0.2)  # polled, not blocked: a signal and a lost scheduler are seen
+                future = next(completed, None) if watch.alive() or completed.has_ready() else None
             except KeyboardInterrupt:
                 future = None
             finally:
                 stop.waiting = False
+            if future is not None and not stop.requested:
+                try:
+                    result = future.result()
+                except Exception as err:
+                    if watch.alive() and not cluster.lost(err):
+                        raise
+                    watch.gone = True  # the scheduler went away: its futures are cancelled
+                    future = None
+            if future is None and not watch.alive():
+                stop.requested = True
+                stop.cause = f"stopped: {watch.lost_line()}"
             if future is None or stop.requested:
-                client.cancel(list(pending))
+                if watch.alive():
+                    client.cancel(list(pending))
                 return
             run_id = pending.pop(future)
-            result = future.result()
             future.release()  # the scheduler forgets it: no rerun if its worker dies later
             yield run_id, result
