@@ -336,7 +336,18 @@ def cmd_view(args: argparse.Namespace) -> None:
         raise InputError(
             "RUN_DIR", args.run_dir, "a run directory with recording.rrd (washsim3d run writes it)"
         )
-    subprocess.run(viewer_command(recording), check=False)
+    command = viewer_command(recording)
+    try:
+        code = subprocess.run(command, check=False).returncode
+    except OSError as err:  # no viewer executable, or not runnable
+        raise InputError("view", command[0], f"the Rerun viewer, runnable ({err.strerror})") from None
+    if code != 0:  # no display, a recording it cannot read: its own message is above
+        raise InputError(
+            "RUN_DIR",
+            args.run_dir,
+            f"a recording the Rerun viewer opens (it exited with code {code}; its message is above: "
+            "no display (DISPLAY, WAYLAND_DISPLAY), or a damaged recording.rrd)",
+        )
 
 
 def cmd_bench(args: argparse.Namespace) -> None:
@@ -384,11 +395,12 @@ def _path(flag: str, text: str) -> Path:
 def cmd_rig(args: argparse.Namespace) -> None:
     from washsim3d.studies import rigs
 
-    if not (0.0 < args.speed_m_s <= rigs.MAX_SPEED_M_S):
-        allowed = f"a speed > 0 m/s, at most {rigs.MAX_SPEED_M_S:g} m/s"
+    if not (rigs.MIN_SPEED_M_S <= args.speed_m_s <= rigs.MAX_SPEED_M_S):
+        allowed = f"a speed of at least {rigs.MIN_SPEED_M_S:g} m/s, at most {rigs.MAX_SPEED_M_S:g} m/s"
         raise InputError("--speed-m-s", args.speed_m_s, allowed)
-    if not (0.0 < args.force_n <= rigs.MAX_FORCE_N):
-        raise InputError("--force-n", args.force_n, f"a push > 0 N, at most {rigs.MAX_FORCE_N:g} N")
+    if not (rigs.MIN_FORCE_N <= args.force_n <= rigs.MAX_FORCE_N):
+        allowed = f"a push of at least {rigs.MIN_FORCE_N:g} N, at most {rigs.MAX_FORCE_N:g} N"
+        raise InputError("--force-n", args.force_n, allowed)
     params = machine(args)
     if args.rig == "damper":
         result = rigs.damper_loop(

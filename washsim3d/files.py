@@ -15,7 +15,12 @@ def read_toml(path: str | Path, *, what: str) -> dict[str, Any]:
     """Parse a TOML file; a missing or malformed file is an :class:`InputError` on ``what``."""
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text())
+        text = path.read_text()
+        if text.startswith("\ufeff"):  # tomllib's "Invalid statement (at line 1, column 1)"
+            raise InputError(
+                what, str(path), "a TOML file without a byte-order mark (BOM): save it as UTF-8 without BOM"
+            )
+        return tomllib.loads(text)
     except FileNotFoundError:
         raise InputError(what, str(path), "an existing TOML file") from None
     except IsADirectoryError:

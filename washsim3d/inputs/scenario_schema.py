@@ -340,7 +340,7 @@ def pydantic_error(
     elif kind in ("too_short", "too_long"):
         ctx = first.get("ctx", {})
         size = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
-        message = f"a list of {'at least ' if kind == 'too_short' else ''}{size} value(s)"
+        message = f"a list of {'at least' if kind == 'too_short' else 'at most'} {size} value(s)"
         if loc[-1] in ("foot_mu", "foot_height_offsets_m"):
             message = "a list of 4 values, one per foot (order washsim3d.machine.names.FEET)"
     elif kind == "literal_error":

@@ -226,7 +226,8 @@ def load_spec(path: str | Path) -> Spec:
             or name in data.parameters
             or (name in ("speeds_rpm", "volts") and data.schedule)
         ):
-            allowed = ", ".join(sorted(fixable - set(data.parameters))) or "none"
+            scheduled = {"speeds_rpm", "volts"} if data.schedule else set()  # [schedule] sets them
+            allowed = ", ".join(sorted(fixable - set(data.parameters) - scheduled)) or "none"
             raise InputError(
                 f"fixed.{name}", value, f"a gain of {data.kind} that is not designed: {allowed}", where=where
             )

@@ -226,6 +226,9 @@ def _file_entry(item: str, ensemble: Ensemble, *, field: str) -> ControllerEntry
     gains = {k: v for k, v in table.items() if k not in ("kind", "ctrl_dt_s")}
     name = raw.get("name")
     label = _label(name if isinstance(name, str) else Path(item).stem)
+    if label in KINDS and label != kind:  # a row labelled "passive" that is not passive
+        allowed = f"a name that is not another controller kind's (this file's kind is {kind})"
+        raise InputError("name", name, allowed, where=item)
     ctrl_dt = table.get("ctrl_dt_s")
     return entry(kind, ensemble, gains=gains, ctrl_dt=ctrl_dt, label=label, source=item)
 

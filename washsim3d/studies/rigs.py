@@ -57,6 +57,12 @@ MAX_SPEED_M_S = 5.0
 """m/s: the fastest launch the rig takes (a tub strike is well under 1 m/s)."""
 MAX_FORCE_N = 1e4
 """N: the largest static push per pad (beyond it the pad is solid at any stiffness in range)."""
+MIN_SPEED_M_S = 0.01
+"""m/s: the slowest launch with a meaning: slower, the pad's deflection and the rebound are
+below the solver's resolution (1e-300 m/s gave a restitution of -1)."""
+MIN_FORCE_N = 1.0
+"""N: the smallest static push with a meaning: smaller, the deflection is below the solver's
+resolution (1e-300 N gave a foot stiffness of 3.9e12 N/m against 5e5 specified)."""
 
 
 def _tub_alone(params: MachineParams, axis: int) -> tuple[Simulation, list[str]]:
@@ -461,6 +467,23 @@ def foot(params: MachineParams | None = None, *, force_n: float = 200.0) -> dict
     }
 
 
+def _energy(value: float) -> str:
+    """An energy for the table: 4 decimals, or 4 significant digits where that would be a
+    wall of digits (a friction of 1e300 N printed 300 of them)."""
+    return f"{value:.4f}" if abs(value) < 1e6 else f"{value:.4g}"
+
+
+def _unfollowed(measured: float, expected: float | None) -> list[str]:
+    """A line beside a loop that is nowhere near its law (more than 10x apart): the input is
+    outside what the rig represents, and its numbers have no meaning."""
+    if expected is None or expected <= 0 or 0.1 <= measured / expected <= 10.0:
+        return []
+    return [
+        f"note: the loop is {measured / expected:.3g} x its law's energy: the damper's parameters are "
+        "outside what the rig can represent, and these numbers have no meaning"
+    ]
+
+
 def table(result: dict[str, Any]) -> list[str]:
     """Plain-text lines of a rig's result."""
     if "energy_j" in result:
@@ -469,7 +492,8 @@ def table(result: dict[str, Any]) -> list[str]:
             f"damper {result['kind']}: x = {result['amplitude_m']:g} m sin(2 pi {result['freq_hz']:g} t)"
             f" at {result['volts']:g} V (step {result['timestep_s'] * 1e3:.3g} ms)",
             f"energy/cycle [J]     {result['energy_j']:8.4f}"
-            + (f"   4 F_c X + pi c w X^2 = {expected:.4f}" if expected is not None else ""),
+            + (f"   4 F_c X + pi c w X^2 = {_energy(expected)}" if expected is not None else ""),
+            *_unfollowed(result["energy_j"], expected),
             f"F_max / F_min [N]    {result['f_max_n']:8.2f} / {result['f_min_n']:.2f}",
             (
                 f"law: F_c {result['friction_n']:g} N, c {result['damping_ns_per_m']:g} N s/m"
