@@ -205,14 +205,14 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     from washsim3d.studies.sweep import SweepInterrupted
 
     _check_workers(args)
-    ensemble = load_ensemble(args.ensemble, seed=args.seed, cases=args.cases)
+    ensemble = load_ensemble(args.ensemble, seed=args.seed, cases=args.cases, say=_say)
     entries = evaluate.controller_entries(args.controllers, ensemble)
     default = Path("runs") / f"evaluate_{ensemble.name}_s{ensemble.seed}"
     out = args.crash_dir = _path("--out", args.out) if args.out is not None else default
     on_done = _run_progress(args)
     try:
         rows = evaluate.run_entries(
-            ensemble, entries, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done
+            ensemble, entries, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done, say=_say
         )
     except SweepInterrupted as err:
         raise _Interrupted(err.message("evaluate")) from None
@@ -258,6 +258,11 @@ def cmd_design(args: argparse.Namespace) -> None:
     finally:
         bar.close()
     _emit(args, result, design.table(result))
+
+
+def _say(text: str) -> None:
+    """A progress line on stderr (a long validation)."""
+    print(f"washsim3d: {text}", file=sys.stderr, flush=True)
 
 
 def _run_progress(args: argparse.Namespace) -> Callable[[str, dict], None]:

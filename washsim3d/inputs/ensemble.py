@@ -37,6 +37,7 @@ import difflib
 import hashlib
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -278,9 +279,39 @@ def _base(data: EnsembleFile, path: Path, where: str) -> Scenario:
         raise InputError(f"program ({err.field})", data.program, err.allowed, where=err.where) from None
 
 
-def load_ensemble(path: str | Path, *, seed: int | None = None, cases: int | None = None) -> Ensemble:
+PROGRESS_AFTER_S = 2.0
+"""s: a validation of an ensemble's cases that takes longer says how far it is (``say``), every
+PROGRESS_EVERY_S (10,000 cases took 133 s without a word)."""
+PROGRESS_EVERY_S = 5.0
+
+
+def progress_note(what: str, total: int, say: Callable[[str], None] | None) -> Callable[[int], None]:
+    """A per-item callback: ``say("<what>: i of total")`` once PROGRESS_AFTER_S have passed, then
+    every PROGRESS_EVERY_S (nothing without ``say``)."""
+    import time
+
+    start = time.monotonic()
+    last = [start - PROGRESS_EVERY_S]
+
+    def tick(done: int) -> None:
+        now = time.monotonic()
+        if say is not None and now - start >= PROGRESS_AFTER_S and now - last[0] >= PROGRESS_EVERY_S:
+            last[0] = now
+            say(f"{what}: {done} of {total}")
+
+    return tick
+
+
+def load_ensemble(
+    path: str | Path,
+    *,
+    seed: int | None = None,
+    cases: int | None = None,
+    say: Callable[[str], None] | None = None,
+) -> Ensemble:
     """Read and validate an ensemble file and draw its cases (``seed``, ``cases``: redraw it
-    with another seed or count); every case is validated as a scenario before returning."""
+    with another seed or count); every case is validated as a scenario before returning
+    (``say``: a progress line now and then when that takes long)."""
     path = Path(path)
     where = str(path)
     raw = read_toml(path, what="ensemble")
@@ -311,7 +342,9 @@ def load_ensemble(path: str | Path, *, seed: int | None = None, cases: int | Non
         )
     seed = data.seed if seed is None else seed
     drawn = draw_cases(data, base, seed=seed, count=data.cases if cases is None else cases)
+    tick = progress_note(f"validating the cases of {path}", len(drawn), say)
     for case in drawn:
+        tick(case.index)
         try:
             base.with_changes(case.changes)
         except InputError as err:

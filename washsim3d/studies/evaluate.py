@@ -272,11 +272,17 @@ def run_entries(
     workers: int | None = None,
     scheduler: str | None = None,
     on_done: Callable[[str, dict[str, Any]], None] | None = None,
+    say: Callable[[str], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every entry on every case (the finished runs in ``out`` kept); the case rows
-    (:func:`case_rows`), also written to ``<out>/evaluate.csv``."""
-    for e in entries:  # every run checked before any starts, as a sweep's grid points
+    (:func:`case_rows`), also written to ``<out>/evaluate.csv`` (``say``: a progress line now
+    and then while a large evaluation's runs are checked)."""
+    from washsim3d.inputs.ensemble import progress_note
+
+    tick = progress_note("checking the runs", len(entries) * len(ensemble.cases), say)
+    for i, e in enumerate(entries):  # every run checked before any starts, as a sweep's grid points
         for case in ensemble.cases:
+            tick(i * len(ensemble.cases) + case.index)
             try:
                 ensemble.scenario(case, e.changes)
             except InputError as err:

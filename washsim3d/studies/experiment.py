@@ -30,6 +30,7 @@ from washsim3d.sim.simulation import Simulation
 from washsim3d.studies import metrics, rundir
 from washsim3d.studies.interrupts import interrupt
 from washsim3d.studies.rundir import DirLock, Writer, prepare_run_dir
+from washsim3d.studies.summary_noise import tidy
 from washsim3d.trajectory import Trajectory
 
 
@@ -212,7 +213,8 @@ def _run(
             summary["recording"] = None if writer is None else str(out / "recording.rrd")
             if writer is not None:
                 files["recording.rrd"] = writer
-        summary = rundir.finite(summary)
+        # float noise out (washsim3d.studies.summary_noise); nothing else changes
+        summary = tidy(rundir.finite(summary), step=scenario.data.physics.timestep_s)
         staged = rundir.stage(out, files, summary)
     except SimulationDiverged as err:
         summary = {
