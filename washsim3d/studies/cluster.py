@@ -83,8 +83,16 @@ def connect(address: str) -> Any:
     def attempt() -> None:
         try:
             client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
-        except BaseException as err:  # carried to the waiting thread
-            outcome["error"] = err
+        except BaseException as err:  # its kind and text carried to the waiting thread, not the
+            # exception: its traceback holds the half-made Client, whose __del__ at exit would
+            # wait 10 s for a loop that is gone and print a traceback
+            kind = (
+                "address" if isinstance(err, ValueError) and not isinstance(err, UnicodeError)
+                else "unreachable" if isinstance(err, OSError)
+                else "stopped" if isinstance(err, (KeyboardInterrupt, SystemExit))
+                else "not dask"
+            )  # fmt: skip
+            outcome["error"] = (kind, type(err).__name__, " ".join(str(err).split()))
             return
         if abandoned.is_set():  # connected after all, too late: nobody will use it
             client.close()
@@ -111,23 +119,20 @@ def connect(address: str) -> Any:
             address,
             not_dask.format(f"no Dask handshake within {CONNECT_TIMEOUT_S + HANDSHAKE_MARGIN_S} s"),
         )
-    if isinstance(error, ValueError) and not isinstance(error, UnicodeError):
-        raise InputError(  # "missing port number", "unknown address scheme"
-            "--scheduler", address, f"a scheduler address such as tcp://HOST:8786 ({error})"
-        ) from None
-    if isinstance(error, OSError):  # TimeoutError included: nothing answered
+    kind, name, text = error
+    if kind == "address":  # "missing port number", "unknown address scheme"
+        raise InputError("--scheduler", address, f"a scheduler address such as tcp://HOST:8786 ({text})")
+    if kind == "unreachable":  # TimeoutError included: nothing answered
         raise InputError(
             "--scheduler",
             address,
             f"the address of a running Dask scheduler (none answered within {CONNECT_TIMEOUT_S} s; "
             f"start one with 'dask scheduler' and workers with '{WORKERS_HINT}')",
-        ) from None
-    if isinstance(error, (KeyboardInterrupt, SystemExit)):
-        raise error
+        )
+    if kind == "stopped":
+        raise KeyboardInterrupt
     # MemoryError ("Unable to allocate 2.82 EiB": a banner read as a frame length), a decode error...
-    raise InputError(
-        "--scheduler", address, not_dask.format(f"its reply is not Dask's, {type(error).__name__}")
-    ) from None
+    raise InputError("--scheduler", address, not_dask.format(f"its reply is not Dask's, {name}"))
 
 
 NO_WORKER_NOTE_S = 10.0
