@@ -75,7 +75,8 @@ def test_f14_view_exits_non_zero_when_the_viewer_fails(tmp_path, monkeypatch, ca
 def test_f15_a_bom_is_named(tmp_path, capsys):
     path = tmp_path / "ctl.toml"
     path.write_bytes("\ufeff[controller]\nkind = \"passive\"\n".encode())
-    line = _one_line(capsys, ["evaluate", "--controllers", str(path), "--ensemble", str(TINY)])
+    argv = ["evaluate", "--controllers", str(path), "--ensemble", str(TINY), "--out", str(tmp_path / "out")]
+    line = _one_line(capsys, argv)
     assert "byte-order mark" in line and "Invalid statement" not in line, line
 
 
@@ -101,7 +102,8 @@ def test_f15_a_controller_named_after_another_kind_is_refused(tmp_path, capsys):
     # "passive" as the label of an mr_constant row
     path = tmp_path / "ctl.toml"
     path.write_text('name = "passive"\n[controller]\nkind = "mr_constant"\n')
-    line = _one_line(capsys, ["evaluate", "--controllers", str(path), "--ensemble", str(TINY)])
+    argv = ["evaluate", "--controllers", str(path), "--ensemble", str(TINY), "--out", str(tmp_path / "out")]
+    line = _one_line(capsys, argv)
     assert "name = 'passive'" in line and "mr_constant" in line, line
 
 
