@@ -223,17 +223,17 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     from washsim3d.studies.sweep import SweepInterrupted
 
     _check_workers(args)
-    ensemble = load_ensemble(args.ensemble, seed=args.seed, cases=args.cases)
+    ensemble = load_ensemble(args.ensemble, seed=args.seed, cases=args.cases, say=_say)
     entries = evaluate.controller_entries(args.controllers, ensemble)
     default = Path("runs") / f"evaluate_{ensemble.name}_s{ensemble.seed}"
     out = args.crash_dir = _path("--out", args.out) if args.out is not None else default
     on_done = _run_progress(args)
     try:
         rows = evaluate.run_entries(
-            ensemble, entries, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done
+            ensemble, entries, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done, say=_say
         )
     except SweepInterrupted as err:
-        raise _Interrupted(str(err)) from None
+        raise _Interrupted(err.message("evaluate")) from None
     stats = evaluate.statistics(rows)
     lines = evaluate.table(stats, ensemble=ensemble, out=out)
     from viz.figures import have_matplotlib
@@ -272,10 +272,15 @@ def cmd_design(args: argparse.Namespace) -> None:
             spec, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler, progress=progress
         )
     except SweepInterrupted as err:
-        raise _Interrupted(f"{err} (the study resumes from its finished trials)") from None
+        raise _Interrupted(f"{err.message('design')} (the study resumes from its finished trials)") from None
     finally:
         bar.close()
     _emit(args, result, design.table(result))
+
+
+def _say(text: str) -> None:
+    """A progress line on stderr (a long validation)."""
+    print(f"washsim3d: {text}", file=sys.stderr, flush=True)
 
 
 def _run_progress(args: argparse.Namespace) -> Callable[[str, dict], None]:
@@ -354,7 +359,18 @@ def cmd_view(args: argparse.Namespace) -> None:
         raise InputError(
             "RUN_DIR", args.run_dir, "a run directory with recording.rrd (washsim3d run writes it)"
         )
-    subprocess.run(viewer_command(recording), check=False)
+    command = viewer_command(recording)
+    try:
+        code = subprocess.run(command, check=False).returncode
+    except OSError as err:  # no viewer executable, or not runnable
+        raise InputError("view", command[0], f"the Rerun viewer, runnable ({err.strerror})") from None
+    if code != 0:  # no display, a recording it cannot read: its own message is above
+        raise InputError(
+            "RUN_DIR",
+            args.run_dir,
+            f"a recording the Rerun viewer opens (it exited with code {code}; its message is above: "
+            "no display (DISPLAY, WAYLAND_DISPLAY), or a damaged recording.rrd)",
+        )
 
 
 def cmd_bench(args: argparse.Namespace) -> None:
@@ -402,11 +418,12 @@ def _path(flag: str, text: str) -> Path:
 def cmd_rig(args: argparse.Namespace) -> None:
     from washsim3d.studies import rigs
 
-    if not (0.0 < args.speed_m_s <= rigs.MAX_SPEED_M_S):
-        allowed = f"a speed > 0 m/s, at most {rigs.MAX_SPEED_M_S:g} m/s"
+    if not (rigs.MIN_SPEED_M_S <= args.speed_m_s <= rigs.MAX_SPEED_M_S):
+        allowed = f"a speed of at least {rigs.MIN_SPEED_M_S:g} m/s, at most {rigs.MAX_SPEED_M_S:g} m/s"
         raise InputError("--speed-m-s", args.speed_m_s, allowed)
-    if not (0.0 < args.force_n <= rigs.MAX_FORCE_N):
-        raise InputError("--force-n", args.force_n, f"a push > 0 N, at most {rigs.MAX_FORCE_N:g} N")
+    if not (rigs.MIN_FORCE_N <= args.force_n <= rigs.MAX_FORCE_N):
+        allowed = f"a push of at least {rigs.MIN_FORCE_N:g} N, at most {rigs.MAX_FORCE_N:g} N"
+        raise InputError("--force-n", args.force_n, allowed)
     params = machine(args)
     if args.rig == "damper":
         result = rigs.damper_loop(
@@ -440,16 +457,41 @@ def _crash(args: argparse.Namespace, err: Exception) -> str:
     return f"{what} (the traceback could not be written to {' or '.join(map(str, places))})"
 
 
+MAX_WARNINGS = 20
+"""The most distinct warnings a command prints after its result (the rest are counted)."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    # warnings (MuJoCo's on an absurd model) are shown after the command, but not beside the
-    # one line of a refused input: that line says what is wrong
-    refused = False
-    with interrupts.installed(), warnings.catch_warnings(record=True) as caught:
+    # warnings (MuJoCo's on an absurd model, a live viewer that went away) are recorded while
+    # the command runs and shown once each after it, outside the recording context (shown
+    # inside it, each one would be recorded again: an endless loop), with the command's own
+    # exit code; not beside the one line of a refused input: that line says what is wrong
+    with warnings.catch_warnings(record=True) as caught:
+        code = _dispatch(args)
+    if code != EXIT_INPUT:
+        show_warnings(caught)
+    return code
+
+
+def show_warnings(caught: Sequence[warnings.WarningMessage], *, limit: int = MAX_WARNINGS) -> None:
+    """Each distinct warning once, one line each (``washsim3d: warning: ...``), at most ``limit``."""
+    seen: dict[tuple[str, str], None] = {}
+    for w in caught:
+        seen.setdefault((w.category.__name__, " ".join(str(w.message).split())), None)
+    lines = list(seen)
+    for category, message in lines[:limit]:
+        print(f"washsim3d: warning: {message} ({category})", file=sys.stderr)
+    if len(lines) > limit:
+        print(f"washsim3d: warning: {len(lines) - limit} more distinct warnings not shown", file=sys.stderr)
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    """Run the command; its exit code (every error becomes one line)."""
+    with interrupts.installed():
         try:
             globals()[f"cmd_{args.run}"](args)
         except InputError as err:
-            refused = True
             print(f"washsim3d: error: {attributed(err, args)}", file=sys.stderr)
             return EXIT_INPUT
         except _CheckFailed:
@@ -466,9 +508,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         except Exception as err:  # a bug or the system (a full disk): one line, the rest in a file
             print(f"washsim3d: error: {_crash(args, err)}", file=sys.stderr)
             return EXIT_CRASH
-        finally:
-            for w in [] if refused else caught:
-                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     return 0
 
 

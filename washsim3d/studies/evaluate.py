@@ -30,6 +30,7 @@ import csv
 import hashlib
 import io
 import json
+import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -110,6 +111,26 @@ class ControllerEntry:
         return f"{self.label}-{self.digest}__{case_id}"
 
 
+MAX_CTRL_DT_S = 0.1
+"""s: the longest control period (as the scenario's ``controller.ctrl_dt_s``)."""
+
+
+def check_period(value: Any, *, field: str = "controller.ctrl_dt_s", where: str = "") -> float | None:
+    """A control period before any arithmetic on it: None, or a finite number of seconds in
+    (0, :data:`MAX_CTRL_DT_S`] (NaN, inf, a string or a list crashed ``round(period / step)``)."""
+    if value is None:
+        return None
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or not 0.0 < value <= MAX_CTRL_DT_S
+    ):
+        allowed = f"a control period > 0 s, at most {MAX_CTRL_DT_S:g} s (a number)"
+        raise InputError(field, value, allowed, where=where)
+    return float(value)
+
+
 def machine_changes(kind: str, ensemble: Ensemble, ctrl_dt: float | None = None) -> dict[str, Any]:
     """The scenario changes the machine needs for ``kind``: MR dampers for a semi-active law,
     a physics step dividing an active law's control period (``ctrl_dt``: its own, if set)."""
@@ -141,6 +162,7 @@ def entry(
     """A controller entry of ``kind`` with ``gains`` (None: the kind's defaults; a bare
     ``mr_scheduled``: the table designed on the nominal machine)."""
     gains = dict(gains or {})
+    ctrl_dt = check_period(ctrl_dt, where=source)
     changes: dict[str, Any] = {"controller.kind": kind, **machine_changes(kind, ensemble, ctrl_dt)}
     if kind == "mr_scheduled" and not gains:
         from washsim3d.control.design import design_schedule
@@ -204,6 +226,9 @@ def _file_entry(item: str, ensemble: Ensemble, *, field: str) -> ControllerEntry
     gains = {k: v for k, v in table.items() if k not in ("kind", "ctrl_dt_s")}
     name = raw.get("name")
     label = _label(name if isinstance(name, str) else Path(item).stem)
+    if label in KINDS and label != kind:  # a row labelled "passive" that is not passive
+        allowed = f"a name that is not another controller kind's (this file's kind is {kind})"
+        raise InputError("name", name, allowed, where=item)
     ctrl_dt = table.get("ctrl_dt_s")
     return entry(kind, ensemble, gains=gains, ctrl_dt=ctrl_dt, label=label, source=item)
 
@@ -247,11 +272,17 @@ def run_entries(
     workers: int | None = None,
     scheduler: str | None = None,
     on_done: Callable[[str, dict[str, Any]], None] | None = None,
+    say: Callable[[str], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every entry on every case (the finished runs in ``out`` kept); the case rows
-    (:func:`case_rows`), also written to ``<out>/evaluate.csv``."""
-    for e in entries:  # every run checked before any starts, as a sweep's grid points
+    (:func:`case_rows`), also written to ``<out>/evaluate.csv`` (``say``: a progress line now
+    and then while a large evaluation's runs are checked)."""
+    from washsim3d.inputs.ensemble import progress_note
+
+    tick = progress_note("checking the runs", len(entries) * len(ensemble.cases), say)
+    for i, e in enumerate(entries):  # every run checked before any starts, as a sweep's grid points
         for case in ensemble.cases:
+            tick(i * len(ensemble.cases) + case.index)
             try:
                 ensemble.scenario(case, e.changes)
             except InputError as err:
@@ -284,10 +315,33 @@ def case_rows(ensemble: Ensemble, entries: list[ControllerEntry], out: Path) -> 
                 "time_s": summary.get("time_s"),
                 "cause": summary.get("cause") or summary.get("stage"),
             }
+            if status == "ok":
+                check_metrics(summary, out / run_id / "summary.json")
             row.update({k: summary.get(k) if status == "ok" else None for k in METRICS})
             row["spin_rpm"] = _spin_rpm(summary) if status == "ok" else None
             rows.append(row)
     return rows
+
+
+REQUIRED_METRICS = ("walk_m", "max_tub_amplitude_m", "strike_count")
+"""The metrics every "ok" summary holds (washsim3d.studies.metrics)."""
+
+
+def check_metrics(summary: dict[str, Any], path: Path) -> None:
+    """An "ok" summary counted in the statistics holds its metrics, each a finite number (or
+    None where the metric may be absent): a summary edited or written by something else is
+    refused naming its file, not counted as a case over fewer values, nor printed as nan."""
+    for key in (*METRICS, "spin_rpm"):
+        value = summary.get(key)
+        if value is None and key not in REQUIRED_METRICS:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(
+                key,
+                value,
+                f'a finite number in an "ok" summary ({path}: not written by a finished run; '
+                "delete its run directory and the same command redoes it)",
+            )
 
 
 def _spin_rpm(summary: dict[str, Any]) -> float | None:

@@ -39,6 +39,7 @@ import json
 import math
 import os
 import signal
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -212,9 +213,15 @@ class SweepInterrupted(RuntimeError):
         self.finished = finished
         self.interrupted = interrupted
         self.total = total
-        super().__init__(
-            f"sweep {cause or 'interrupted'}: {finished} of {total} runs finished, {interrupted} marked "
-            f"interrupted, {results} rewritten; run the same command again to resume"
+        self.cause = cause
+        super().__init__(self.message("sweep"))
+
+    def message(self, what: str) -> str:
+        """The line, for ``what`` stopped ("sweep", "evaluate", "design")."""
+        return (
+            f"{what} {self.cause or 'interrupted'}: {self.finished} of {self.total} runs finished, "
+            f"{self.interrupted} marked interrupted, {self.results} rewritten; run the same command "
+            "again to resume"
         )
 
 
@@ -243,9 +250,10 @@ def finished_summary(run_dir: Path) -> dict[str, Any] | None:
     if not path.exists():
         return None
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError:  # never half-written (atomic), but be safe
+        summary = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError):  # never half-written (atomic), but be safe
         return None
+    return summary if isinstance(summary, dict) else None  # not an object: not a run's summary
 
 
 def finished_run(run_dir: Path) -> dict[str, Any] | None:
@@ -295,9 +303,33 @@ def run_sweep(
     are cancelled, not marked.
     """
     sweep = load_sweep(sweep_path)
-    base_path = str(sweep.base.path)
     with DirLock(out):  # this sweep's; each run directory is locked by the process running it
-        return _sweep(sweep, base_path, out, workers=workers, scheduler=scheduler, on_done=on_done)
+        base_path = store_base(sweep, out)
+        return _sweep(sweep, str(base_path), out, workers=workers, scheduler=scheduler, on_done=on_done)
+
+
+SETUP_FILE = "sweep_setup.json"
+BASE_FILE = "sweep_base.toml"
+
+
+def store_base(sweep: Sweep, out: Path) -> Path:
+    """The sweep's base scenario as run, stored in ``out`` the first time (``sweep_setup.json``)
+    and compared on every resume: another base (an edited scenario, a copied sweep file of
+    the same name) is refused naming the first difference. The runs are simulated from the
+    copy (``sweep_base.toml``), so an edit while the sweep runs does not reach them either."""
+    import tomli_w
+
+    from washsim3d.studies.setup_record import check_setup
+
+    data = sweep.base.as_run()
+    check_setup(
+        out / SETUP_FILE, {"base": data}, field="scenario", value=str(sweep.base.path), what="base scenario"
+    )
+    path = out / BASE_FILE
+    text = tomli_w.dumps(data)
+    if not path.is_file() or path.read_text() != text:
+        write_text(path, text)
+    return path
 
 
 def run_prepared(
@@ -481,12 +513,16 @@ def _execute_dask(
     """
     from washsim3d.studies import cluster
 
-    client = cluster.connect(scheduler)  # InputError on --scheduler: no dask, bad or silent address
+    stop.waiting = True  # Ctrl-C or SIGTERM interrupt the connect and its handshake (issue 27, F6)
+    try:
+        client = cluster.connect(scheduler)  # InputError on --scheduler: no dask, bad, silent or not Dask
+    finally:
+        stop.waiting = False
     from dask.distributed import as_completed as dask_completed
 
     base_path = os.path.abspath(base_path)
     token = os.urandom(4).hex()  # keys unique per invocation, readable in the dashboard
-    with client:
+    with cluster.quiet_distributed(), client:  # quiet until the client is closed too
         pending = {
             client.submit(
                 cluster.run_in_own_process,
@@ -500,18 +536,32 @@ def _execute_dask(
             for r in todo
         }
         completed = dask_completed(list(pending))
+        watch = cluster.Watch(client, scheduler)
         while True:
             try:
                 stop.waiting = True
-                future = next(completed, None)
+                while not completed.has_ready() and not completed.is_empty() and watch.alive():
+                    time.sleep(0.2)  # polled, not blocked: a signal and a lost scheduler are seen
+                future = next(completed, None) if watch.alive() or completed.has_ready() else None
             except KeyboardInterrupt:
                 future = None
             finally:
                 stop.waiting = False
+            if future is not None and not stop.requested:
+                try:
+                    result = future.result()
+                except Exception as err:
+                    if watch.alive() and not cluster.lost(err):
+                        raise
+                    watch.gone = True  # the scheduler went away: its futures are cancelled
+                    future = None
+            if future is None and not watch.alive():
+                stop.requested = True
+                stop.cause = f"stopped: {watch.lost_line()}"
             if future is None or stop.requested:
-                client.cancel(list(pending))
+                if watch.alive():
+                    client.cancel(list(pending))
                 return
             run_id = pending.pop(future)
-            result = future.result()
             future.release()  # the scheduler forgets it: no rerun if its worker dies later
             yield run_id, result
