@@ -35,3 +35,20 @@ def test_every_module_of_the_package_sits_in_a_layer():
     found = {f"washsim3d.{p.stem}" for p in package.glob("*.py") if p.stem != "__init__"}
     found |= {f"washsim3d.{p.name}" for p in package.iterdir() if (p / "__init__.py").exists()}
     assert found <= named, sorted(found - named)
+
+
+def test_viz_is_a_layer_of_the_package_not_a_bare_top_level_package():
+    # viz/ installs as washsim3d.viz (package-dir; washsim3d/viz links to it), so the layers
+    # contract sees it; a bare `import viz` would load a second copy of its modules
+    import tomllib
+
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert config["tool"]["setuptools"]["package-dir"] == {"washsim3d.viz": "viz"}
+    assert (ROOT / "washsim3d" / "viz").resolve() == (ROOT / "viz").resolve()
+    assert "washsim3d.viz" in config["tool"]["importlinter"]["contracts"][0]["layers"]
+    bare = []
+    for path in [*ROOT.glob("washsim3d/**/*.py"), *ROOT.glob("viz/*.py"), *ROOT.glob("tests/**/*.py")]:
+        for number, line in enumerate(path.read_text().splitlines(), 1):
+            if line.lstrip().startswith(("from viz", "import viz")):
+                bare.append(f"{path.relative_to(ROOT)}:{number}")
+    assert not bare, bare

@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 from test_model import _composite  # mass, centre and inertia of rigidly joined bodies
 
+from washsim3d.analysis import signals
 from washsim3d.machine import names
 from washsim3d.machine.model import box_shell_inertia, build_model, foot_loads
 from washsim3d.machine.params import MachineParams, override, thesis_2002
 from washsim3d.machine.physics import Washer
 from washsim3d.sim.simulation import Simulation
-from washsim3d.studies import metrics, rigs
+from washsim3d.studies import rigs
 
 
 def rubber(changes: dict | None = None) -> MachineParams:
@@ -117,6 +118,6 @@ def test_normal_force_residual_is_zero_at_rest_and_sees_a_missing_weight():
     params = rubber({"load.unbalance_mass": 0.0})
     sim = Simulation(params, hold_rpm=0.0, sample_dt=0.01)
     trajectory = sim.run(0.5)
-    residual = metrics.normal_force_residual(trajectory, params)
+    residual = signals.normal_force_residual(trajectory, params)
     assert np.abs(residual).max() < 0.01
     assert trajectory["suspension_force_n"][0, 2] == pytest.approx(-params.suspended_mass * 9.81, rel=1e-3)

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from viz import figures
 from washsim3d import sdof
 from washsim3d.machine.params import SdofParams
+from washsim3d.viz import figures
 
 pytestmark = pytest.mark.skipif(
     not figures.have_matplotlib(), reason="matplotlib (figures extra) not installed"
@@ -60,7 +60,7 @@ def test_validation_figure_from_saved_comparison(tmp_path):
 
 def test_pareto_front_of_the_walk_amplitude_figure():
     # Non-dominated points (lower is better in both): exact set logic, no tolerance.
-    from viz.ensemble_figures import pareto_front
+    from washsim3d.viz.ensemble_figures import pareto_front
 
     xs = [25.4, 26.2, 28.9, 29.0, 37.6, 28.9]
     ys = [529.0, 107.0, 21.6, 152.0, 83.0, 21.6]
@@ -70,7 +70,7 @@ def test_pareto_front_of_the_walk_amplitude_figure():
 
 
 def test_walk_amplitude_figure_is_written_with_every_controller(tmp_path):
-    from viz.ensemble_figures import walk_amplitude_figure
+    from washsim3d.viz.ensemble_figures import walk_amplitude_figure
 
     def stats(name: str, walk: float, amp: float, spin: float, stopped: int = 0) -> dict:
         return {"controller": name, "walk_p90_m": walk, "peak_amplitude_p90_m": amp,

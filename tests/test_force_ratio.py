@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
+from washsim3d.analysis import sections, signals, windows
 from washsim3d.machine import names
 from washsim3d.machine.model import Constraints
 from washsim3d.machine.params import thesis_2002
 from washsim3d.sdof import RPM, harmonic_amplitude
 from washsim3d.sim.simulation import Simulation
-from washsim3d.studies import metrics
 from washsim3d.trajectory import Trajectory
 
 PARAMS = thesis_2002()
@@ -73,15 +73,15 @@ def test_ratio_per_speed_is_that_of_same_instant_amplitudes_not_of_two_maxima():
         ]
     )
     trajectory.signals["suspension_force_n"] = force
-    rows = {r["speed_rpm"]: r for r in metrics.force_ratio_by_speed(trajectory)}
+    rows = {r["speed_rpm"]: r for r in windows.force_ratio_by_speed(trajectory)}
     assert set(rows) == {100.0, 500.0}
     assert rows[100.0]["f_hor_over_f_ver"] == pytest.approx(2.0, rel=1e-9)
     assert rows[500.0]["f_hor_over_f_ver"] == pytest.approx(0.2, rel=1e-9)
     assert rows[500.0]["f_ver_1x_n"] == pytest.approx(500.0, rel=1e-9)
-    spin = metrics.spin_force_metrics(trajectory)  # the 500 rpm plateau after its first second
+    spin = windows.spin_force_metrics(trajectory)  # the 500 rpm plateau after its first second
     assert spin["spin_rpm"] == 500.0
     assert spin["f_hor_over_f_ver_spin"] == pytest.approx(0.2, rel=1e-9)
-    f_ver, f_hor = metrics.transmitted_forces(trajectory)
+    f_ver, f_hor = signals.transmitted_forces(trajectory)
     old = f_hor.max() / f_ver.max()  # the old headline (0.47 here): the ratio at no speed
     assert 1.5 * 0.2 < old < 2.0 / 1.5
 
@@ -121,7 +121,7 @@ def test_ratio_per_speed_matches_the_fixed_cabinet_hand_calculation(rpm, bounds)
     amps = [harmonic_amplitude(t[whole], tail["suspension_force_n"][whole, k], omega)[0] for k in range(3)]
     hand = math.hypot(amps[0], amps[1]) / amps[2]
     assert bounds[0] < hand < bounds[1]  # lateral above vertical below the bounce mode, not above
-    rows = metrics.force_ratio_by_speed(tail)
+    rows = windows.force_ratio_by_speed(tail)
     assert [r["speed_rpm"] for r in rows] == [rpm - rpm % 50 + (50 if rpm % 50 >= 25 else 0)]
     assert rows[0]["f_hor_over_f_ver"] == pytest.approx(hand, rel=0.02)
     assert rows[0]["f_ver_1x_n"] == pytest.approx(amps[2], rel=0.02)
@@ -143,7 +143,7 @@ def test_slip_onsets_yaw_and_translation_separately():
     cabinet[:, 0] = 1e-4 * np.sin(w * time) + 5e-3 * np.clip(time - 4.0, 0, None)
     yaw = 3e-4 * np.sin(w * time) + 0.01 * np.clip(time - 2.0, 0, None)
     trajectory = _constructed(time, rpm, np.zeros((len(time), 3)), cabinet=cabinet, yaw=yaw)
-    onsets = metrics.slip_onsets(trajectory)
+    onsets = signals.slip_onsets(trajectory)
     radius = math.hypot(0.25, 0.2)
     assert onsets["first_yaw_slip_s"] == pytest.approx(2.0 + 0.5 * 1e-3 / (0.01 * radius), abs=0.0021)
     assert onsets["first_translational_slip_s"] == pytest.approx(4.0 + 0.5 * 1e-3 / 5e-3, abs=0.0021)
@@ -172,15 +172,15 @@ def test_lift_off_classes_and_the_residual():
     force = np.zeros((n, 3))
     force[:, 2] = -400.0
     trajectory = _constructed(time, np.zeros(n), force, feet=feet)
-    residual = metrics.normal_force_residual(trajectory, PARAMS)
+    residual = signals.normal_force_residual(trajectory, PARAMS)
     np.testing.assert_allclose(residual[:200], 0.0, atol=1e-9)
     np.testing.assert_allclose(residual[200:300], 2.0 - statics)
     np.testing.assert_allclose(residual[300:], 0.1 * statics)
-    classes = metrics.lift_off_classes(trajectory, PARAMS)
+    classes = signals.lift_off_classes(trajectory, PARAMS)
     np.testing.assert_array_equal(np.flatnonzero(classes["rocking"]), np.arange(100, 200))
     np.testing.assert_array_equal(np.flatnonzero(classes["hop"]), np.arange(200, 300))
     np.testing.assert_array_equal(np.flatnonzero(classes["chatter"]), np.arange(200, 400))
-    summary = metrics.lift_off_metrics(trajectory, PARAMS)
+    summary = sections.lift_off_metrics(trajectory, PARAMS)
     assert summary["hop_s"] == pytest.approx(1.0) and summary["rocking_s"] == pytest.approx(1.0)
     assert summary["chatter_s"] == pytest.approx(2.0)
     assert summary["lift_off_s"] == summary["hop_s"] + summary["rocking_s"]
@@ -193,9 +193,9 @@ def test_residual_vanishes_while_the_cabinet_stands_still():
     # margin (measured 0.11 N) and is 0.07 % of W, far below the 5 % chatter threshold.
     sim = Simulation(PARAMS, hold_rpm=60.0, sample_dt=0.002)
     trajectory = sim.run(2.0)
-    residual = metrics.normal_force_residual(trajectory, PARAMS)
+    residual = signals.normal_force_residual(trajectory, PARAMS)
     assert np.abs(residual).max() < 0.5
-    assert metrics.lift_off_metrics(trajectory, PARAMS)["chatter_s"] == 0.0
+    assert sections.lift_off_metrics(trajectory, PARAMS)["chatter_s"] == 0.0
 
 
 def test_maxima_do_not_depend_on_the_sample_rate():
@@ -224,9 +224,9 @@ def test_maxima_do_not_depend_on_the_sample_rate():
     results = []
     for dt in (0.01, 0.002):
         trajectory = Simulation(PARAMS, program=scenario.program, sample_dt=dt).run(6.0)
-        forces = metrics.force_metrics(trajectory, PARAMS)
-        forces["feet"] = metrics.foot_normal_peaks(trajectory).tolist()
-        results.append((metrics.max_tub_amplitude(trajectory), forces))
+        forces = sections.force_metrics(trajectory, PARAMS)
+        forces["feet"] = sections.foot_normal_peaks(trajectory).tolist()
+        results.append((sections.max_tub_amplitude(trajectory), forces))
     (coarse_x, coarse), (fine_x, fine) = results
     assert coarse_x == fine_x
     assert coarse["feet"] == fine["feet"]
@@ -250,8 +250,8 @@ def test_tracked_forces_are_the_suspensions_at_every_step():
     sim = Simulation(params, hold_rpm=300.0, sample_dt=params.physics.timestep)
     trajectory = sim.run(0.3)
     force = trajectory["suspension_force_n"]
-    f_ver, f_hor = metrics.transmitted_forces(trajectory)
-    floor = metrics.floor_friction(trajectory)
+    f_ver, f_hor = signals.transmitted_forces(trajectory)
+    floor = signals.floor_friction(trajectory)
     assert f_ver.max() > 10.0 and f_hor.max() > 10.0  # the forces move
     np.testing.assert_allclose(trajectory["f_ver_peak_n"][1:], f_ver[:-1], rtol=0, atol=1e-9)
     np.testing.assert_allclose(trajectory["f_hor_peak_n"][1:], f_hor[:-1], rtol=0, atol=1e-9)
@@ -265,8 +265,8 @@ def test_tracked_forces_are_the_suspensions_at_every_step():
 
 
 def test_dense_fit_equals_the_sampled_fit_on_a_pure_harmonic():
-    # The normal equations of the step sums (metrics._harmonic_from_sums) solve the same
-    # least-squares problem as the sampled fit (metrics._harmonic): on one sampled window
+    # The normal equations of the step sums (windows._harmonic_from_sums) solve the same
+    # least-squares problem as the sampled fit (windows._harmonic): on one sampled window
     # whose samples are also the steps, both give 1x = 300 N exactly (tolerance 1e-9:
     # round-off), a 2x ripple and an offset left out.
     angle = np.linspace(0.0, 4.0 * np.pi, 400, endpoint=False)
@@ -274,8 +274,8 @@ def test_dense_fit_equals_the_sampled_fit_on_a_pure_harmonic():
     s, c = np.sin(angle), np.cos(angle)
     basis = np.array([len(angle), s.sum(), c.sum(), (s * s).sum(), (s * c).sum()])
     sums = np.array([[force.sum(), (force * s).sum(), (force * c).sum()]])
-    assert metrics._harmonic_from_sums(basis, sums)[0] == pytest.approx(300.0, abs=1e-9)
-    assert metrics._harmonic(angle, force[:, None])[0] == pytest.approx(300.0, abs=1e-9)
+    assert windows._harmonic_from_sums(basis, sums)[0] == pytest.approx(300.0, abs=1e-9)
+    assert windows._harmonic(angle, force[:, None])[0] == pytest.approx(300.0, abs=1e-9)
 
 
 def test_spin_plateau_ignores_the_coast_downs_missing_program_speed():
@@ -286,5 +286,5 @@ def test_spin_plateau_ignores_the_coast_downs_missing_program_speed():
     time = np.arange(0.0, 12.0, 0.01)
     reference = np.where(time < 5.0, 200.0 * time, 1000.0)
     reference[time >= 9.0] = np.nan
-    mask = metrics.spin_plateau(Trajectory(signals={"time": time, "reference_rpm": reference}))
+    mask = windows.spin_plateau(Trajectory(signals={"time": time, "reference_rpm": reference}))
     assert time[mask][0] == pytest.approx(5.95) and time[mask][-1] == pytest.approx(8.99)

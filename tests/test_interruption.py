@@ -187,8 +187,8 @@ def test_a_kill_at_any_step_of_the_commit_never_mixes_two_runs(reference, tmp_pa
 
 
 def test_diverged_run_keeps_the_last_good_state_and_is_no_result(tmp_path, monkeypatch):
-    from viz.figures import run_figures
     from washsim3d.studies.sweep import load_sweep, write_results
+    from washsim3d.viz.figures import run_figures
 
     state = {"time_s": 0.4, "qpos": [0.0, 1.0, float("nan")], "qvel": [0.5, 0.25, 0.0]}
 
@@ -231,7 +231,7 @@ def test_diverged_run_keeps_the_last_good_state_and_is_no_result(tmp_path, monke
 
 
 def test_figures_refuse_an_interrupted_run(tmp_path):
-    from viz.figures import run_figures
+    from washsim3d.viz.figures import run_figures
 
     def stop(stage: str, t: float) -> None:
         raise KeyboardInterrupt

@@ -22,14 +22,14 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from viz import blueprint as bp
-from viz.live import LiveRecording
-from viz.recording import decimation_indices, derived_series, streamed_series
 from washsim3d.inputs.scenario import scenario_from_dict
 from washsim3d.machine.params import thesis_2002
 from washsim3d.sim.simulation import Simulation
 from washsim3d.studies.experiment import run_scenario
 from washsim3d.trajectory import Trajectory
+from washsim3d.viz import blueprint as bp
+from washsim3d.viz.live import LiveRecording
+from washsim3d.viz.recording import decimation_indices, derived_series, streamed_series
 
 DURATION_S = 2.0
 SCENARIO = {

@@ -1,4 +1,4 @@
-"""The derived quantities have one home (washsim3d.studies.metrics): every report of them agrees."""
+"""The derived quantities have one home (washsim3d.analysis): every report of them agrees."""
 
 from __future__ import annotations
 
@@ -9,14 +9,15 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from viz import blueprint as bp
-from viz.recording import decimation_indices, derived_series
+from washsim3d.analysis import sections, signals
 from washsim3d.control import controllers as ctl
 from washsim3d.inputs.scenario import scenario_from_dict
 from washsim3d.machine import names
-from washsim3d.studies import compare_controllers, metrics
+from washsim3d.studies import compare_controllers
 from washsim3d.studies.experiment import run_scenario
 from washsim3d.trajectory import Trajectory
+from washsim3d.viz import blueprint as bp
+from washsim3d.viz.recording import decimation_indices, derived_series
 
 FOOT_MU = [0.2, 0.6, 0.35, 0.5]
 """Each foot's own mu (order names.FEET), far enough apart that a uniform mu would show."""
@@ -65,7 +66,7 @@ def test_summary_recording_and_compare_agree_on_the_per_foot_sliding_margin(per_
     params = scenario.params
     assert [params.floor.foot_friction(i) for i in range(len(names.FEET))] == FOOT_MU
     trajectory = Trajectory.load(out / "trajectory.npz")
-    margin = metrics.sliding_margin(trajectory, params)
+    margin = signals.sliding_margin(trajectory, params)
     assert summary["min_f_rsf_measured_n"] == float(margin.min())
 
     # the recording's F_rsf series: the same numbers, per sample (all kept at 100 Hz)
@@ -104,12 +105,12 @@ def test_summary_recording_and_compare_agree_on_the_per_foot_sliding_margin(per_
 def test_walk_and_forces_come_from_one_definition(per_foot_run):
     out, summary, scenario = per_foot_run
     trajectory = Trajectory.load(out / "trajectory.npz")
-    walk = metrics.walk_series(trajectory)
+    walk = signals.walk_series(trajectory)
     assert walk[0] == 0.0
     assert float(walk[-1]) == pytest.approx(summary["walk_m"], rel=1e-12, abs=1e-15)
-    assert metrics.walk_distance(trajectory) == summary["walk_m"]
-    f_ver, f_hor = metrics.transmitted_forces(trajectory)
-    assert metrics.force_peaks(trajectory) == (summary["max_f_ver_n"], summary["max_f_hor_n"])
+    assert signals.walk_distance(trajectory) == summary["walk_m"]
+    f_ver, f_hor = signals.transmitted_forces(trajectory)
+    assert sections.force_peaks(trajectory) == (summary["max_f_ver_n"], summary["max_f_hor_n"])
     # the peaks are tracked at every physics step: never below the samples' own maxima
     assert summary["max_f_ver_n"] >= float(f_ver.max()) and summary["max_f_hor_n"] >= float(f_hor.max())
     derived = derived_series(trajectory, scenario.params)

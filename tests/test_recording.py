@@ -15,8 +15,14 @@ import pytest
 from rerun.chunk import RrdReader
 from scipy.spatial.transform import Rotation
 
-from viz import blueprint as bp
-from viz.recording import (
+from washsim3d.errors import InputError
+from washsim3d.machine import names
+from washsim3d.machine.geometry import quat_rotate
+from washsim3d.machine.params import override, thesis_2002
+from washsim3d.sim.simulation import Simulation
+from washsim3d.trajectory import Trajectory
+from washsim3d.viz import blueprint as bp
+from washsim3d.viz.recording import (
     decimation_indices,
     derived_series,
     sanitize_application_id,
@@ -24,12 +30,6 @@ from viz.recording import (
     write_recording,
     wxyz_to_xyzw,
 )
-from washsim3d.errors import InputError
-from washsim3d.machine import names
-from washsim3d.machine.geometry import quat_rotate
-from washsim3d.machine.params import override, thesis_2002
-from washsim3d.sim.simulation import Simulation
-from washsim3d.trajectory import Trajectory
 
 FRICTION = 0.5
 PARAMS = override(thesis_2002(), {"floor.friction": FRICTION})
@@ -139,7 +139,7 @@ def test_derived_series_definitions(trajectory):
     s = derived_series(trajectory, PARAMS)
     susp, feet = trajectory["suspension_force_n"], trajectory["foot_force_n"]
     assert s["f_ver"][0] == 0.0
-    # the summary's definition (metrics.transmitted_forces): |F_z(t) - F_z(0)|, no longer signed
+    # the summary's definition (signals.transmitted_forces): |F_z(t) - F_z(0)|, no longer signed
     np.testing.assert_allclose(s["f_ver"], np.abs(susp[0, 2] - susp[:, 2]))
     np.testing.assert_allclose(s["f_hor"], np.linalg.norm(susp[:, :2], axis=1))
     total = feet.sum(axis=1)
@@ -245,15 +245,15 @@ def test_bad_inputs_are_refused(trajectory, run, tmp_path):
 
 def test_clearance_series_and_strike_events_read_back(recording, trajectory):
     # The clearance plot is the recorded wall_clearance_m (mm, names.WALLS order) at the
-    # plot rate; every strike of metrics.strikes is one text line and one arrow (cleared
+    # plot rate; every strike of sections.strikes is one text line and one arrow (cleared
     # after it). The 600 rpm hold starts from rest, so the tub strikes a side wall.
-    from washsim3d.studies import metrics
+    from washsim3d.analysis import sections
 
     table = _chunks(recording, bp.CLEARANCE.path)
     got = _values(table, "Scalars:scalars", len(bp.CLEARANCE.series))[:, 0, :]
     idx = decimation_indices(trajectory["time"], 100.0)
     np.testing.assert_allclose(got, trajectory["wall_clearance_m"][idx] * 1e3, rtol=1e-6, atol=1e-6)
-    found = metrics.strikes(trajectory, PARAMS)
+    found = sections.strikes(trajectory, PARAMS)
     assert found, "the start from rest strikes a wall"
     log = _chunks(recording, bp.STRIKE_LOG)
     assert len(log) == len(found)
@@ -272,7 +272,7 @@ def test_issue_15_series_and_events_read_back(recording, trajectory):
     # The per-foot normal force and slip, the lift-off class and the per-window force ratio
     # come back as they were computed (float32-exact to 1e-6 relative, decimated to 100 Hz),
     # and every event onset of the run is one line of the event log.
-    from washsim3d.studies import metrics
+    from washsim3d.analysis import sections
 
     idx = decimation_indices(trajectory["time"], 100.0)
     derived = derived_series(trajectory, PARAMS)
@@ -280,14 +280,14 @@ def test_issue_15_series_and_events_read_back(recording, trajectory):
     np.testing.assert_allclose(normal, trajectory["foot_force_n"][idx, :, 2], rtol=1e-6, atol=1e-6)
     slip = _values(_chunks(recording, bp.FOOT_SLIP.path), "Scalars:scalars", 4)[:, 0, :]
     np.testing.assert_allclose(slip, derived["foot_slip"][idx] * 1e3, rtol=1e-6, atol=1e-9)
-    final = [1e3 * v for v in metrics.walk_metrics(trajectory)["foot_slip_m"].values()]
+    final = [1e3 * v for v in sections.walk_metrics(trajectory)["foot_slip_m"].values()]
     np.testing.assert_allclose(slip[-1], final, rtol=1e-6)
     lift = _values(_chunks(recording, bp.LIFT_OFF.path), "Scalars:scalars", 2)[:, 0, :]
     np.testing.assert_array_equal(lift[:, 0], derived["lift_off_class"][idx])
     ratio = _values(_chunks(recording, bp.FORCE_RATIO.path), "Scalars:scalars", 1)[:, 0, 0]
     np.testing.assert_allclose(ratio, derived["force_ratio"][idx], rtol=1e-6, equal_nan=True)
     assert np.isfinite(ratio).sum() > len(ratio) // 2  # windows cover most of a 2 s hold
-    found = metrics.events(trajectory, PARAMS)
+    found = sections.events(trajectory, PARAMS)
     assert found, "the start from rest at 600 rpm slides"
     log = _chunks(recording, bp.EVENT_LOG)
     assert len(log) == len(found)

@@ -288,8 +288,8 @@ def run_figures(run_dir: Path, out: Path) -> list[Path]:
     A run whose summary status is not "ok" (diverged, interrupted) is refused (InputError)."""
     import json
 
+    from washsim3d.analysis import signals
     from washsim3d.errors import InputError
-    from washsim3d.studies import metrics
     from washsim3d.trajectory import Trajectory
 
     summary = json.loads((run_dir / "summary.json").read_text())
@@ -326,7 +326,7 @@ def run_figures(run_dir: Path, out: Path) -> list[Path]:
     if trajectory_path.exists():
         t = Trajectory.load(trajectory_path)
         time = t["time"]
-        walk = metrics.walk_series(t)
+        walk = signals.walk_series(t)
         made.append(
             _plot(
                 out,

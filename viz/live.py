@@ -27,8 +27,11 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from viz import blueprint as bp
-from viz.recording import (
+from washsim3d.errors import InputError
+from washsim3d.machine.params import MachineParams
+from washsim3d.trajectory import Trajectory
+from washsim3d.viz import blueprint as bp
+from washsim3d.viz.recording import (
     FORCE_SCALE_M_PER_N,
     check_force_scale,
     decimation_indices,
@@ -37,9 +40,6 @@ from viz.recording import (
     log_static,
     sanitize_application_id,
 )
-from washsim3d.errors import InputError
-from washsim3d.machine.params import MachineParams
-from washsim3d.trajectory import Trajectory
 
 MIN_INTERVAL_S = 0.25
 """Wall-clock seconds between two sends at least (a viewer redraws a few times a second;

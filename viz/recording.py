@@ -16,13 +16,13 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from viz import blueprint as bp
+from washsim3d.analysis import sections, signals, windows
 from washsim3d.errors import InputError
 from washsim3d.machine import names
 from washsim3d.machine.geometry import bumper_layout, quat_multiply, quat_rotate
 from washsim3d.machine.params import MachineParams
-from washsim3d.studies import metrics
 from washsim3d.trajectory import Trajectory
+from washsim3d.viz import blueprint as bp
 
 FORCE_SCALE_M_PER_N = 1e-3
 """Default length of a foot-force arrow per newton (1 mm per N)."""
@@ -116,11 +116,11 @@ def decimation_indices(
 
 def derived_series(trajectory: Trajectory, params: MachineParams) -> dict[str, np.ndarray]:
     """The plotted quantities computed from the trajectory, each (n,), SI units, all by
-    :mod:`washsim3d.studies.metrics` (the numbers of summary.json): those of
+    :mod:`washsim3d.analysis` (the numbers of summary.json): those of
     :func:`streamed_series` and ``force_ratio``, the same-instant 1x F_hor / F_ver of each
     sample's revolution window (NaN outside one; known only once the window is complete).
     """
-    return {**streamed_series(trajectory, params), "force_ratio": metrics.force_ratio_series(trajectory)}
+    return {**streamed_series(trajectory, params), "force_ratio": windows.force_ratio_series(trajectory)}
 
 
 def streamed_series(
@@ -137,7 +137,7 @@ def streamed_series(
     mu_i of ``params`` (> 0: no sliding); ``walk`` [m]: planar distance of the cabinet from
     its start; ``yaw`` [rad]. Per foot (n, 4), order names.FEET: ``foot_normal`` [N] and
     ``foot_slip`` [m] (path while loaded); ``lift_off_class`` 0 all feet on, 1 rocking, 2 hop
-    and ``chatter`` 0/1 (metrics.lift_off_classes).
+    and ``chatter`` 0/1 (signals.lift_off_classes).
     """
     if not isinstance(params, MachineParams):
         raise InputError("params", params, "the run's MachineParams (their floor gives each foot's mu)")
@@ -145,23 +145,23 @@ def streamed_series(
         if slip is None:
             raise InputError("slip", slip, "the foot slip (4,) m at sample start - 1 when start > 0")
         # sample 0 (the reference of f_ver and the walk), then the new samples
-        signals = trajectory.signals
-        part = Trajectory(signals={k: np.concatenate([v[:1], v[start:]]) for k, v in signals.items()})
-        since = Trajectory(signals={k: v[start - 1 :] for k, v in signals.items()})
-        foot_slip = metrics.foot_slip_series(since, initial=slip)[1:]
+        recorded = trajectory.signals
+        part = Trajectory(signals={k: np.concatenate([v[:1], v[start:]]) for k, v in recorded.items()})
+        since = Trajectory(signals={k: v[start - 1 :] for k, v in recorded.items()})
+        foot_slip = signals.foot_slip_series(since, initial=slip)[1:]
         rows = slice(1, None)
     else:
-        part, foot_slip, rows = trajectory, metrics.foot_slip_series(trajectory), slice(None)
-    f_ver, f_hor = metrics.transmitted_forces(part)
-    classes = metrics.lift_off_classes(part, params)
+        part, foot_slip, rows = trajectory, signals.foot_slip_series(trajectory), slice(None)
+    f_ver, f_hor = signals.transmitted_forces(part)
+    classes = signals.lift_off_classes(part, params)
     series = {
         "foot_normal": np.asarray(part["foot_force_n"][:, :, 2], dtype=float),
         "lift_off_class": classes["rocking"] + 2.0 * classes["hop"],
         "chatter": classes["chatter"].astype(float),
         "f_ver": f_ver,
         "f_hor": f_hor,
-        "f_rsf": metrics.sliding_margin(part, params),
-        "walk": metrics.walk_series(part),
+        "f_rsf": signals.sliding_margin(part, params),
+        "walk": signals.walk_series(part),
         "yaw": np.asarray(part["cabinet_yaw_rad"], dtype=float),
     }
     return {"foot_slip": foot_slip, **{k: v[rows] for k, v in series.items()}}
@@ -413,7 +413,7 @@ def log_after_run(
     complete only at its end), the strikes and the event log."""
     time = np.asarray(trajectory["time"], dtype=float)
     idx = decimation_indices(time, scalar_rate_hz)
-    ratio = {bp.FORCE_RATIO.path: metrics.force_ratio_series(trajectory)[:, None]}
+    ratio = {bp.FORCE_RATIO.path: windows.force_ratio_series(trajectory)[:, None]}
     _log_plots(rec, time[idx], ratio, idx)
     _log_strikes(rec, trajectory, params, force_scale)
     _log_events(rec, trajectory, params)
@@ -538,9 +538,9 @@ def _log_plots(
 def _log_strikes(
     rec: rr.RecordingStream, trajectory: Trajectory, params: MachineParams, force_scale: float
 ) -> None:
-    """Each strike (metrics.strikes) as an event: an arrow at its pad, the wall's push on the
+    """Each strike (sections.strikes) as an event: an arrow at its pad, the wall's push on the
     tub (``force_scale`` m/N), shown from its peak sample to its end, and a text line."""
-    found = metrics.strikes(trajectory, params)
+    found = sections.strikes(trajectory, params)
     rec.log(bp.STRIKES, rr.Arrows3D.from_fields(colors=[(250, 60, 200)], radii=[0.008]), static=True)
     if not found:
         return
@@ -574,8 +574,8 @@ def _log_strikes(
 
 
 def _log_events(rec: rr.RecordingStream, trajectory: Trajectory, params: MachineParams) -> None:
-    """Each event onset (metrics.events) as a text line on the timeline."""
-    for event in metrics.events(trajectory, params):
+    """Each event onset (sections.events) as a text line on the timeline."""
+    for event in sections.events(trajectory, params):
         rec.set_time(bp.TIMELINE, duration=event["time_s"])
         rec.log(
             bp.EVENT_LOG,

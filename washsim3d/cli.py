@@ -110,7 +110,7 @@ def cmd_mr_loop(args: argparse.Namespace) -> None:
         force=args.force,
     )
     figure = "matplotlib not installed (pip install -e '.[figures]')"
-    from viz.figures import have_matplotlib, mr_loops_figure
+    from washsim3d.viz.figures import have_matplotlib, mr_loops_figure
 
     if have_matplotlib():
         mr_loops_figure(Path(result["loops"]), out / "mr_loops.png")
@@ -159,7 +159,7 @@ def cmd_run(args: argparse.Namespace) -> None:
 
     live = None
     if getattr(args, "view", False):  # streamed to a viewer spawned as the machine's run starts
-        from viz.live import LiveRecording
+        from washsim3d.viz.live import LiveRecording
 
         live = LiveRecording.spawn(f"washsim3d_{scenario.name}", scenario.params)
     try:
@@ -191,7 +191,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
     except SweepInterrupted as err:
         raise _Interrupted(str(err)) from None
     figure = None
-    from viz.figures import have_matplotlib, walk_map_figure
+    from washsim3d.viz.figures import have_matplotlib, walk_map_figure
 
     if have_matplotlib() and {"load.unbalance_kg", "program.spin_rpm"} <= set(sweep.grid_keys):
         figure = walk_map_figure(results, out / "walk_map.png", base=sweep.base)
@@ -218,10 +218,10 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         raise _Interrupted(str(err)) from None
     stats = evaluate.statistics(rows)
     lines = evaluate.table(stats, ensemble=ensemble, out=out)
-    from viz.figures import have_matplotlib
+    from washsim3d.viz.figures import have_matplotlib
 
     if have_matplotlib():
-        from viz.ensemble_figures import walk_amplitude_figure
+        from washsim3d.viz.ensemble_figures import walk_amplitude_figure
 
         title = f"{ensemble.name}, seed {ensemble.seed}, {len(ensemble.cases)} cases"
         figure = walk_amplitude_figure(stats, out / "walk_vs_amplitude.png", title=title)
@@ -306,7 +306,7 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
 
 
 def cmd_figures(args: argparse.Namespace) -> None:
-    from viz import figures
+    from washsim3d.viz import figures
 
     if not figures.have_matplotlib():
         raise InputError("figures", "matplotlib", "installed: pip install -e '.[figures]'")

@@ -145,7 +145,7 @@ def step_costs(scenario: Scenario, *, repeats: int) -> dict[str, Any]:
 
 
 def recording_overhead(scenario: Scenario, sim: Any, trajectory: Any, simulated_s: float) -> float:
-    import viz.recording  # noqa: F401  (importing rerun, ~1 s, is once a process, not per recording)
+    import washsim3d.viz.recording  # noqa: F401  (importing rerun, ~1 s, is once a process, not per recording)
 
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()

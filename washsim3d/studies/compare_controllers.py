@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from washsim3d.analysis import sections, signals
 from washsim3d.control import controllers as ctl
 from washsim3d.control.design import ACTIVE_DT, design_schedule, make_controller
 from washsim3d.control.registry import CONTROLLERS, KINDS
@@ -19,7 +20,6 @@ from washsim3d.machine.dampers import check_voltage, mr_parameter_set
 from washsim3d.machine.params import MachineParams, override
 from washsim3d.sim import twin
 from washsim3d.sim.simulation import Simulation
-from washsim3d.studies import metrics
 
 SPIN_PROGRAM = Program(
     "compare_spin",
@@ -52,9 +52,9 @@ def run_3d(name: str, params: MachineParams, controller: ctl.Controller, program
     z = t["tub_displacement_m"][:, 2]
     band = (speed >= RESONANCE_BAND_RPM[0]) & (speed <= RESONANCE_BAND_RPM[1])
     spin = time >= time[-1] - 2.0
-    f_ver, _ = metrics.transmitted_forces(t)
-    peak_f_ver, peak_f_hor = metrics.force_peaks(t)  # at every physics step, as in summary.json
-    margin = metrics.sliding_margin(t, machine)  # each foot's own mu, as in summary.json
+    f_ver, _ = signals.transmitted_forces(t)
+    peak_f_ver, peak_f_hor = sections.force_peaks(t)  # at every physics step, as in summary.json
+    margin = signals.sliding_margin(t, machine)  # each foot's own mu, as in summary.json
     dissipated = np.trapezoid((t["damper_force_n"] * t["damper_velocity_m_s"]).sum(axis=1), time)
     tub_v = np.gradient(z, time)
     return {
@@ -64,7 +64,7 @@ def run_3d(name: str, params: MachineParams, controller: ctl.Controller, program
         "spin_f_ver_n": float(f_ver[spin].max()),
         "peak_f_hor_n": peak_f_hor,
         "min_f_rsf_n": float(margin.min()),
-        "walk_m": metrics.walk_distance(t),
+        "walk_m": signals.walk_distance(t),
         "energy_j": float(dissipated),
         "actuator_power_w": float(np.mean(np.abs(t["active_force_n"] * tub_v))),
         "min_damper_power_w": float((t["damper_force_n"] * t["damper_velocity_m_s"]).min()),

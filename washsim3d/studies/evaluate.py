@@ -58,7 +58,7 @@ METRICS = (
     "damper_energy_j",
     "actuator_power_w",
 )
-"""The summary keys a case row holds (washsim3d.studies.metrics; the last two where present),
+"""The summary keys a case row holds (washsim3d.analysis.sections; the last two where present),
 beside ``spin_rpm``: the speed the run spun at (a spin supervisor's choice, 0 where it refused
 the spin; else the program's spin plateau)."""
 

@@ -23,11 +23,12 @@ import mujoco
 import tomli_w
 
 from washsim3d import __version__
+from washsim3d.analysis import sections, signals
 from washsim3d.errors import SimulationDiverged, SimulationInterrupted
 from washsim3d.inputs.scenario import Scenario
 from washsim3d.machine.params import to_dict
 from washsim3d.sim.simulation import Simulation
-from washsim3d.studies import metrics, rundir
+from washsim3d.studies import rundir
 from washsim3d.studies.interrupts import interrupt
 from washsim3d.studies.rundir import DirLock, Writer, prepare_run_dir
 from washsim3d.trajectory import Trajectory
@@ -108,26 +109,26 @@ def summarise(
         "washsim3d_version": __version__,
         "duration_s": float(trajectory["time"][-1]),
     }
-    summary.update(metrics.walk_metrics(trajectory))
-    summary.update(metrics.slip_onsets(trajectory))
-    summary.update(metrics.lift_off_metrics(trajectory, params))
-    summary.update(metrics.force_metrics(trajectory, params))
-    summary.update(metrics.vibration_metrics(trajectory, params))
-    summary.update(metrics.sdof_comparison(trajectory, params))
-    summary.update(metrics.energy_metrics(trajectory, params))
+    summary.update(sections.walk_metrics(trajectory))
+    summary.update(signals.slip_onsets(trajectory))
+    summary.update(sections.lift_off_metrics(trajectory, params))
+    summary.update(sections.force_metrics(trajectory, params))
+    summary.update(sections.vibration_metrics(trajectory, params))
+    summary.update(sections.sdof_comparison(trajectory, params))
+    summary.update(sections.energy_metrics(trajectory, params))
     if baseline is not None:
-        base = metrics.walk_metrics(baseline)
+        base = sections.walk_metrics(baseline)
         summary["baseline_walk_m"] = base["walk_m"]
         summary["baseline_walk_yaw_rad"] = base["walk_yaw_rad"]
     else:
         summary["baseline_walk_m"] = None
     as_run = getattr(sim, "program_as_run", None) or scenario.program  # a supervisor may rewrite it
-    summary["walk_by_segment"] = metrics.by_segment(trajectory, as_run)
+    summary["walk_by_segment"] = sections.by_segment(trajectory, as_run)
     supervisor = getattr(sim, "supervisor", None)
     summary["supervisor"] = None if supervisor is None else supervisor.decision()
     moving = max(summary["walk_by_segment"], key=lambda r: r["path_m"], default=None)
     summary["walked_most_in"] = moving
-    summary["sdof_vs_3d"] = metrics.explain(summary)
+    summary["sdof_vs_3d"] = sections.explain(summary)
     summary["sdof_params"] = to_dict(params.to_sdof())
     return summary
 
@@ -274,7 +275,7 @@ def _interrupted(
 
 def recording_writer(scenario: Scenario, sim: Simulation, trajectory: Trajectory) -> Writer | None:
     try:
-        from viz.recording import write_recording
+        from washsim3d.viz.recording import write_recording
     except ImportError:  # the viz package is part of this repository; absent only in odd installs
         return None
     return lambda tmp: write_recording(

@@ -12,13 +12,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from washsim3d.analysis import signals
 from washsim3d.errors import InputError
 from washsim3d.machine.drive import MAX_SPEED_RPM
 from washsim3d.machine.model import FULL, Constraints
 from washsim3d.machine.params import MachineParams
 from washsim3d.sdof import harmonic_amplitude
 from washsim3d.sim.simulation import Simulation
-from washsim3d.studies import metrics
 from washsim3d.units import RPM
 
 AXES = ("x", "y", "z")
@@ -45,7 +45,7 @@ class SteadyState:
     @property
     def cabinet_walk(self) -> float:
         """Planar distance the cabinet moved from its start, m."""
-        return metrics.planar_distance(self.cabinet_position)
+        return signals.planar_distance(self.cabinet_position)
 
     def as_dict(self) -> dict[str, float]:
         out = {"speed_rpm": self.speed_rpm}

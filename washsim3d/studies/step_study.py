@@ -19,9 +19,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from washsim3d.analysis import sections
 from washsim3d.inputs.scenario import Scenario
 from washsim3d.sdof import RPM, harmonic_amplitude
-from washsim3d.studies import experiment, metrics
+from washsim3d.studies import experiment
 
 TOLERANCE = 0.01
 QUANTITIES = ("spin_amplitude_m", "max_tub_amplitude_m", "walk_path_m", "walk_m")
@@ -43,10 +44,10 @@ def _measure(scenario: Scenario, timestep: float) -> dict[str, float]:
     amplitude, _ = harmonic_amplitude(
         t["time"][window], t["tub_displacement_m"][window, 2], hold.speed_rpm * RPM
     )
-    walk = metrics.walk_metrics(t)
+    walk = sections.walk_metrics(t)
     return {
         "spin_amplitude_m": float(amplitude),
-        "max_tub_amplitude_m": metrics.vibration_metrics(t, run.params)["max_tub_amplitude_m"],
+        "max_tub_amplitude_m": sections.vibration_metrics(t, run.params)["max_tub_amplitude_m"],
         "walk_path_m": walk["walk_path_m"],
         "walk_m": walk["walk_m"],
     }

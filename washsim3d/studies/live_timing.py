@@ -1,6 +1,6 @@
 """Wall time of a scenario's run without and with a live recording (README "Live view").
 
-    python -m viz.live_timing SCENARIO [--duration-s 20] [--out DIR]
+    python -m washsim3d.studies.live_timing SCENARIO [--duration-s 20] [--out DIR]
 
 Runs the scenario (its program cut to ``--duration-s``, no baseline) twice, one after the
 other in this process: plain, as ``washsim3d run`` does, then streaming its recording
@@ -18,14 +18,16 @@ import tempfile
 import time
 from pathlib import Path
 
-from viz.live import LiveRecording
 from washsim3d.files import read_toml
 from washsim3d.inputs.scenario import scenario_from_dict
 from washsim3d.studies.experiment import run_scenario
+from washsim3d.viz.live import LiveRecording
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m viz.live_timing", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m washsim3d.studies.live_timing", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("scenario")
     parser.add_argument("--duration-s", type=float, default=20.0)
     parser.add_argument("--out", help="directory for the runs and streamed.rrd (default: a temporary one)")
