@@ -16,7 +16,8 @@ import pytest
 from washsim3d.control import controllers as ctl
 from washsim3d.control.design import make_controller
 from washsim3d.errors import InputError
-from washsim3d.machine.params import SdofParams, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.machine.params import SdofParams
 from washsim3d.sdof import RPM
 
 LEAN = thesis_2002().suspension.damper_vertical_cosine

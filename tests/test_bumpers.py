@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from washsim3d.machine import geometry, names
-from washsim3d.machine.params import thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.studies import rigs
 
 WALK_STEP_S = 0.000125  # the walk studies' physics step (the machine's is 0.5 ms)

@@ -23,7 +23,8 @@ from washsim3d.control.registry import KINDS
 from washsim3d.errors import InputError
 from washsim3d.inputs.programs import Program, Segment
 from washsim3d.machine.model import Constraints
-from washsim3d.machine.params import override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.quantities import override
 from washsim3d.sim.simulation import Simulation
 from washsim3d.trajectory import SIGNAL_UNITS
 

@@ -11,7 +11,9 @@ from washsim3d.control.registry import KINDS
 from washsim3d.errors import InputError
 from washsim3d.machine.dampers import spencer_1997
 from washsim3d.machine.model import Constraints
-from washsim3d.machine.params import SdofParams, override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.machine.params import SdofParams
+from washsim3d.quantities import override
 from washsim3d.sdof import RPM, amplitude, harmonic_amplitude
 from washsim3d.sim.simulation import Simulation
 from washsim3d.sim.twin import TwinDamper, simulate_twin, steady_amplitude

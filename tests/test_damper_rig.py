@@ -14,7 +14,8 @@ import sys
 import pytest
 
 from washsim3d.machine.dampers import mr_loop, mr_parameter_set
-from washsim3d.machine.params import override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.quantities import override
 from washsim3d.studies.rigs import damper_loop
 
 FRICTION = override(

@@ -20,7 +20,8 @@ from washsim3d.machine.drive import (
     voltage_limit,
 )
 from washsim3d.machine.model import build_model
-from washsim3d.machine.params import override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.quantities import override
 from washsim3d.sdof import RPM
 from washsim3d.sim.simulation import Simulation
 from washsim3d.studies.unbalance import build_table, high_speed_estimate, ripple_std

@@ -27,7 +27,8 @@ from washsim3d.machine.dampers import (
     washer_mr,
 )
 from washsim3d.machine.model import Constraints
-from washsim3d.machine.params import override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.quantities import override
 from washsim3d.sim.simulation import Simulation
 
 # REFERENCES.md: steady loops of the Spencer 1997 damper for x = 1.5 cm sin(2 pi 2.5 t).

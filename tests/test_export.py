@@ -14,7 +14,7 @@ import pytest
 from scipy.io import loadmat
 
 from washsim3d.errors import InputError
-from washsim3d.machine.params import thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.sim.simulation import Simulation
 from washsim3d.studies import export
 from washsim3d.trajectory import SIGNAL_UNITS, Trajectory

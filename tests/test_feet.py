@@ -12,8 +12,10 @@ from test_model import _composite  # mass, centre and inertia of rigidly joined 
 from washsim3d.analysis import signals
 from washsim3d.machine import names
 from washsim3d.machine.model import box_shell_inertia, build_model, foot_loads
-from washsim3d.machine.params import MachineParams, override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.machine.params import MachineParams
 from washsim3d.machine.physics import Washer
+from washsim3d.quantities import override
 from washsim3d.sim.simulation import Simulation
 from washsim3d.studies import rigs
 

@@ -48,7 +48,7 @@ def test_optimum_damping_keeps_the_margin():
 def test_validation_figure_from_saved_comparison(tmp_path):
     import json
 
-    from washsim3d.machine.params import thesis_2002
+    from washsim3d.machine.parameter_sets import thesis_2002
     from washsim3d.studies.validate_sdof import run_ladder
 
     rows = run_ladder(thesis_2002(), speeds_rpm=(180.0, 600.0), configurations=("vertical",), settle_s=2.0)

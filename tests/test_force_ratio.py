@@ -12,7 +12,7 @@ import pytest
 from washsim3d.analysis import sections, signals, windows
 from washsim3d.machine import names
 from washsim3d.machine.model import Constraints
-from washsim3d.machine.params import thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.sdof import RPM, harmonic_amplitude
 from washsim3d.sim.simulation import Simulation
 from washsim3d.trajectory import Trajectory
@@ -244,7 +244,7 @@ def test_tracked_forces_are_the_suspensions_at_every_step():
     # previous sample: an independent computation of the same forces. Tolerance 1e-9 N:
     # round-off on forces of about 700 N. The run strokes the friction dampers and gasket
     # (thesis_2002_friction), so the tendons' friction constraint forces are in it.
-    from washsim3d.machine.params import thesis_2002_friction
+    from washsim3d.machine.parameter_sets import thesis_2002_friction
 
     params = thesis_2002_friction()
     sim = Simulation(params, hold_rpm=300.0, sample_dt=params.physics.timestep)

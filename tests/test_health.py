@@ -12,7 +12,7 @@ from washsim3d.control import controllers as ctl
 from washsim3d.errors import SimulationDiverged
 from washsim3d.machine import names
 from washsim3d.machine.model import Constraints
-from washsim3d.machine.params import thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.sim.simulation import Simulation
 
 VERTICAL = Constraints(cabinet_fixed=True, tub_dofs=("z",))

@@ -11,13 +11,9 @@ import pytest
 from washsim3d import sdof
 from washsim3d.machine import names
 from washsim3d.machine.model import Constraints, build_model
-from washsim3d.machine.params import (
-    SdofParams,
-    override,
-    resonance_friction,
-    thesis_2002,
-    thesis_2002_friction,
-)
+from washsim3d.machine.parameter_sets import resonance_friction, thesis_2002, thesis_2002_friction
+from washsim3d.machine.params import SdofParams
+from washsim3d.quantities import override
 from washsim3d.studies.modes import modes, resonance_stroke, vertical_bounce
 
 
@@ -67,7 +63,7 @@ def test_turkay_modes_are_damped_by_every_friction_element():
     # springs) and its side damper carry the damping; each is linearised by its describing
     # function like the dampers (before, only dampers and gasket were, and the struts stayed
     # stuck: rigid). Every tub mode then has zeta >= 0.03 (yaw, the least damped, 0.066).
-    from washsim3d.machine.params import turkay_1995
+    from washsim3d.machine.parameter_sets import turkay_1995
 
     found = [m for m in modes(turkay_1995(), max_freq_hz=10.0) if m.label.startswith("tub")]
     assert found and min(m.damping_ratio for m in found) >= 0.03

@@ -23,7 +23,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from washsim3d.inputs.scenario import scenario_from_dict
-from washsim3d.machine.params import thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.sim.simulation import Simulation
 from washsim3d.studies.experiment import run_scenario
 from washsim3d.trajectory import Trajectory

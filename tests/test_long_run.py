@@ -26,7 +26,9 @@ import numpy as np
 import pytest
 
 from washsim3d.inputs.programs import PROGRAM_DIR, Program, load_program, program_from_dict
-from washsim3d.machine.params import MachineParams, override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.machine.params import MachineParams
+from washsim3d.quantities import override
 from washsim3d.sim.simulation import Simulation
 
 pytestmark = pytest.mark.slow

@@ -12,8 +12,10 @@ from scipy.optimize import brentq
 from washsim3d.errors import InputError
 from washsim3d.machine import names
 from washsim3d.machine.model import Constraints, build_model
-from washsim3d.machine.params import MachineParams, override, parameter_set, thesis_2002
+from washsim3d.machine.parameter_sets import parameter_set, thesis_2002
+from washsim3d.machine.params import MachineParams
 from washsim3d.machine.physics import Washer
+from washsim3d.quantities import override
 from washsim3d.sdof import reduce_model
 from washsim3d.studies.steady import run_constant_speed
 

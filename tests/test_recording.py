@@ -18,7 +18,8 @@ from scipy.spatial.transform import Rotation
 from washsim3d.errors import InputError
 from washsim3d.machine import names
 from washsim3d.machine.geometry import quat_rotate
-from washsim3d.machine.params import override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.quantities import override
 from washsim3d.sim.simulation import Simulation
 from washsim3d.trajectory import Trajectory
 from washsim3d.viz import blueprint as bp

@@ -37,7 +37,8 @@ from washsim3d.inputs.scenario import load_scenario, scenario_from_dict
 from washsim3d.inputs.scenario_schema import CONTROLLER_SECTIONS, SECTIONS, ScenarioFile, scenario_keys
 from washsim3d.machine.drive import DriveReach
 from washsim3d.machine.model import build_model
-from washsim3d.machine.params import override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.quantities import override
 from washsim3d.studies import experiment
 from washsim3d.studies.sweep import load_sweep
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from washsim3d.machine.params import thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.studies.unbalance import BALANCED_GRID_KG, UNBALANCE_GRID_KG, build_table, ripple_std
 
 pytestmark = pytest.mark.slow

@@ -13,7 +13,8 @@ from washsim3d.errors import InputError
 from washsim3d.inputs.programs import Program, Segment
 from washsim3d.inputs.scenario import scenario_from_dict
 from washsim3d.machine.drive import MotorParams
-from washsim3d.machine.params import override, thesis_2002_friction
+from washsim3d.machine.parameter_sets import thesis_2002_friction
+from washsim3d.quantities import override
 from washsim3d.sim.simulation import Simulation
 from washsim3d.sim.supervisor import SpinSupervision
 from washsim3d.studies import ripple

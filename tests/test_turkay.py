@@ -19,16 +19,10 @@ from washsim3d.machine.model import (
     check_buildable,
     spring_preloads,
 )
-from washsim3d.machine.params import (
-    TURKAY_1995_SOURCES,
-    MachineParams,
-    describe,
-    override,
-    parameter_set,
-    thesis_2002,
-    turkay_1995,
-)
+from washsim3d.machine.parameter_sets import TURKAY_1995_SOURCES, parameter_set, thesis_2002, turkay_1995
+from washsim3d.machine.params import MachineParams
 from washsim3d.machine.physics import Washer
+from washsim3d.quantities import describe, override
 from washsim3d.sdof import reduce_model
 
 

@@ -10,7 +10,9 @@ import pytest
 
 from washsim3d import sdof
 from washsim3d.control.controllers import Passive
-from washsim3d.machine.params import SdofParams, override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.machine.params import SdofParams
+from washsim3d.quantities import override
 from washsim3d.sim.twin import TwinDamper, _friction_step, simulate_twin
 
 FRICTION = {"suspension.damper_kind": "friction", "suspension.damper_friction": 80.0,

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from washsim3d.machine.params import thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.studies.modes import modes, vertical_bounce
 from washsim3d.studies.validate_sdof import LADDER, run_ladder, worst_error
 

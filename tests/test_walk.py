@@ -16,8 +16,9 @@ from washsim3d.errors import InputError
 from washsim3d.inputs.programs import DEFAULT_PROGRAM, load_program
 from washsim3d.inputs.scenario import load_scenario, scenario_from_dict
 from washsim3d.machine.model import Constraints, build_model
-from washsim3d.machine.params import override, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.machine.physics import Washer
+from washsim3d.quantities import override
 from washsim3d.sim.simulation import Simulation
 from washsim3d.studies.experiment import run_scenario
 from washsim3d.studies.sweep import RESULT_KEYS

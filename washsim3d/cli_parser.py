@@ -12,7 +12,9 @@ import re
 from typing import Any, NoReturn
 
 from washsim3d.errors import InputError
-from washsim3d.machine.params import MachineParams, override, parameter_set
+from washsim3d.machine.parameter_sets import parameter_set
+from washsim3d.machine.params import MachineParams
+from washsim3d.quantities import override
 
 EXIT_INPUT = 2
 DESCRIPTION = "The ``washsim3d`` command line. Stable: users' scripts call it; ``--json`` for machines."

@@ -9,7 +9,6 @@ The signal primitives these sections read are in :mod:`washsim3d.analysis.signal
 windows and 1x fits in :mod:`washsim3d.analysis.windows`.
 """
 
-
 from __future__ import annotations
 
 from typing import Any
@@ -53,7 +52,6 @@ def lift_off_metrics(trajectory: Trajectory, params: MachineParams) -> dict[str,
     out["normal_force_residual_rms_n"] = float(np.sqrt(np.mean(residual**2))) if len(residual) else 0.0
     out["max_normal_force_residual_n"] = float(np.max(np.abs(residual))) if len(residual) else 0.0
     return out
-
 
 
 def events(trajectory: Trajectory, params: MachineParams) -> list[dict[str, Any]]:

@@ -161,7 +161,6 @@ def lift_off_classes(trajectory: Trajectory, params: MachineParams) -> dict[str,
     }
 
 
-
 def foot_slip_series(trajectory: Trajectory, *, initial: np.ndarray | None = None) -> np.ndarray:
     """Each foot's cumulative floor path while it is loaded (both samples of a step above
     LOADED_N), (n, 4) m, order names.FEET; its last row is ``foot_slip_m``. ``initial`` (4,) m:
@@ -172,5 +171,3 @@ def foot_slip_series(trajectory: Trajectory, *, initial: np.ndarray | None = Non
     steps = np.linalg.norm(np.diff(feet[:, :, :2], axis=0), axis=2) * (loaded[1:] & loaded[:-1])
     first = np.zeros((1, feet.shape[1])) if initial is None else np.asarray(initial, dtype=float)[None]
     return np.cumsum(np.concatenate([first, steps]), axis=0)
-
-

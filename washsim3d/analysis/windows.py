@@ -178,9 +178,7 @@ def force_ratio_by_speed(
     mean speed."""
     h = harmonic_windows(trajectory, min_samples=min_samples)
     centre = np.round(h["speed_rpm"] / bin_rpm) * bin_rpm
-    return [
-        {"speed_rpm": float(c), **_ratio_row(h, centre == c)} for c in np.unique(centre)
-    ]
+    return [{"speed_rpm": float(c), **_ratio_row(h, centre == c)} for c in np.unique(centre)]
 
 
 def spin_plateau(trajectory: Trajectory) -> np.ndarray:
@@ -233,5 +231,3 @@ def force_ratio_series(trajectory: Trajectory) -> np.ndarray:
         if f_ver > 0:
             out[(time >= start) & (time < stop)] = f_hor / f_ver
     return out
-
-

@@ -57,7 +57,9 @@ from washsim3d.inputs.scenario_schema import (
     pydantic_error,
     scenario_keys,
 )
-from washsim3d.machine.params import MachineParams, override, parameter_set
+from washsim3d.machine.parameter_sets import parameter_set
+from washsim3d.machine.params import MachineParams
+from washsim3d.quantities import override
 
 if TYPE_CHECKING:
     from washsim3d.control.controllers import Controller

@@ -23,7 +23,7 @@ import numba.extending
 import numpy as np
 
 from washsim3d.errors import InputError
-from washsim3d.machine.params import Checked, quantity
+from washsim3d.quantities import Checked, quantity
 
 _SPENCER = "Spencer, Dyke, Sain & Carlson 1997 (J. Eng. Mech. 123(3)), thesis Table 4.2 in SI"
 

@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numba.extending
 import numpy as np
 
-from washsim3d.machine.params import Checked, MachineParams, quantity
+from washsim3d.machine.params import MachineParams
+from washsim3d.quantities import Checked, quantity
 from washsim3d.units import RPM
 
 _THESIS = "thesis (ITU 2002)"

@@ -17,7 +17,8 @@ from washsim3d.control.registry import CONTROLLERS, KINDS
 from washsim3d.errors import InputError, SimulationDiverged
 from washsim3d.inputs.programs import Program, Segment
 from washsim3d.machine.dampers import check_voltage, mr_parameter_set
-from washsim3d.machine.params import MachineParams, override
+from washsim3d.machine.params import MachineParams
+from washsim3d.quantities import override
 from washsim3d.sim import twin
 from washsim3d.sim.simulation import Simulation
 

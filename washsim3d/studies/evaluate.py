@@ -144,7 +144,7 @@ def entry(
     changes: dict[str, Any] = {"controller.kind": kind, **machine_changes(kind, ensemble, ctrl_dt)}
     if kind == "mr_scheduled" and not gains:
         from washsim3d.control.design import design_schedule
-        from washsim3d.machine.params import override
+        from washsim3d.quantities import override
 
         params = override(ensemble.base.params, {"suspension.damper_kind": "mr"})
         speeds, volts = design_schedule(params)

@@ -26,7 +26,7 @@ from washsim3d import __version__
 from washsim3d.analysis import sections, signals
 from washsim3d.errors import SimulationDiverged, SimulationInterrupted
 from washsim3d.inputs.scenario import Scenario
-from washsim3d.machine.params import to_dict
+from washsim3d.quantities import to_dict
 from washsim3d.sim.simulation import Simulation
 from washsim3d.studies import rundir
 from washsim3d.studies.interrupts import interrupt

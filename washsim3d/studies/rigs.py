@@ -45,7 +45,8 @@ from washsim3d.machine.dampers import BinghamParams, check_voltage
 from washsim3d.machine.geometry import _WALL_NORMALS, bumper_free_clearance
 from washsim3d.machine.geometry import foot_positions as _points_on_cabinet
 from washsim3d.machine.model import Constraints, build_model
-from washsim3d.machine.params import DAMPER_KINDS, MachineParams, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.machine.params import DAMPER_KINDS, MachineParams
 from washsim3d.machine.physics import Washer
 from washsim3d.sim import callback as callbacks
 from washsim3d.sim.element_step import BUMPER_STRIDE, State

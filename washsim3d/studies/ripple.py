@@ -31,7 +31,8 @@ from washsim3d.control.supervision import DISTRIBUTION_RPM, MEASURE_S, SETTLE_S,
 from washsim3d.inputs.programs import Program, Segment
 from washsim3d.machine.drive import MotorParams, PIParams, laundry_inertia_per_kg
 from washsim3d.machine.model import Constraints
-from washsim3d.machine.params import MachineParams, override
+from washsim3d.machine.params import MachineParams
+from washsim3d.quantities import override
 from washsim3d.units import RPM
 
 THESIS_800G_STD_RPM = 10.37

@@ -21,7 +21,8 @@ import numpy as np
 from washsim3d.errors import InputError
 from washsim3d.files import write_text
 from washsim3d.inputs.programs import Program, Segment
-from washsim3d.machine.params import MachineParams, override
+from washsim3d.machine.params import MachineParams
+from washsim3d.quantities import override
 from washsim3d.studies.rundir import check_directory
 
 REFERENCE_RPM = 100.0
@@ -146,7 +147,7 @@ def cached_table(params: MachineParams, path: Path, **kwargs) -> LookupTable:  #
 
 
 def _params_key(params: MachineParams, kwargs: dict) -> str:
-    from washsim3d.machine.params import to_dict
+    from washsim3d.quantities import to_dict
 
     grid = {k: list(v) for k, v in kwargs.items() if k != "workers"}
     return json.dumps({"params": to_dict(params), "grid": grid}, sort_keys=True, default=str)
