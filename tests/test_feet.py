@@ -11,7 +11,9 @@ from test_model import _composite  # mass, centre and inertia of rigidly joined 
 
 from washsim3d.analysis import signals
 from washsim3d.machine import names
-from washsim3d.machine.model import box_shell_inertia, build_model, foot_loads
+from washsim3d.machine.feet import foot_loads
+from washsim3d.machine.geometry import box_shell_inertia
+from washsim3d.machine.model import build_model
 from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.machine.params import MachineParams
 from washsim3d.machine.physics import Washer
@@ -52,7 +54,7 @@ def test_foot_pads_leave_the_cabinets_mass_centre_and_inertia(offsets):
 def test_home_stands_level_with_each_foot_under_its_share(model):
     # Levelled as installed: each foot's spring preset (springref) so that every foot sinks
     # alike. Reference: the rigid cabinet on four equal springs, no twist between the
-    # diagonals, F_i = W/4 (1 + x_c/x_i + y_c/y_i) (model.foot_loads), with each pad's
+    # diagonals, F_i = W/4 (1 + x_c/x_i + y_c/y_i) (feet.foot_loads), with each pad's
     # own weight on the floor beneath it. 1e-6 rad: the contacts' give differs by < 0.1 um.
     washer = Washer(model)
     washer.reset_home()
@@ -81,7 +83,7 @@ def test_contact_feet_are_the_mjcf_files_and_rubber_feet_add_only_their_pads(mod
 @pytest.mark.parametrize("stiffness", [5e5, 3e5])
 def test_foot_rig_static_stiffness_is_the_parameter(stiffness):
     # Issue 14: static stiffness within 2 % of cabinet.foot_stiffness. The joint spring is
-    # set in series with the contact's static give (model.foot_contact_stiffness); the
+    # set in series with the contact's static give (feet.foot_contact_stiffness); the
     # rig measures both: the machine pushed at the feet's centre, sink of each mount.
     params = rubber({"cabinet.foot_stiffness": stiffness})
     result = rigs.foot_static(params, force_n=200.0, settle_s=2.0)
@@ -91,7 +93,7 @@ def test_foot_rig_static_stiffness_is_the_parameter(stiffness):
 
 def test_foot_rig_loss_factor_is_the_parameter():
     # Issue 14: loss factor within 10 % at its stated frequency, E / (pi k X^2) from the
-    # steady loop (the damper solved with the contact in series: model.foot_joint_damping).
+    # steady loop (the damper solved with the contact in series: feet.foot_joint_damping).
     # At 0.25 ms, the walk step; measured 0.147 (0.25 ms), 0.160 (0.125 ms), and 0.170 at
     # the 0.5 ms machine step: the contact's and the integrator's own loss (mjcf README).
     params = rubber({"physics.timestep": 0.00025})

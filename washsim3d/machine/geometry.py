@@ -210,3 +210,32 @@ def tub_clearance(
     """Smallest distance from the tub's outline to the cabinet's inner wall faces over time,
     (n,) m (< 0: the tub is beyond a face); see :func:`wall_clearances`."""
     return wall_clearances(trajectory, params, points=points).min(axis=1)
+
+
+def box_shell_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarray:
+    """Principal inertia of a thin-walled box (six faces, uniform area density), kg m^2."""
+    a, b, c = size
+    faces = (  # (area, offset along its normal axis, normal axis)
+        (b * c, a / 2, 0),
+        (a * c, b / 2, 1),
+        (a * b, c / 2, 2),
+    )
+    sigma = mass / (2.0 * sum(area for area, _, _ in faces))
+    dims = np.array([a, b, c])
+    inertia = np.zeros(3)
+    for area, offset, normal in faces:
+        m_face = 2.0 * sigma * area  # both opposite faces
+        for axis in range(3):
+            in_plane = [dims[k] for k in range(3) if k != normal and k != axis]
+            # plate about its own centre, plus the parallel-axis shift of the offset face
+            own = m_face * sum(length**2 for length in in_plane) / 12.0
+            shift = m_face * offset**2 if axis != normal else 0.0
+            inertia[axis] += own + shift
+    return inertia
+
+
+def parallel_axis(mass: float, offset: np.ndarray) -> np.ndarray:
+    """(3, 3) kg m^2: a point mass at ``offset`` (3,) m, about the origin (Steiner)."""
+    return mass * (float(offset @ offset) * np.eye(3) - np.outer(offset, offset))
+
+

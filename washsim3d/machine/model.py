@@ -4,7 +4,9 @@ One function, :func:`build_model`, turns a :class:`~washsim3d.machine.params.Mac
 :class:`Constraints` (which joints of the same machine are kept) into an ``MjModel`` whose
 ``home`` keyframe is static equilibrium. The spring rest lengths are solved so that the
 tub's joints are at zero at equilibrium; the cabinet's height on its soft feet is found
-by letting it settle.
+by letting it settle. The feet (:mod:`washsim3d.machine.feet`) and the bumpers
+(:mod:`washsim3d.machine.bumpers`), the two contact force elements, are built in modules of
+their own.
 """
 
 from __future__ import annotations
@@ -17,6 +19,9 @@ import numpy as np
 
 from washsim3d.errors import InputError
 from washsim3d.machine import geometry, names
+from washsim3d.machine.bumpers import _apply_bumpers, _take_pads_from_tub
+from washsim3d.machine.feet import _apply_feet, _cabinet_less_pads, _level_feet, _set_foot_springs
+from washsim3d.machine.geometry import box_shell_inertia
 from washsim3d.machine.params import MachineParams
 
 TUB_DOFS = ("x", "y", "z", "rot")
@@ -183,28 +188,6 @@ def _add_optional_elements(spec: mujoco.MjSpec, params: MachineParams) -> None:
             tendon.rgba = [0.8, 0.7, 0.1, 0.5]
 
 
-def box_shell_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarray:
-    """Principal inertia of a thin-walled box (six faces, uniform area density), kg m^2."""
-    a, b, c = size
-    faces = (  # (area, offset along its normal axis, normal axis)
-        (b * c, a / 2, 0),
-        (a * c, b / 2, 1),
-        (a * b, c / 2, 2),
-    )
-    sigma = mass / (2.0 * sum(area for area, _, _ in faces))
-    dims = np.array([a, b, c])
-    inertia = np.zeros(3)
-    for area, offset, normal in faces:
-        m_face = 2.0 * sigma * area  # both opposite faces
-        for axis in range(3):
-            in_plane = [dims[k] for k in range(3) if k != normal and k != axis]
-            # plate about its own centre, plus the parallel-axis shift of the offset face
-            own = m_face * sum(length**2 for length in in_plane) / 12.0
-            shift = m_face * offset**2 if axis != normal else 0.0
-            inertia[axis] += own + shift
-    return inertia
-
-
 def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     """Write every parameter value into the spec (the MJCF keeps only the topology)."""
     p, t, d, load, s = (
@@ -334,252 +317,6 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     servo.biasprm[2] = -d.servo_gain
 
 
-def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
-    """Place every bumper pad and set its law (params.BumperParams) and its contact pair."""
-    b = params.bumpers
-    # MuJoCo's refsafe raises a time constant below 2 steps to 2 steps: say so in the model
-    timeconst = max(b.contact_timeconst, 2 * params.physics.timestep)
-    # the pad's spring is integrated explicitly (its damper implicitly): stable for
-    # omega dt < 2, omega = sqrt(k / m) of the free pad on the tub
-    lightest = b.stiffness * (params.physics.timestep / 2.0) ** 2
-    if b.pad_mass <= lightest:
-        raise InputError(
-            "bumpers.pad_mass",
-            b.pad_mass,
-            f"> {lightest:g} kg (sqrt(k / m) * timestep < 2 at {params.physics.timestep:g} s)",
-        )
-    for name, gap in geometry.bumper_free_clearance(params).items():
-        if gap <= 0:
-            raise InputError(
-                "bumpers.thickness",
-                b.thickness,
-                f"a pad clear of its wall at rest ({name}: {gap * 1e3:.1f} mm)",
-            )
-    facing = {wall: sum(names.bumper_wall(n) == wall for n in names.BUMPERS) for wall in names.WALLS}
-    for name, spot in geometry.bumper_layout(params).items():
-        wall = names.bumper_wall(name)
-        spec.body(name).pos = spot["centre"]
-        joint = spec.joint(names.bumper_joint(name))
-        joint.axis = spot["normal"]
-        joint.stiffness = [b.stiffness, 0.0, 0.0]
-        # the rig: the suspended mass launched squarely at the wall, stopped by all its pads
-        joint.damping = [b.damping(params.suspended_mass / facing[wall]), 0.0, 0.0]
-        # compressed to its thickness the pad is solid: its stop (below) meets the wall, so
-        # the joint's limit lies beyond (for a pad in free flight only)
-        joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-        joint.range = [-2.0 * b.thickness, b.thickness]
-        joint.solref_limit = [timeconst, 1.0]
-        joint.solimp_limit = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
-        pad = spec.geom(names.bumper_pad(name))
-        pad.size = [b.radius, 0.0, 0.0]
-        pad.mass = b.pad_mass
-        pair = spec.pair(names.bumper_pair(name))
-        pair.friction = [b.friction, b.friction, 0.005, 0.0001, 0.0001]
-        pair.solref = [timeconst, 1.0]
-        pair.solimp = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
-        # the solid stop: a sphere on the tub body that meets the wall where the pad is
-        # compressed to its thickness (its tip the outline's corner next to the pad, less
-        # the pad contact's own give under the pad's solid force k t); the same contact
-        # law, on the tub's mass (mass-scaled: hundreds of times stiffer than on the pad);
-        # paired with its wall only, so it may stand beyond the outline elsewhere
-        give = pad_contact_give(
-            params, force=b.stiffness * b.thickness, damping=joint.damping[0], timeconst=timeconst
-        )
-        stop = spec.geom(names.bumper_stop(name))
-        stop.size = [b.radius, 0.0, 0.0]
-        stop.pos = spot["guard"] - (b.radius + give) * spot["normal"]
-        stop_pair = spec.pair(names.bumper_stop_pair(name))
-        stop_pair.friction = pair.friction
-        # solid: the stiffest contact MuJoCo allows at this step (refsafe: 2 steps; at the
-        # 0.5 ms machine step the pads' own 1 ms, at the active controllers' 0.05 ms 0.1 ms)
-        stop_pair.solref = [2.0 * params.physics.timestep, 1.0]
-        stop_pair.solimp = pair.solimp
-    if params.physics.integrator == "RK4":
-        # RK4 integrates joint damping explicitly: a pad's damping rate c/m (about 2e4 1/s)
-        # would need steps under 0.1 ms, so its pads ride rigidly on the tub (only the
-        # contact's solref remains); the other integrators take the damping implicitly
-        for name in names.BUMPERS:
-            spec.delete(spec.joint(names.bumper_joint(name)))
-
-
-def foot_positions_in_cabinet(params: MachineParams) -> np.ndarray:
-    """Each foot pad body's origin (its sphere's centre, the spring unloaded) in the cabinet
-    frame, (4, 3) m (order names.FEET); a positive height offset lengthens the foot."""
-    c = params.cabinet
-    hx, hy = c.depth / 2, c.width / 2
-    rows = []
-    for index, foot in enumerate(names.FEET):
-        sx = 1.0 if "front" in foot else -1.0
-        sy = 1.0 if "left" in foot else -1.0
-        rows.append(
-            [sx * (hx - c.foot_inset), sy * (hy - c.foot_inset), c.foot_radius - c.foot_height_offsets[index]]
-        )
-    return np.array(rows)
-
-
-def foot_contact_stiffness(params: MachineParams, invweight: float) -> float:
-    """Static stiffness of a foot pad's soft contact with the floor, N/m. MuJoCo's contact
-    (solimp d0 = d_width = d, solref (tau, zeta)) rests where d k r = (1 - d) a0, its mass
-    the inverse of the pad body's translational ``invweight`` (model.body_invweight0, 1/kg:
-    the mean over x, y, z, so the cabinet's share counts): r = (1 - d) (tau zeta)^2 F
-    invweight, so k_c = 1 / ((1 - d) (tau zeta)^2 invweight). Measured at home (d = 0.95,
-    zeta = 1): 16.4 um at 182.5 N, this 16.4 um, at every step and damping; the foot rig's
-    static stiffness checks it for the nominal set."""
-    c, p = params.cabinet, params.physics
-    timeconst = max(c.foot_contact_timeconst, 2 * p.timestep)
-    ratio = c.foot_contact_dampratio  # solref's stiffness 1 / (d^2 tau^2 ratio^2)
-    return 1.0 / ((1.0 - c.foot_contact_impedance) * (timeconst * ratio) ** 2 * invweight)
-
-
-def foot_spring_stiffness(params: MachineParams, invweight: float) -> float:
-    """The foot joint's spring, N/m: in series with its contact (foot_contact_stiffness) it
-    gives the foot's stiffness cabinet.foot_stiffness, 1/k = 1/k_spring + 1/k_contact."""
-    k, k_contact = params.cabinet.foot_stiffness, foot_contact_stiffness(params, invweight)
-    if k_contact <= 1.25 * k:
-        raise InputError(
-            "cabinet.foot_stiffness",
-            k,
-            f"< {k_contact / 1.25:g} N/m: the foot's contact at this step and pad mass must be stiffer "
-            "(raise cabinet.foot_pad_mass or lower cabinet.foot_contact_timeconst)",
-        )
-    return 1.0 / (1.0 / k - 1.0 / k_contact)
-
-
-def foot_joint_damping(params: MachineParams, invweight: float) -> float:
-    """The foot joint's damper, N s/m: the spring k_s (foot_spring_stiffness) with this
-    damper c, in series with the contact k_c, has the loss factor cabinet.foot_loss_factor
-    eta at omega = 2 pi cabinet.foot_loss_freq_hz. With b = c omega the series element's
-    loss factor is b / (k_s + (k_s^2 + b^2) / k_c); solved for b (the smaller root). A rigid
-    contact gives c = eta k / omega."""
-    c = params.cabinet
-    k_s, k_c = foot_spring_stiffness(params, invweight), foot_contact_stiffness(params, invweight)
-    eta = c.foot_loss_factor
-    omega = 2.0 * math.pi * c.foot_loss_freq_hz
-    if eta == 0.0:
-        return 0.0
-    q = eta / k_c
-    disc = 1.0 - 4.0 * q * eta * (k_s + k_s**2 / k_c)
-    if disc <= 0:
-        raise InputError("cabinet.foot_loss_factor", eta, "a loss factor the foot's contact can carry")
-    return (1.0 - math.sqrt(disc)) / (2.0 * q) / omega
-
-
-def _set_foot_springs(spec: mujoco.MjSpec, params: MachineParams, model: mujoco.MjModel) -> None:
-    """Each foot joint's spring and damper from its compiled pad's contact mass
-    (foot_spring_stiffness, foot_joint_damping), checked for the step: sqrt(k / m) dt < 2
-    (the explicit spring) and dt c / m <= 1.1 (measured) on the pad."""
-    p = params.physics
-    for foot in names.FEET:
-        if not _has_joint(model, names.foot_joint(foot)):
-            continue
-        invweight = float(model.body_invweight0[model.body(names.foot_pad(foot)).id][0])
-        spring = foot_spring_stiffness(params, invweight)
-        lightest = spring * (p.timestep / 2.0) ** 2
-        if params.cabinet.foot_pad_mass <= lightest:
-            raise InputError(
-                "cabinet.foot_pad_mass",
-                params.cabinet.foot_pad_mass,
-                f"> {lightest:g} kg (sqrt(k / m) * timestep < 2 at {p.timestep:g} s)",
-            )
-        damping = foot_joint_damping(params, invweight)
-        # measured on the machine at rest (0.5 ms): the pad's implicit damper and its
-        # explicit contact force fight when dt c / m is much above 1 (1.2 rocked the
-        # machine, 1.5 hopped it)
-        if p.timestep * damping / params.cabinet.foot_pad_mass > 1.1:
-            raise InputError(
-                "cabinet.foot_pad_mass",
-                params.cabinet.foot_pad_mass,
-                f">= {p.timestep * damping / 1.1:g} kg (timestep x foot damping {damping:.4g} N s/m / "
-                f"pad mass <= 1.1 at {p.timestep:g} s)",
-            )
-        joint = spec.joint(names.foot_joint(foot))
-        joint.stiffness = [spring, 0.0, 0.0]
-        joint.damping = [damping, 0.0, 0.0]
-
-
-CONTACT_FOOT_IMPEDANCE = (0.9, 0.95, 0.001, 0.5, 2.0)
-"""solimp of the contact feet: MuJoCo's default (the MJCF file's class foot)."""
-
-
-def _apply_feet(spec: mujoco.MjSpec, params: MachineParams) -> None:
-    """The feet (cabinet.foot_kind). ``contact``: each foot a sphere geom of the cabinet
-    body, the soft contact alone (solref foot_timeconst), as the MJCF file has them.
-    ``rubber``: each foot's sphere moved onto its own pad body, a child of the cabinet on a
-    vertical slide joint (the rubber: a joint spring in N/m and a damper from the loss
-    factor), over a stiff contact with the floor; the pads' mass is taken from the cabinet
-    (_cabinet_less_pads)."""
-    c, p = params.cabinet, params.physics
-    if c.foot_kind == "rubber" and 4 * c.foot_pad_mass >= c.mass:
-        raise InputError("cabinet.foot_pad_mass", c.foot_pad_mass, f"< {c.mass / 4:g} kg (cabinet.mass / 4)")
-    # RK4 integrates joint damping explicitly (c / m ~ 1e3 1/s): its rubber pads ride
-    # rigidly on the cabinet, only their stiff contact remains, as for the bumpers
-    sprung = c.foot_kind == "rubber" and p.integrator != "RK4"
-    timeconst = max(c.foot_contact_timeconst, 2 * p.timestep)  # MuJoCo's refsafe: 2 steps
-    cabinet = spec.body(names.CABINET)
-    for index, (foot, pos) in enumerate(zip(names.FEET, foot_positions_in_cabinet(params), strict=True)):
-        geom = spec.geom(foot)
-        if c.foot_kind == "contact":
-            geom.pos = pos
-            geom.size = [c.foot_radius, 0, 0]
-            geom.friction = [params.floor.foot_friction(index), 0.005, 0.0001]
-            geom.solref = [c.foot_timeconst, 1.0]
-            continue
-        look = {"rgba": list(geom.rgba), "priority": geom.priority, "condim": geom.condim}
-        spec.delete(geom)
-        body = cabinet.add_body(name=names.foot_pad(foot), pos=pos)
-        body.add_geom(
-            name=foot,
-            type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[c.foot_radius, 0, 0],
-            mass=c.foot_pad_mass,
-            contype=1,
-            conaffinity=1,
-            friction=[params.floor.foot_friction(index), 0.005, 0.0001],
-            solref=[timeconst, c.foot_contact_dampratio],
-            solimp=[c.foot_contact_impedance, c.foot_contact_impedance, 0.001, 0.5, 2.0],
-            **look,
-        )
-        if sprung:
-            # the spring and damper in series with the contact: set once the pad's contact
-            # mass is known (_set_foot_springs); the foot's own law until then
-            body.add_joint(
-                name=names.foot_joint(foot),
-                type=mujoco.mjtJoint.mjJNT_SLIDE,
-                axis=[0.0, 0.0, 1.0],
-                stiffness=[c.foot_stiffness, 0.0, 0.0],
-                damping=[c.foot_damping, 0.0, 0.0],
-            )
-
-
-def _cabinet_less_pads(params: MachineParams) -> tuple[float, np.ndarray, np.ndarray]:
-    """Mass (kg), centre (3,) m and inertia (3, 3) kg m^2 about it of the cabinet body
-    without its four foot pads (solid spheres at their bodies' origins), cabinet frame."""
-    c = params.cabinet
-    mass = c.mass
-    com = np.array([0.0, 0.0, c.height / 2 + c.foot_radius])
-    inertia = np.diag(box_shell_inertia(c.mass, (c.depth, c.width, c.height - 2 * c.foot_radius)))
-    pads = foot_positions_in_cabinet(params)
-    m = c.foot_pad_mass
-    rest = mass - len(pads) * m
-    rest_com = (mass * com - m * pads.sum(axis=0)) / rest
-    own = 0.4 * m * c.foot_radius**2 * np.eye(3)  # a solid sphere about its centre
-    rest_inertia = inertia + _parallel_axis(mass, com - rest_com)
-    for pad in pads:
-        rest_inertia -= own + _parallel_axis(m, pad - rest_com)
-    return rest, rest_com, rest_inertia
-
-
-def pad_contact_give(params: MachineParams, *, force: float, damping: float, timeconst: float) -> float:
-    """How deep a bumper pad's soft contact sinks into its wall at rest under ``force``
-    (N), m. MuJoCo's soft contact (solimp d0 = d_width = d, solref (timeconst, 1)) rests
-    where d k r = (1 - d) a0 with k = 1 / (d tau^2): r = (1 - d) tau^2 F / m_eff, m_eff the
-    pad's mass plus dt c (the implicit integrators add the joint damping c to the mass
-    matrix). Measured on the machine (top pads, 6 kN lift): 0.167 mm at 999 N, this 0.168 mm."""
-    b = params.bumpers
-    mass = b.pad_mass + params.physics.timestep * damping
-    return (1.0 - b.contact_impedance) * timeconst**2 * force / mass
-
-
 def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
     if constraints.cabinet_fixed:
         spec.delete(spec.joint(names.CABINET_FREE))
@@ -643,13 +380,13 @@ def _settle_cabinet(model: mujoco.MjModel) -> np.ndarray:
     feet's penetration is found here; the tub's own equilibrium is exact by construction.
     """
     qpos = model.qpos0.copy()
-    if not _has_joint(model, names.CABINET_FREE):
+    if not names.has_joint(model, names.CABINET_FREE):
         return qpos
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
     hold_q, hold_v = [], []
     for joint in (*names.TUB_SLIDES, names.TUB_ROT):
-        if _has_joint(model, joint):
+        if names.has_joint(model, joint):
             j = model.joint(joint)
             width = 1 if j.type[0] == mujoco.mjtJoint.mjJNT_SLIDE else 3
             hold_q.extend(range(j.qposadr[0], j.qposadr[0] + (1 if width == 1 else 4)))
@@ -661,14 +398,10 @@ def _settle_cabinet(model: mujoco.MjModel) -> np.ndarray:
     cab = model.joint(names.CABINET_FREE).qposadr[0]
     qpos[cab : cab + 7] = data.qpos[cab : cab + 7]  # sinks and tilts a few um on its feet
     for foot in names.FEET:  # and each foot's rubber is compressed under its load
-        if _has_joint(model, names.foot_joint(foot)):
+        if names.has_joint(model, names.foot_joint(foot)):
             adr = model.joint(names.foot_joint(foot)).qposadr[0]
             qpos[adr] = data.qpos[adr]
     return qpos
-
-
-def _has_joint(model: mujoco.MjModel, name: str) -> bool:
-    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0
 
 
 def build_spec(params: MachineParams, *, constraints: Constraints = FULL) -> mujoco.MjSpec:
@@ -682,99 +415,6 @@ def build_spec(params: MachineParams, *, constraints: Constraints = FULL) -> muj
         spec.delete(key)
     _take_pads_from_tub(spec)
     return spec
-
-
-def _take_pads_from_tub(spec: mujoco.MjSpec) -> None:
-    """Give the tub body an explicit inertial: its geoms' (shell and counterweights) less
-    the bumper pads' (mass, centre and inertia), so that the tub body and its pad bodies
-    together have the mass, centre of mass and inertia of the tub without bumpers.
-
-    The geoms' and pads' inertials are those MuJoCo computes (the shell's shellinertia
-    included), from a probe spec holding copies of the tub's and the pads' geoms (the tub
-    body itself carries the file's explicit inertial, which the compiler would keep);
-    pads welded or on slide joints count alike (at rest).
-    """
-    probe = mujoco.MjSpec()
-    tub = probe.worldbody.add_body(name=names.TUB)
-    tub.add_freejoint()
-    for geom in spec.body(names.TUB).geoms:
-        _copy_geom(geom, tub)
-    for name in names.BUMPERS:
-        source = spec.body(name)
-        pad = tub.add_body(name=name, pos=source.pos, quat=source.quat)
-        for geom in source.geoms:
-            _copy_geom(geom, pad)
-    model = probe.compile()
-    b = model.body(names.TUB).id
-    mass = float(model.body_mass[b])
-    com = model.body_ipos[b].copy()
-    inertia = _rotated_inertia(model.body_iquat[b], model.body_inertia[b])
-    pads = []
-    for name in names.BUMPERS:
-        p = model.body(name).id
-        centre = model.body_pos[p] + _quat_rotate(model.body_quat[p], model.body_ipos[p])
-        rot = _quat_mul(model.body_quat[p], model.body_iquat[p])
-        pads.append((float(model.body_mass[p]), centre, _rotated_inertia(rot, model.body_inertia[p])))
-    rest = mass - sum(m for m, _, _ in pads)
-    rest_com = (mass * com - sum(m * c for m, c, _ in pads)) / rest
-    # about rest_com: the geoms' inertia (moved there) less each pad's (moved there)
-    rest_inertia = inertia + _parallel_axis(mass, com - rest_com)
-    for m, c, i in pads:
-        rest_inertia -= i + _parallel_axis(m, c - rest_com)
-    principal = np.linalg.eigvalsh(rest_inertia)
-    if principal[0] <= 0 or principal[0] + principal[1] < principal[2]:
-        raise InputError("bumpers.pad_mass", pads[0][0], "pads light enough to take from the tub's inertia")
-    body = spec.body(names.TUB)
-    body.explicitinertial = True
-    body.mass = rest
-    body.ipos = rest_com
-    body.fullinertia = [
-        rest_inertia[0, 0],
-        rest_inertia[1, 1],
-        rest_inertia[2, 2],
-        rest_inertia[0, 1],
-        rest_inertia[0, 2],
-        rest_inertia[1, 2],
-    ]
-
-
-def _copy_geom(source: mujoco.MjsGeom, body: mujoco.MjsBody) -> None:
-    """A copy of ``source``'s shape, placement and mass on ``body`` (no contact, no visuals)."""
-    body.add_geom(
-        type=source.type,
-        size=source.size,
-        fromto=source.fromto,
-        pos=source.pos,
-        quat=source.quat,
-        mass=source.mass,
-        density=source.density,
-        typeinertia=source.typeinertia,
-    )
-
-
-def _quat_rotate(quat: np.ndarray, vec: np.ndarray) -> np.ndarray:
-    out = np.zeros(3)
-    mujoco.mju_rotVecQuat(out, np.asarray(vec, dtype=float), np.asarray(quat, dtype=float))
-    return out
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.zeros(4)
-    mujoco.mju_mulQuat(out, np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    return out
-
-
-def _rotated_inertia(quat: np.ndarray, diag: np.ndarray) -> np.ndarray:
-    """Inertia (3, 3) kg m^2 in the parent frame of a principal frame ``quat`` (4,)."""
-    mat = np.zeros(9)
-    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
-    r = mat.reshape(3, 3)
-    return r @ np.diag(diag) @ r.T
-
-
-def _parallel_axis(mass: float, offset: np.ndarray) -> np.ndarray:
-    """(3, 3) kg m^2: a point mass at ``offset`` (3,) m, about the origin (Steiner)."""
-    return mass * (float(offset @ offset) * np.eye(3) - np.outer(offset, offset))
 
 
 def build_model(params: MachineParams, *, constraints: Constraints = FULL) -> mujoco.MjModel:
@@ -816,34 +456,3 @@ def _sprung_spec(params: MachineParams, constraints: Constraints) -> mujoco.MjSp
     return spec
 
 
-def foot_loads(params: MachineParams, model: mujoco.MjModel) -> np.ndarray:
-    """Each foot spring's static load on a level floor, (4,) N (order names.FEET): the
-    machine's weight less the pads', shared as a levelled rigid cabinet on four equal
-    springs shares it (no twist between the diagonals): F_i = W/4 (1 + x_c/x_i + y_c/y_i),
-    (x_c, y_c) the centre of that weight, (x_i, y_i) the foot, cabinet frame at qpos0."""
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
-    cabinet = model.body(names.CABINET).id
-    total = float(model.body_subtreemass[cabinet])
-    c = params.cabinet
-    pads = foot_positions_in_cabinet(params)
-    above = total - len(pads) * c.foot_pad_mass
-    centre = (total * data.subtree_com[cabinet] - c.foot_pad_mass * pads.sum(axis=0)) / above
-    weight = above * params.physics.gravity
-    return weight / 4.0 * (1.0 + centre[0] / pads[:, 0] + centre[1] / pads[:, 1])
-
-
-def _level_feet(spec: mujoco.MjSpec, params: MachineParams, model: mujoco.MjModel) -> None:
-    """Level the machine on its feet, as an installer turns the levelling feet: each foot
-    spring's unloaded length (springref) set so that under its static load (foot_loads) every
-    foot sinks alike (spring and contact, F_i / k in series), so home has the cabinet level
-    (cabinet.foot_height_offsets then unlevel it on purpose)."""
-    if not _has_joint(model, names.foot_joint(names.FEET[0])):
-        return
-    loads = foot_loads(params, model)
-    for foot, load in zip(names.FEET, loads, strict=True):
-        # the joint's positive sense lifts the foot into the cabinet: a heavier foot is
-        # lengthened by its extra sink
-        sink = (loads.mean() - load) / params.cabinet.foot_stiffness
-        spec.joint(names.foot_joint(foot)).springref = float(sink)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import mujoco
+
 from washsim3d.errors import InputError
 
 MJCF_DIR = Path(__file__).resolve().parents[2] / "mjcf" / "washer"
@@ -158,3 +160,10 @@ DRUM_SPEED = "drum_speed"
 FOOT_FORCES = tuple(f"{foot}_force" for foot in FEET)
 
 HOME_KEY = "home"
+
+
+def has_joint(model: mujoco.MjModel, name: str) -> bool:
+    """Whether the compiled ``model`` has a joint named ``name`` (constraints delete some)."""
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0
+
+

@@ -161,7 +161,7 @@ class CabinetParams(Checked):
     def foot_damping(self) -> float:
         """The foot's damper c = eta k / omega (omega = 2 pi foot_loss_freq_hz) on a rigid floor
         contact: the viscous damper that dissipates the rubber's loss per cycle at that
-        frequency, N s/m (the joint's own, model.foot_joint_damping, allows for the contact)."""
+        frequency, N s/m (the joint's own, feet.foot_joint_damping, allows for the contact)."""
         return self.foot_loss_factor * self.foot_stiffness / (2.0 * math.pi * self.foot_loss_freq_hz)
 
 
