@@ -13,6 +13,7 @@ from collections import deque
 import numpy as np
 import pytest
 
+from washsim3d.control import active
 from washsim3d.control import controllers as ctl
 from washsim3d.control.design import make_controller
 from washsim3d.errors import InputError
@@ -92,7 +93,7 @@ def test_compiled_repetitive_law_equals_the_plain_delay_line_reference():
     # Tolerance 1e-9 of the force's range: the two interpolate with differently rounded
     # fractions (t - t0)/(t1 - t0) against lag - floor(lag), ~1e-12 each; nothing else differs.
     sdof, dt, omega = SdofParams(), 5e-5, 180 * RPM
-    controller = ctl.Repetitive(sdof=sdof, ctrl_dt=dt, force_limit_n=1e4)
+    controller = active.Repetitive(sdof=sdof, ctrl_dt=dt, force_limit_n=1e4)
     reference = DequeRepetitive(
         sdof, gain=controller.gain, tau=controller.tau, q_tau=controller.q_tau, ctrl_dt=dt
     )
@@ -108,7 +109,7 @@ def test_compiled_repetitive_law_equals_the_plain_delay_line_reference():
 
 
 def test_the_delay_line_wraps_and_is_reset():
-    controller = ctl.Repetitive(ctrl_dt=1e-3, speed_on_rpm=120.0)  # 0.5 s: 502 samples
+    controller = active.Repetitive(ctrl_dt=1e-3, speed_on_rpm=120.0)  # 0.5 s: 502 samples
     n = controller.delay_samples()
     assert n == 502
     code, k = ctl.compiled_law(controller)
@@ -134,7 +135,7 @@ WINDOW_CASES = {
 
 @pytest.mark.parametrize("kind", list(WINDOW_CASES))
 def test_the_schedule_is_on_through_resonance_and_fades_out_before_the_spin(kind):
-    # the default windows (controllers.AF_WINDOW, REPETITIVE_WINDOW), either sign of speed
+    # the default windows (active.AF_WINDOW, REPETITIVE_WINDOW), either sign of speed
     controller = make_controller(kind, thesis_2002())
     on, off, fade = controller.speed_on_rpm, controller.speed_off_rpm, controller.fade_rpm
     for rpm, weight in WINDOW_CASES[kind]:
@@ -150,7 +151,7 @@ def test_the_fade_is_smooth_and_the_force_follows_it():
     assert np.all(np.abs(np.diff(w)) <= 1.5 / 30.0 * (rpm[1] - rpm[0]) + 1e-12)  # slope <= 1.5 / fade
     assert np.all(np.diff(w[rpm <= 90.0]) >= 0) and np.all(np.diff(w[rpm >= 270.0]) <= 0)
     for r, weight in ((115.0, 0.5), (200.0, 1.0), (500.0, 0.0)):
-        af = ctl.AccelerationFeedback(tau=1.0)  # a slow filter: the force is the first step's
+        af = active.AccelerationFeedback(tau=1.0)  # a slow filter: the force is the first step's
         m = ctl.Measurements(0.0, r * RPM, 1.0, 0.0, 0.0, 0.0, 0.0)
         decay = math.exp(-af.ctrl_dt / af.tau)
         assert af(m).force == pytest.approx(-af.gain * (1 - decay) * weight, rel=1e-12, abs=1e-15)
@@ -196,7 +197,7 @@ def test_bad_schedule_and_limit_are_refused(gains, field):
 def test_the_law_constants_are_checked_before_the_native_step_reads_them():
     # the native binding reads the constants (and repetitive's delay line) through a raw
     # pointer: an array of the wrong size is refused when set
-    _, k = ctl.Repetitive(ctrl_dt=1e-3, speed_on_rpm=120.0).kernel()
+    _, k = active.Repetitive(ctrl_dt=1e-3, speed_on_rpm=120.0).kernel()
     ctl.check_law_constants(ctl.LAW_REPETITIVE, k)
     with pytest.raises(IndexError, match="delay line"):
         ctl.check_law_constants(ctl.LAW_REPETITIVE, k[:-1])

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from washsim3d.control import active
 from washsim3d.control import controllers as ctl
 from washsim3d.control.design import make_controller
 from washsim3d.control.registry import KINDS
@@ -94,7 +95,7 @@ def test_acceleration_feedback_on_viscous_dampers():
             params,
             constraints=VERTICAL,
             hold_rpm=180.0,
-            controller=ctl.AccelerationFeedback(),
+            controller=active.AccelerationFeedback(),
             sample_dt=1e-3,
             compiled=compiled,
         ),
@@ -125,7 +126,7 @@ def test_a_law_without_compiled_twin_runs_in_python():
     # repetitive control is compiled (its delay line in its constants array)
     assert not Simulation(MR, hold_rpm=180.0, controller=Louder()).compiled
     sdof = MR.to_sdof()
-    assert Simulation(MR, hold_rpm=180.0, controller=ctl.Repetitive(sdof=sdof, ctrl_dt=5e-4)).compiled
+    assert Simulation(MR, hold_rpm=180.0, controller=active.Repetitive(sdof=sdof, ctrl_dt=5e-4)).compiled
     with pytest.raises(InputError, match="compiled"):
         Simulation(MR, hold_rpm=180.0, controller=Louder(), compiled=True)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from washsim3d.control import active
 from washsim3d.control import controllers as ctl
 from washsim3d.control.design import design_schedule, make_controller
 from washsim3d.control.registry import KINDS
@@ -48,7 +49,7 @@ def test_acceleration_feedback_adds_mass_eq_5_3():
     # Eq. 5.3: (K + M) x'' + c x' + k x = d; K = 170 gives 0.003724 m at 180 rpm
     # (REFERENCES.md: 0.0037; the thesis text says 0.004). 1 %: the 0.2 ms sensor lag and
     # the 50 us sampled loop.
-    _, x = _twin(ctl.AccelerationFeedback(ctrl_dt=5e-5), dt=5e-5)
+    _, x = _twin(active.AccelerationFeedback(ctrl_dt=5e-5), dt=5e-5)
     exact = P.unbalance * W180**2 / abs(P.stiffness - (P.mass + 170) * W180**2 + 1j * P.damping * W180)
     assert x == pytest.approx(exact, rel=0.01)
     assert x == pytest.approx(0.0037, abs=5e-5)
@@ -57,8 +58,8 @@ def test_acceleration_feedback_adds_mass_eq_5_3():
 def test_repetitive_control_cuts_the_amplitude_50_times():
     # Thesis section 5.2.4: adding repetitive control to the acceleration loop reduces the
     # 180 rpm amplitude about 100 x (0.004 -> 0.00007); the issue asks >= 50 x.
-    _, with_af = _twin(ctl.AccelerationFeedback(ctrl_dt=5e-5), dt=5e-5)
-    _, with_rc = _twin(ctl.Repetitive(ctrl_dt=5e-5), dt=5e-5)
+    _, with_af = _twin(active.AccelerationFeedback(ctrl_dt=5e-5), dt=5e-5)
+    _, with_rc = _twin(active.Repetitive(ctrl_dt=5e-5), dt=5e-5)
     assert with_af / with_rc >= 50.0
 
 
@@ -69,15 +70,15 @@ def test_regeneration_spectrum_and_sensitivity():
     # (0.019 at 3 Hz, rising with q's roll-off), half-way between |1 + q| (the error nearly
     # doubles). 1e-9: these are the same closed forms evaluated two ways.
     omega = np.logspace(-1, 4, 2000)
-    assert np.all(ctl.regeneration_spectrum(omega, P) < 1.0)
+    assert np.all(active.regeneration_spectrum(omega, P) < 1.0)
     period = 1 / 3.0  # 180 rpm
     q = lambda w: 1 / (0.001j * w + 1)  # noqa: E731  eq. 5.20
     harmonics = 2 * np.pi * np.arange(1, 6) / period
-    plain, with_rc = ctl.sensitivity(harmonics, P, period=period)
+    plain, with_rc = active.sensitivity(harmonics, P, period=period)
     np.testing.assert_allclose(with_rc / plain, np.abs(1 - q(harmonics)), rtol=1e-9)
     assert (with_rc / plain)[0] < 0.02
     between = 2 * np.pi * (np.arange(1, 6) + 0.5) / period
-    plain, with_rc = ctl.sensitivity(between, P, period=period)
+    plain, with_rc = active.sensitivity(between, P, period=period)
     np.testing.assert_allclose(with_rc / plain, np.abs(1 + q(between)), rtol=1e-9)
 
 
@@ -163,8 +164,8 @@ def test_active_laws_on_the_3d_machine_match_the_twin():
     params = override(thesis_2002(), {"physics.timestep": 5e-5})
     rows = {}
     for controller in (
-        ctl.AccelerationFeedback(ctrl_dt=5e-5),
-        ctl.Repetitive(sdof=params.to_sdof(), ctrl_dt=5e-5),
+        active.AccelerationFeedback(ctrl_dt=5e-5),
+        active.Repetitive(sdof=params.to_sdof(), ctrl_dt=5e-5),
     ):
         t = Simulation(
             params, constraints=VERTICAL, hold_rpm=180.0, controller=controller, sample_dt=5e-4
@@ -206,7 +207,7 @@ def test_bad_controller_input():
 
 def test_gains_and_control_period_are_checked():
     with pytest.raises(InputError, match="acceleration_feedback.gain"):
-        ctl.AccelerationFeedback(gain=-1.0)
+        active.AccelerationFeedback(gain=-1.0)
     with pytest.raises(InputError, match="clipped_optimal.r"):
         ctl.ClippedOptimal(r=0.0)
     with pytest.raises(InputError, match="ctrl_dt"):
@@ -214,7 +215,7 @@ def test_gains_and_control_period_are_checked():
             thesis_2002(),
             constraints=VERTICAL,
             hold_rpm=180.0,
-            controller=ctl.AccelerationFeedback(ctrl_dt=7e-4),
+            controller=active.AccelerationFeedback(ctrl_dt=7e-4),
         )
 
 
@@ -243,7 +244,7 @@ def test_active_force_on_the_free_machine_diverges_and_is_reported(tmp_path, mon
     from washsim3d.errors import SimulationDiverged
 
     params = override(thesis_2002(), {"physics.timestep": 5e-5})
-    unlimited = ctl.AccelerationFeedback(speed_off_rpm=1600.0, fade_rpm=1.0, force_limit_n=1e4)
+    unlimited = active.AccelerationFeedback(speed_off_rpm=1600.0, fade_rpm=1.0, force_limit_n=1e4)
     sim = Simulation(params, hold_rpm=800.0, controller=unlimited, sample_dt=1e-3)
     with pytest.raises(SimulationDiverged) as err:
         sim.run(2.0)

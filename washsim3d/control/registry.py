@@ -11,13 +11,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from washsim3d.control import active
 from washsim3d.control import controllers as ctl
 from washsim3d.control.supervision import SpinSupervisor
 from washsim3d.errors import InputError
 from washsim3d.machine.dampers import VOLTAGE_RANGE
 from washsim3d.machine.drive import MAX_SPEED_RPM
 
-ACTIVE_DT: float = ctl.AccelerationFeedback.ctrl_dt
+ACTIVE_DT: float = active.AccelerationFeedback.ctrl_dt
 """s: the control period (and the physics step) of an active controller: the filtered
 acceleration loop needs dt < 2 tau / (1 + K/M) = 0.105 ms (K = 170, M = 61 kg, tau = 0.2 ms)."""
 
@@ -94,7 +95,7 @@ def _kinds(*kinds: Kind) -> dict[str, Kind]:
 _ACTIVE_GAINS = {
     "gain": Range(ge=0.0, unit="kg"),
     "tau": Range(gt=0.0, unit="s"),
-    # the schedule over drum speed and the actuators' limit (controllers.AF_WINDOW, REPETITIVE_WINDOW)
+    # the schedule over drum speed and the actuators' limit (active.AF_WINDOW, REPETITIVE_WINDOW)
     "speed_on_rpm": Range(ge=0.0, le=MAX_SPEED_RPM, unit="rpm"),
     "speed_off_rpm": Range(gt=0.0, le=MAX_SPEED_RPM, unit="rpm"),
     "fade_rpm": Range(gt=0.0, le=MAX_SPEED_RPM, unit="rpm"),
@@ -147,14 +148,14 @@ KINDS: dict[str, Kind] = _kinds(
     ),
     Kind(
         "acceleration_feedback",
-        ctl.AccelerationFeedback,
+        active.AccelerationFeedback,
         ctl.LAW_ACCELERATION_FEEDBACK,
         _ACTIVE_GAINS,
         default_ctrl_dt=ACTIVE_DT,
     ),
     Kind(
         "repetitive",
-        ctl.Repetitive,
+        active.Repetitive,
         ctl.LAW_REPETITIVE,  # its delay line in the law's constants array
         {**_ACTIVE_GAINS, "q_tau": Range(gt=0.0, unit="s")},
         default_ctrl_dt=ACTIVE_DT,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from washsim3d.control import active
 from washsim3d.control import controllers as ctl
 from washsim3d.control.design import ControllerSpec
 from washsim3d.control.registry import ACTIVE, KINDS
@@ -227,13 +228,13 @@ def _check_controller(data: ScenarioFile, params: MachineParams, fail: Any) -> N
             fail(
                 "controller.speed_off_rpm", off, f"> controller.speed_on_rpm = {on:g} rpm (the active window)"
             )
-        slowest = 60.0 / ((ctl.Repetitive.MAX_DELAY_SAMPLES - 2) * period)
-        if info.cls is ctl.Repetitive and not on >= slowest:
+        slowest = 60.0 / ((active.Repetitive.MAX_DELAY_SAMPLES - 2) * period)
+        if info.cls is active.Repetitive and not on >= slowest:
             fail(
                 "controller.speed_on_rpm",
                 on,
                 f">= {slowest:.3g} rpm: the delay line holds one revolution at it, at most "
-                f"{ctl.Repetitive.MAX_DELAY_SAMPLES} control steps of {period:g} s",
+                f"{active.Repetitive.MAX_DELAY_SAMPLES} control steps of {period:g} s",
             )
         # absent gains: the class's defaults (the dataclass fields' defaults)
         gain = section.gain if section.gain is not None else info.cls.gain
