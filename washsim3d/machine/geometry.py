@@ -67,7 +67,7 @@ WALL_HALF_THICKNESS = 0.005
 
 # each wall's inward normal in the cabinet frame: (axis, sign); the tub strikes a wall
 # moving along -sign on that axis
-_WALL_NORMALS = {
+WALL_NORMALS = {
     "cabinet_back": (0, 1.0),
     "cabinet_front": (0, -1.0),
     "cabinet_left": (1, -1.0),
@@ -101,7 +101,7 @@ def wall_inner_faces(params: MachineParams) -> dict[str, tuple[int, float, float
     """
     out = {}
     for name, (size, pos) in cabinet_walls(params).items():
-        axis, sign = _WALL_NORMALS[name]
+        axis, sign = WALL_NORMALS[name]
         out[name] = (axis, sign, pos[axis] + sign * size[axis])
     return out
 

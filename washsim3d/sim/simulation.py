@@ -16,7 +16,8 @@ installs it for the run. Samples copy raw MjData arrays
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+from collections.abc import Callable, Iterator
 from dataclasses import replace
 
 import mujoco
@@ -48,6 +49,80 @@ from washsim3d.sim.element_step import (
 from washsim3d.sim.supervisor import Supervisor, supervisor_for
 from washsim3d.sim.watchdog import Watchdog
 from washsim3d.trajectory import SIGNAL_UNITS, Trajectory
+
+
+def element_tables(
+    model: mujoco.MjModel,
+    washer: Washer,
+    params: MachineParams,
+    *,
+    volts: float,
+    drive: tuple[MotorParams, PIParams] | None,
+    bingham: BinghamParams,
+    home_lengths: np.ndarray,
+) -> callback.ElementTables:
+    """The element step's tables for this compiled machine, built in one place: its slots
+    (indices into the model), constants and initial states. ``drive``: the motor and its PI
+    (a program run), else None; ``home_lengths``: the damper tendons' lengths at home (2,) m."""
+    m, w = model, washer
+    tendons = [m.tendon(t).id for t in names.DAMPERS]
+    actuators = [m.actuator(a).id for a in names.DAMPER_FORCES]
+    tables = callback.ElementTables(m, w.data)
+    kind = params.suspension.damper_kind
+    tables.set_slots(
+        **w.vertical_addresses(),
+        slide_yq=w.tub_slide_addresses()[1],
+        accel_z=m.sensor(names.TUB_ACCEL).adr[0] + 2,
+        tendon0=tendons[0],
+        tendon1=tendons[1],
+        actuator0=actuators[0],
+        actuator1=actuators[1],
+        damper_kind={"mr": KIND_MR, "bingham": KIND_BINGHAM}.get(kind, KIND_NATIVE),
+    )
+    tables.set(lean=params.suspension.damper_vertical_cosine, gravity=-m.opt.gravity[2], volts=volts)
+    if drive is not None:
+        constants = ("r", "ell", "k_m", "k_t", "i_max", "kp", "ki")
+        tables.set(**dict(zip(constants, kernel_args(*drive), strict=True)))
+    if kind == "mr":
+        p = mr_parameter_set(params.suspension.damper_mr_set)
+        tables.set(**dict(zip(SPENCER_COEFFICIENTS, p.kernel_args(), strict=True)))
+        # the accumulator's static force k1 (0 - x0) is carried by the springs: the
+        # applied force is taken relative to it, so home stays the equilibrium
+        tables.set(static=-p.k1 * p.x0, k1=p.k1, x0=p.x0)
+        tables.set(**dict(zip(("sub_rate", "sub_z", "sub_rest"), substep_coefficients(p), strict=True)))
+        tables.set(home0=home_lengths[0], home1=home_lengths[1])
+    # the pads ride rigidly (no slide joints) under RK4 (washsim3d.machine.bumpers)
+    has_bumpers = names.has_joint(m, names.bumper_joint(names.BUMPERS[0]))
+    joints = [m.joint(names.bumper_joint(b)).id for b in names.BUMPERS] if has_bumpers else []
+    if joints:
+        q0, v0 = int(m.jnt_qposadr[joints[0]]), int(m.jnt_dofadr[joints[0]])
+        if list(m.jnt_qposadr[joints]) != list(range(q0, q0 + len(joints))):
+            raise RuntimeError("the bumpers' slide joints are not one block of qpos (see washer.xml)")
+        dofs = m.jnt_dofadr[joints]
+        sensors = [m.sensor(names.bumper_stop_force(b)) for b in names.BUMPERS]
+        stops = int(sensors[0].adr[0])
+        if [int(x.adr[0]) for x in sensors] != list(range(stops, stops + 3 * len(sensors), 3)):
+            raise RuntimeError("the bumpers' stop sensors are not one block (see washer.xml)")
+        tables.set_bumpers(q0, v0, m.jnt_stiffness[joints], m.dof_damping[dofs], stops=stops)
+    _track_forces(tables, m, w)
+    b = bingham
+    tables.set(fc_a=b.fc_a, fc_b=b.fc_b, c0_a=b.c0_a, c0_b=b.c0_b, f0=b.f0, b_eta=b.eta)
+    return tables
+
+
+def _track_forces(tables: callback.ElementTables, model: mujoco.MjModel, washer: Washer) -> None:
+    """Element step 7 (the forces into the cabinet at every step) where the model has
+    what it reads: the tub, the stage that fills cfrc_ext at each step (an accelerometer
+    asks MuJoCo for it) and, for the floor's force, the four foot sensors in one block."""
+    m, w = model, washer
+    accelerometer = mujoco.mjtSensor.mjSENS_ACCELEROMETER
+    if not any(m.sensor_type == accelerometer):
+        return
+    feet = [int(m.sensor(s).adr[0]) for s in names.FOOT_FORCES]
+    block = feet == list(range(feet[0], feet[0] + 4 * len(feet), 4))
+    drum = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, names.DRUM_SPIN)
+    drum_q = int(m.jnt_qposadr[drum]) if drum >= 0 else -1
+    tables.set_force_tracking(tub_body=w.tub_body, drum_q=drum_q, feet=feet[0] if block else -1)
 
 
 class Simulation:
@@ -132,10 +207,14 @@ class Simulation:
                 "compiled", True, f"False for the {controller.name} controller (its law runs only in Python)"
             )
         self.compiled = (controller is None or law is not None) if compiled is None else compiled
-        self.tables = self._element_tables(
+        self.tables = element_tables(
+            self.model,
+            self.washer,
+            self.params,
             volts=check_voltage(volts, field="volts"),
             drive=(motor or MotorParams(), pi or PIParams()) if program is not None else None,
             bingham=bingham or BinghamParams(),
+            home_lengths=self._home_lengths,
         )
         self.supervisor: Supervisor | None = None
         if program is not None:  # a supervisor rewrites the run's own copy of the table
@@ -154,64 +233,17 @@ class Simulation:
                 self.tables, controller=controller if law is None else None, measure=self.measurements
             )
 
-    def _element_tables(
-        self, *, volts: float, drive: tuple[MotorParams, PIParams] | None, bingham: BinghamParams
-    ) -> callback.ElementTables:
-        """The element step's slots and state: indices, constants and initial states."""
-        m, w = self.model, self.washer
-        tables = callback.ElementTables(m, w.data)
-        kind = self.params.suspension.damper_kind
-        tables.set_slots(
-            **w.vertical_addresses(),
-            slide_yq=w.tub_slide_addresses()[1],
-            accel_z=m.sensor(names.TUB_ACCEL).adr[0] + 2,
-            tendon0=self._damper_tendons[0],
-            tendon1=self._damper_tendons[1],
-            actuator0=self._damper_actuators[0],
-            actuator1=self._damper_actuators[1],
-            damper_kind={"mr": KIND_MR, "bingham": KIND_BINGHAM}.get(kind, KIND_NATIVE),
-        )
-        tables.set(lean=self.params.suspension.damper_vertical_cosine, gravity=-m.opt.gravity[2], volts=volts)
-        if drive is not None:
-            constants = ("r", "ell", "k_m", "k_t", "i_max", "kp", "ki")
-            tables.set(**dict(zip(constants, kernel_args(*drive), strict=True)))
-        if kind == "mr":
-            p = mr_parameter_set(self.params.suspension.damper_mr_set)
-            tables.set(**dict(zip(SPENCER_COEFFICIENTS, p.kernel_args(), strict=True)))
-            # the accumulator's static force k1 (0 - x0) is carried by the springs: the
-            # applied force is taken relative to it, so home stays the equilibrium
-            tables.set(static=-p.k1 * p.x0, k1=p.k1, x0=p.x0)
-            tables.set(**dict(zip(("sub_rate", "sub_z", "sub_rest"), substep_coefficients(p), strict=True)))
-            tables.set(home0=self._home_lengths[0], home1=self._home_lengths[1])
-        joints = [m.joint(names.bumper_joint(b)).id for b in names.BUMPERS] if self.has_bumpers else []
-        if joints:
-            q0, v0 = int(m.jnt_qposadr[joints[0]]), int(m.jnt_dofadr[joints[0]])
-            if list(m.jnt_qposadr[joints]) != list(range(q0, q0 + len(joints))):
-                raise RuntimeError("the bumpers' slide joints are not one block of qpos (see washer.xml)")
-            dofs = m.jnt_dofadr[joints]
-            sensors = [m.sensor(names.bumper_stop_force(b)) for b in names.BUMPERS]
-            stops = int(sensors[0].adr[0])
-            if [int(x.adr[0]) for x in sensors] != list(range(stops, stops + 3 * len(sensors), 3)):
-                raise RuntimeError("the bumpers' stop sensors are not one block (see washer.xml)")
-            tables.set_bumpers(q0, v0, m.jnt_stiffness[joints], m.dof_damping[dofs], stops=stops)
-        self._track_forces(tables)
-        b = bingham
-        tables.set(fc_a=b.fc_a, fc_b=b.fc_b, c0_a=b.c0_a, c0_b=b.c0_b, f0=b.f0, b_eta=b.eta)
-        return tables
+    @contextlib.contextmanager
+    def stepper(self) -> Iterator[Simulation]:
+        """The element step installed as :meth:`run` installs it (native or Python binding),
+        for a rig that drives ``mujoco.mj_step(sim.model, sim.washer.data)`` itself::
 
-    def _track_forces(self, tables: callback.ElementTables) -> None:
-        """Element step 7 (the forces into the cabinet at every step) where the model has
-        what it reads: the tub, the stage that fills cfrc_ext at each step (an accelerometer
-        asks MuJoCo for it) and, for the floor's force, the four foot sensors in one block."""
-        m, w = self.model, self.washer
-        accelerometer = mujoco.mjtSensor.mjSENS_ACCELEROMETER
-        if not any(m.sensor_type == accelerometer):
-            return
-        feet = [int(m.sensor(s).adr[0]) for s in names.FOOT_FORCES]
-        block = feet == list(range(feet[0], feet[0] + 4 * len(feet), 4))
-        drum = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, names.DRUM_SPIN)
-        drum_q = int(m.jnt_qposadr[drum]) if drum >= 0 else -1
-        tables.set_force_tracking(tub_body=w.tub_body, drum_q=drum_q, feet=feet[0] if block else -1)
+            with sim.stepper():
+                mujoco.mj_step(sim.model, sim.washer.data, 100)
+
+        One simulation's callback at a time per process (:func:`callback.installed`)."""
+        with callback.installed(self.tables, self._callback):
+            yield self
 
     @property
     def program_as_run(self) -> Program | None:
@@ -386,7 +418,7 @@ class Simulation:
         self.tables.start_force_tracking()
         watchdog = Watchdog(self.washer, self.params, walls=self.check_walls)
         done = 0
-        with callback.installed(self.tables, self._callback):
+        with self.stepper():
             recorder.capture()
             try:
                 while done < steps:

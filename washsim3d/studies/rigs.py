@@ -3,7 +3,7 @@ the dampers (a sinusoidal stroke, :func:`damper_loop`).
 
 The tub alone (suspension, gravity and cabinet motion switched off) in the real model,
 with the element step installed as in a run, so the forces measured are those a run
-records. Two rigs, each returning a dict (``table`` formats one):
+records. Three rigs, each returning a dict (``table`` formats one):
 
 - :func:`bumper_impact`: the tub, kept to the one slide normal to ``wall``, launched at it
   at ``speed_m_s`` from touching. Every pad facing that wall strikes at once, so the rig's
@@ -42,13 +42,12 @@ import numpy as np
 from washsim3d.errors import InputError
 from washsim3d.machine import names
 from washsim3d.machine.dampers import BinghamParams, check_voltage
-from washsim3d.machine.geometry import _WALL_NORMALS, bumper_free_clearance
+from washsim3d.machine.geometry import WALL_NORMALS, bumper_free_clearance
 from washsim3d.machine.geometry import foot_positions as _points_on_cabinet
 from washsim3d.machine.model import Constraints, build_model
 from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.machine.params import DAMPER_KINDS, MachineParams
 from washsim3d.machine.physics import Washer
-from washsim3d.sim import callback as callbacks
 from washsim3d.sim.element_step import BUMPER_STRIDE, State
 from washsim3d.sim.simulation import Simulation
 
@@ -105,7 +104,7 @@ def bumper_impact(
         raise InputError("--speed-m-s", speed_m_s, "a speed > 0 m/s")
     if wall not in names.WALLS:
         raise InputError("--wall", wall, "one of " + ", ".join(names.WALLS))
-    axis, sign = _WALL_NORMALS[wall]
+    axis, sign = WALL_NORMALS[wall]
     sim, _ = _tub_alone(params, axis)
     m, d = sim.model, sim.washer.data
     ids = _bumper_ids(wall)
@@ -119,7 +118,7 @@ def bumper_impact(
     m_eff = float(m.body_subtreemass[m.body(names.TUB).id]) - struck
     dt = m.opt.timestep
     peak = penetration = 0.0
-    with callbacks.installed(sim.tables, None if sim.compiled else sim._callback):
+    with sim.stepper():
         previous = 0.0
         for _ in range(int(round(duration_s / dt))):
             mujoco.mj_step(m, d)
@@ -160,7 +159,7 @@ def bumper_static(
     if not force_n > 0:
         raise InputError("--force-n", force_n, "a push > 0 N")
     wall = "cabinet_top"
-    axis, sign = _WALL_NORMALS[wall]
+    axis, sign = WALL_NORMALS[wall]
     sim, _ = _tub_alone(params, axis)
     m, d = sim.model, sim.washer.data
     bumpers = [names.BUMPERS[i] for i in _bumper_ids(wall)]
@@ -170,7 +169,7 @@ def bumper_static(
     d.xfrc_applied[m.body(names.TUB).id, axis] = -sign * force_n * len(bumpers)
     mujoco.mj_forward(m, d)
     pads = [m.joint(names.bumper_joint(b)).qposadr[0] for b in bumpers]
-    with callbacks.installed(sim.tables, None if sim.compiled else sim._callback):
+    with sim.stepper():
         mujoco.mj_step(m, d, int(round(settle_s / m.opt.timestep)))
     expected = force_n / params.bumpers.stiffness
     return {
@@ -283,7 +282,7 @@ def damper_loop(
     n = cycles * per_cycle
     force = np.empty(n)
     rate = np.empty(n)
-    with callbacks.installed(sim.tables, None if sim.compiled else sim._callback):
+    with sim.stepper():
         for k in range(n):
             t = k * dt
             d.qpos[qadr] = home + amplitude_m * math.sin(omega * t) * axis
