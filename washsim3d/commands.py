@@ -1,0 +1,408 @@
+"""The commands of the ``washsim3d`` command line: one ``cmd_<name>`` function a subcommand
+(parse its options, run its study, print the result), listed in :data:`COMMANDS`.
+:func:`washsim3d.cli.main` runs one and turns its errors into exit codes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from washsim3d.cli_parser import machine, number_list
+from washsim3d.errors import InputError
+from washsim3d.studies.rundir import check_directory
+
+
+class _Interrupted(Exception):
+    """A command stopped by Ctrl-C or SIGTERM, with the line to print."""
+
+
+def _emit(args: argparse.Namespace, rows: Any, table: list[str]) -> None:
+    if args.json:
+        json.dump(rows, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print("\n".join(table))
+
+
+# --- commands -----------------------------------------------------------------------------
+
+def cmd_sdof(args: argparse.Namespace) -> None:
+    from washsim3d.studies import sdof_steady
+
+    speeds = number_list("--speeds-rpm", args.speeds_rpm)
+    given = {f: getattr(args, f) for f in sdof_steady.OPTIONS if getattr(args, f) is not None}
+    if args.set and args.params is None:
+        raise InputError("--set", args.set[0], "--set with --params (the options above set the SDOF)")
+    base = machine(args).to_sdof() if args.params is not None else None
+    rows = sdof_steady.steady_rows(speeds, given, base=base)
+    _emit(args, rows, sdof_steady.table(rows))
+
+
+def cmd_modes(args: argparse.Namespace) -> None:
+    from washsim3d.studies.modes import modes, table
+
+    if not args.max_freq_hz > 0:
+        raise InputError("--max-freq-hz", args.max_freq_hz, "a frequency > 0 Hz")
+    if args.stroke_m is not None and not args.stroke_m > 0:
+        raise InputError("--stroke-m", args.stroke_m, "a stroke amplitude > 0 m")
+    found = modes(machine(args), max_freq_hz=args.max_freq_hz, stroke_m=args.stroke_m)
+    _emit(args, [m.as_dict() for m in found], table(found))
+
+
+def cmd_validate_sdof(args: argparse.Namespace) -> None:
+    from washsim3d.machine.drive import MAX_SPEED_RPM
+    from washsim3d.studies import validate_sdof
+
+    configurations = validate_sdof.configurations(args.configurations)
+    speeds = (
+        number_list("--speeds-rpm", args.speeds_rpm, minimum=1.0, maximum=MAX_SPEED_RPM)
+        if args.speeds_rpm is not None
+        else validate_sdof.DEFAULT_SPEEDS_RPM
+    )
+    rows = validate_sdof.run_ladder(machine(args), speeds_rpm=tuple(speeds), configurations=configurations)
+    _emit(args, [r.as_dict() for r in rows], validate_sdof.table(rows))
+
+
+def cmd_spin(args: argparse.Namespace) -> None:
+    from washsim3d.studies import steady
+
+    steady.check_spin(speed_rpm=args.speed_rpm, settle_s=args.settle_s)
+    params = machine(args)
+    row = steady.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
+    _emit(args, row, steady.table(row, params=params))
+
+
+def cmd_mr_loop(args: argparse.Namespace) -> None:
+    from washsim3d.machine.dampers import check_voltage
+    from washsim3d.studies import mr_loops
+
+    volts = [check_voltage(v, field="--volts") for v in number_list("--volts", args.volts)]
+    mr_loops.check_stroke(freq_hz=args.freq_hz, amplitude_m=args.amplitude_m)
+    out = args.crash_dir = _path("--out", args.out)
+    result = mr_loops.mr_loops(
+        args.params,
+        volts=volts,
+        freq_hz=args.freq_hz,
+        amplitude_m=args.amplitude_m,
+        out=out,
+        force=args.force,
+    )
+    figure = "matplotlib not installed (pip install -e '.[figures]')"
+    from washsim3d.viz.figures import have_matplotlib, mr_loops_figure
+
+    if have_matplotlib():
+        mr_loops_figure(Path(result["loops"]), out / "mr_loops.png")
+        figure = str(out / "mr_loops.png")
+    _emit(args, result["rows"], mr_loops.table(result, figure=figure))
+
+
+def cmd_estimate_unbalance(args: argparse.Namespace) -> None:
+    from washsim3d.studies import unbalance
+
+    # the loads' ranges first: a bad one is refused before the parameters are looked at
+    unbalance.check_loads(balanced_kg=args.balanced_kg, unbalance_kg=args.unbalance_kg)
+    if args.workers < 1:
+        raise InputError("--workers", args.workers, "a whole number >= 1")
+    row = unbalance.estimate(
+        machine(args),
+        balanced_kg=args.balanced_kg,
+        unbalance_kg=args.unbalance_kg,
+        table_path=_path("--table", args.table) if args.table is not None else None,
+        workers=args.workers,
+        say=lambda text: print(text, file=sys.stderr),
+    )
+    _emit(args, row, unbalance.table(row))
+
+
+def cmd_run(args: argparse.Namespace) -> None:
+    from tqdm import tqdm
+
+    from washsim3d.inputs.scenario import load_scenario
+    from washsim3d.studies import experiment
+
+    scenario = load_scenario(args.scenario)
+    out = args.crash_dir = _path("--out", args.out) if args.out is not None else Path("runs") / scenario.name
+    stages = 2 if scenario.data.run.baseline else 1
+    total = scenario.duration_s * stages
+    bar = tqdm(
+        total=round(total), unit="sim s", disable=args.json or not sys.stderr.isatty(), file=sys.stderr
+    )
+    done = {"machine": 0.0, "baseline": 0.0}
+
+    def progress(stage: str, t: float) -> None:
+        done[stage] = t
+        bar.n = round(done["machine"] + done["baseline"])
+        bar.set_description(stage)
+        bar.refresh()
+
+    live = None
+    if getattr(args, "view", False):  # streamed to a viewer spawned as the machine's run starts
+        from washsim3d.viz.live import LiveRecording
+
+        live = LiveRecording.spawn(f"washsim3d_{scenario.name}", scenario.params)
+    try:
+        summary = experiment.run_scenario(scenario, out, force=args.force, progress=progress, live=live)
+    finally:  # an interruption (RunInterrupted: its directory marked, one line) passes through
+        bar.close()
+        if live is not None:
+            live.close()
+    _emit(args, summary, experiment.table(summary, scenario=scenario, out=out))
+
+
+def viewer_command(recording: Path) -> list[str]:
+    """The command that opens ``recording`` in the Rerun viewer (``rerun`` on the PATH, else
+    beside this Python)."""
+    import shutil
+
+    return [shutil.which("rerun") or str(Path(sys.executable).with_name("rerun")), str(recording)]
+
+
+def cmd_sweep(args: argparse.Namespace) -> None:
+    from washsim3d.studies.sweep import SweepInterrupted, load_sweep, run_sweep
+
+    _check_workers(args)
+    sweep = load_sweep(args.sweep)
+    out = args.crash_dir = _path("--out", args.out) if args.out is not None else Path("runs") / sweep.name
+    on_done = _run_progress(args)
+    try:
+        results = run_sweep(args.sweep, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done)
+    except SweepInterrupted as err:
+        raise _Interrupted(str(err)) from None
+    figure = None
+    from washsim3d.viz.figures import have_matplotlib, walk_map_figure
+
+    if have_matplotlib() and {"load.unbalance_kg", "program.spin_rpm"} <= set(sweep.grid_keys):
+        figure = walk_map_figure(results, out / "walk_map.png", base=sweep.base)
+    rows = {"results": str(results), "runs": len(sweep.runs), "figure": str(figure) if figure else None}
+    _emit(args, rows, [f"{len(sweep.runs)} runs: {results}" + (f"; walk map: {figure}" if figure else "")])
+
+
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    from washsim3d.inputs.ensemble import load_ensemble
+    from washsim3d.studies import evaluate
+    from washsim3d.studies.sweep import SweepInterrupted
+
+    _check_workers(args)
+    ensemble = load_ensemble(args.ensemble, seed=args.seed, cases=args.cases)
+    entries = evaluate.controller_entries(args.controllers, ensemble)
+    default = Path("runs") / f"evaluate_{ensemble.name}_s{ensemble.seed}"
+    out = args.crash_dir = _path("--out", args.out) if args.out is not None else default
+    on_done = _run_progress(args)
+    try:
+        rows = evaluate.run_entries(
+            ensemble, entries, out, workers=args.workers, scheduler=args.scheduler, on_done=on_done
+        )
+    except SweepInterrupted as err:
+        raise _Interrupted(str(err)) from None
+    stats = evaluate.statistics(rows)
+    lines = evaluate.table(stats, ensemble=ensemble, out=out)
+    from washsim3d.viz.figures import have_matplotlib
+
+    if have_matplotlib():
+        from washsim3d.viz.ensemble_figures import walk_amplitude_figure
+
+        title = f"{ensemble.name}, seed {ensemble.seed}, {len(ensemble.cases)} cases"
+        figure = walk_amplitude_figure(stats, out / "walk_vs_amplitude.png", title=title)
+        lines.append(f"figure: {figure}" if figure else "figure: none (no controller finished a case)")
+    _emit(args, stats, lines)
+
+
+def cmd_design(args: argparse.Namespace) -> None:
+    from washsim3d.studies import design
+    from washsim3d.studies.sweep import SweepInterrupted
+
+    _check_workers(args)
+    if args.trials is not None and args.trials < 1:
+        raise InputError("--trials", args.trials, "a whole number >= 1")
+    spec = design.load_spec(args.spec)
+    default = Path("runs") / f"design_{spec.name}"
+    out = args.crash_dir = _path("--out", args.out) if args.out is not None else default
+    from tqdm import tqdm
+
+    bar = tqdm(total=args.trials or spec.data.trials, unit="trial", disable=args.json, file=sys.stderr)
+
+    def progress(done: int, total: int, best: float | None) -> None:
+        bar.total, bar.n = total, done
+        if best is not None:
+            bar.set_postfix_str(f"best J {best * 1e3:.2f} mm")
+        bar.refresh()
+
+    try:
+        result = design.run_design(
+            spec, out, trials=args.trials, workers=args.workers, scheduler=args.scheduler, progress=progress
+        )
+    except SweepInterrupted as err:
+        raise _Interrupted(f"{err} (the study resumes from its finished trials)") from None
+    finally:
+        bar.close()
+    _emit(args, result, design.table(result))
+
+
+def _run_progress(args: argparse.Namespace) -> Callable[[str, dict], None]:
+    """A sweep's or an evaluation's per-run callback: one progress line per finished run on
+    stderr (none with --json)."""
+    from washsim3d.studies.sweep import progress_line
+
+    done = {"n": 0}
+
+    def on_done(run_id: str, summary: dict) -> None:
+        done["n"] += 1
+        if not args.json:
+            print(progress_line(done["n"], run_id, summary), file=sys.stderr)
+
+    return on_done
+
+
+def _check_workers(args: argparse.Namespace) -> None:
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", args.workers, "a whole number >= 1")
+
+
+def cmd_compare_controllers(args: argparse.Namespace) -> None:
+    from washsim3d.studies import compare_controllers as study
+
+    names, models = study.check_choices(controllers=args.controllers, models=args.models, volts=args.volts)
+    if args.scenario is not None:
+        from washsim3d.inputs.scenario import load_scenario
+
+        scenario = load_scenario(args.scenario)
+        params, program = scenario.params, scenario.program
+    else:
+        from washsim3d.machine.model import check_buildable
+
+        params, program = machine(args), study.SPIN_PROGRAM
+        check_buildable(params)  # before the SDOF runs: an absurd value ran out of memory there
+
+    def progress(row: dict) -> None:
+        if not args.json:
+            print(f"  {row['controller']:<22} {row['model']:<4} done", file=sys.stderr)
+
+    rows = study.compare_controllers(
+        params, names, program=program, models=models, volts=args.volts, progress=progress
+    )
+    _emit(args, rows, study.table(rows))
+
+
+def cmd_figures(args: argparse.Namespace) -> None:
+    from washsim3d.viz import figures
+
+    if not figures.have_matplotlib():
+        raise InputError("figures", "matplotlib", "installed: pip install -e '.[figures]'")
+    out = args.crash_dir = _path("--out", args.out)
+    check_directory(out)
+    made, notes = figures.all_figures(
+        out,
+        mr_loops=_path("--mr-loops", args.mr_loops),
+        validation=_path("--validation", args.validation),
+        run_dir=_path("--run", args.run_dir),
+    )
+    _emit(args, {"figures": [str(p) for p in made], "notes": notes}, [str(p) for p in made] + notes)
+
+
+def cmd_export(args: argparse.Namespace) -> None:
+    from washsim3d.studies import export
+
+    paths = export.export(args.run_dir, fmt=args.fmt, out=args.out)
+    _emit(args, [str(p) for p in paths], export.table(paths))
+
+
+def cmd_view(args: argparse.Namespace) -> None:
+    import subprocess
+
+    recording = Path(args.run_dir) / "recording.rrd"
+    if not recording.exists():
+        raise InputError(
+            "RUN_DIR", args.run_dir, "a run directory with recording.rrd (washsim3d run writes it)"
+        )
+    subprocess.run(viewer_command(recording), check=False)
+
+
+def cmd_bench(args: argparse.Namespace) -> None:
+    from washsim3d.studies.bench import run_bench, table
+
+    if args.repeats < 1:
+        raise InputError("--repeats", args.repeats, "a whole number >= 1")
+
+    def say(text: str) -> None:
+        if not args.json:
+            print(text, file=sys.stderr)
+
+    if args.kinds is not None:  # the ratio of each controller kind (washsim3d.studies.bench_kinds)
+        from washsim3d.studies.bench_kinds import kind_costs, kinds_table, parse_kinds
+
+        kinds = parse_kinds(args.kinds)
+        result = kind_costs(kinds, repeats=args.repeats, quick=args.quick, say=say)
+        _emit(args, result, kinds_table(result))
+        return
+    result = run_bench(repeats=args.repeats, quick=args.quick, say=say)
+    _emit(args, result, table(result))
+
+
+def cmd_step_study(args: argparse.Namespace) -> None:
+    from washsim3d.inputs.scenario import load_scenario
+    from washsim3d.studies.step_study import step_study, table
+
+    scenario = load_scenario(args.scenario)
+    steps = tuple(v * 1e-3 for v in number_list("--steps-ms", args.steps_ms, minimum=1e-3, maximum=5.0))
+    result = step_study(
+        scenario,
+        timesteps=steps,
+        say=(lambda s: None) if args.json else (lambda s: print(s, file=sys.stderr)),
+    )
+    _emit(args, result, table(result))
+
+
+def _path(flag: str, text: str) -> Path:
+    """A path option: not empty (``Path("")`` is the working directory)."""
+    if not text.strip():
+        raise InputError(flag, text, "a path (not empty)")
+    return Path(text)
+
+
+def cmd_rig(args: argparse.Namespace) -> None:
+    from washsim3d.studies import rigs
+
+    if not (0.0 < args.speed_m_s <= rigs.MAX_SPEED_M_S):
+        allowed = f"a speed > 0 m/s, at most {rigs.MAX_SPEED_M_S:g} m/s"
+        raise InputError("--speed-m-s", args.speed_m_s, allowed)
+    if not (0.0 < args.force_n <= rigs.MAX_FORCE_N):
+        raise InputError("--force-n", args.force_n, f"a push > 0 N, at most {rigs.MAX_FORCE_N:g} N")
+    params = machine(args)
+    if args.rig == "damper":
+        result = rigs.damper_loop(
+            params, kind=args.kind, amplitude_m=args.amplitude_m, freq_hz=args.freq_hz, volts=args.volts
+        )
+    elif args.rig == "bumper":
+        result = rigs.bumper_impact(params, speed_m_s=args.speed_m_s, wall=args.wall)
+    elif args.rig == "foot":
+        result = rigs.foot(params, force_n=args.force_n)
+    else:
+        result = rigs.bumper_static(params, force_n=args.force_n)
+    _emit(args, result, rigs.table(result))
+
+
+COMMANDS: dict[str, Callable[[argparse.Namespace], None]] = {
+    "sdof": cmd_sdof,
+    "modes": cmd_modes,
+    "validate_sdof": cmd_validate_sdof,
+    "spin": cmd_spin,
+    "mr_loop": cmd_mr_loop,
+    "estimate_unbalance": cmd_estimate_unbalance,
+    "run": cmd_run,
+    "sweep": cmd_sweep,
+    "evaluate": cmd_evaluate,
+    "design": cmd_design,
+    "compare_controllers": cmd_compare_controllers,
+    "figures": cmd_figures,
+    "export": cmd_export,
+    "view": cmd_view,
+    "bench": cmd_bench,
+    "step_study": cmd_step_study,
+    "rig": cmd_rig,
+}
+"""Each subcommand's function, by the parser's ``run`` name (the subcommand, dashes as underscores)."""
