@@ -99,8 +99,8 @@ def test_run_view_streams_to_the_viewer_and_needs_no_recording_file(tmp_path, mo
     from rerun.chunk import RrdReader
 
     from washsim3d import cli
-    from washsim3d.commands import viewer_command
     from washsim3d.cli_parser import build_parser
+    from washsim3d.commands import viewer_command
     from washsim3d.viz.live import LiveRecording
 
     args = build_parser().parse_args(["run", "x.toml", "--view"])

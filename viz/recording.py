@@ -3,6 +3,9 @@
 Everything temporal goes in with one ``send_columns`` call per entity on the ``sim_time``
 duration timeline; the geometry is static, read from the compiled MuJoCo model. The 3D
 scene is decimated to ``max_rate_hz``, the time series to ``scalar_rate_hz``.
+
+Over 500 lines because it is one concern, the ``.rrd``, in two halves that share its entity
+paths and decimation: the static scene and the time series (the live view logs the same rows).
 """
 
 from __future__ import annotations

@@ -8,6 +8,9 @@ ones, because the native callback compiles them all from this one module). Sign
 conventions: x is the tub's vertical displacement relative to the cabinet (up), the
 damper force f resists the dampers' extension, and ``vertical_damper_force`` is their
 summed vertical resistance (positive: pushes the tub down when it moves up).
+
+About 500 lines because the semi-active classes and the scalar laws they call (the code the
+native callback compiles, with its constants layout) belong together: one law, one place.
 """
 
 from __future__ import annotations

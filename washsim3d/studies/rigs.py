@@ -28,6 +28,9 @@ the feet's rectangle so that it sinks without tilting:
   steady loop of each foot's floor force against its mount's height: the loss factor
   eta = E / (pi k X^2) (E the energy per cycle, X the amplitude), against
   cabinet.foot_loss_factor (the damper c = eta k / omega has exactly this loss at omega).
+
+Over 500 lines because it holds five rigs of one kind (a component of the real model driven
+through :meth:`Simulation.stepper` and measured against its law); each is short.
 """
 
 from __future__ import annotations

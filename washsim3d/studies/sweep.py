@@ -26,6 +26,9 @@ Ctrl-C or SIGTERM: no further run starts, the runs in progress are sent SIGTERM 
 themselves "interrupted" (with their partial trajectories), results.csv is rewritten and
 :class:`SweepInterrupted` raised (the CLI exits with 130). A worker whose sweep process was
 killed outright (SIGKILL) gets SIGTERM from the kernel (Linux), marks its run and exits.
+
+Over 500 lines because it holds the sweep file's schema beside its executor (the schema is to
+move to ``inputs/``, with the design and program files', issue 25).
 """
 
 from __future__ import annotations
