@@ -8,8 +8,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import pandas
 
 SIGNAL_UNITS = {
     "time": "s",
@@ -69,10 +73,44 @@ exact at the physics step (metrics.harmonic_windows)."""
 
 @dataclass
 class Trajectory:
-    """Named, decimated signals (numpy arrays, first axis time) with their units."""
+    """Named, decimated signals (numpy arrays, first axis time) with their units.
+
+    >>> import washsim3d as ws
+    >>> trajectory = ws.Trajectory.load("runs/walk_nominal/trajectory.npz")   # doctest: +SKIP
+    >>> trajectory["time"][-1], trajectory.units["cabinet_position_m"]       # doctest: +SKIP
+    >>> trajectory.to_dataframe()["cabinet_position_m[0]"].iloc[-1]          # doctest: +SKIP
+    """
 
     signals: dict[str, np.ndarray]
     units: dict[str, str] = field(default_factory=lambda: dict(SIGNAL_UNITS))
+
+    def to_dataframe(self) -> pandas.DataFrame:
+        """A pandas DataFrame: one row a sample, indexed by ``time`` [s]; one column a scalar
+        signal, or one a component of an array signal (``foot_force_n[2,1]``: foot 2, y); the
+        units by column in ``frame.attrs["units"]``. pandas rather than xarray: a table of
+        samples is what users' scripts, CSV and the usual plotting read, and pandas is the
+        more common install; the array signals' axes are few and small (at most 5 x 3)."""
+        import pandas
+
+        time = np.asarray(self.signals["time"])
+        columns: dict[str, np.ndarray] = {}
+        units: dict[str, str] = {}
+        for name, values in self.signals.items():
+            if name == "time":
+                continue
+            values = np.asarray(values)
+            if values.shape[:1] != time.shape:  # not a time series (none is today)
+                continue
+            unit = self.units.get(name, "")
+            if values.ndim == 1:
+                columns[name], units[name] = values, unit
+                continue
+            for index in np.ndindex(*values.shape[1:]):
+                column = f"{name}[{','.join(map(str, index))}]"
+                columns[column], units[column] = values[(slice(None), *index)], unit
+        frame = pandas.DataFrame(columns, index=pandas.Index(time, name="time"))
+        frame.attrs["units"] = units
+        return frame
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]

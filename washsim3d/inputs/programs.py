@@ -196,5 +196,7 @@ def load_program(path: str | Path) -> Program:
     return program_from_dict(read_toml(path, what="program"), where=str(path))
 
 
-PROGRAM_DIR = Path(__file__).resolve().parents[2] / "experiments" / "programs"
+# package data: washsim3d/experiments links to the top-level experiments/ (pyproject.toml)
+EXPERIMENT_DIR = (Path(__file__).resolve().parents[1] / "experiments").resolve()
+PROGRAM_DIR = EXPERIMENT_DIR / "programs"
 DEFAULT_PROGRAM = PROGRAM_DIR / "default_1000.toml"

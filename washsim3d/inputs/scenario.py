@@ -45,7 +45,7 @@ from washsim3d.control.design import ControllerSpec
 from washsim3d.control.registry import KINDS, Kind
 from washsim3d.errors import InputError
 from washsim3d.files import read_toml
-from washsim3d.inputs.programs import Program, Segment, load_program, program_from_dict
+from washsim3d.inputs.programs import EXPERIMENT_DIR, Program, Segment, load_program, program_from_dict
 from washsim3d.inputs.scenario_rules import check_rules
 from washsim3d.inputs.scenario_schema import (
     CONTROLLER_SECTIONS,
@@ -199,6 +199,10 @@ def _program(data: ScenarioFile, *, where: str, base_dir: Path | None) -> tuple[
         path = Path(section.file)
         if not path.is_absolute() and base_dir is not None:
             path = base_dir / path
+        if not path.is_file() and not Path(section.file).is_absolute():
+            # a copy of a shipped scenario elsewhere still finds the shipped programs
+            shipped = EXPERIMENT_DIR / section.file
+            path = shipped if shipped.is_file() else path
         if not path.is_file():
             raise InputError(
                 "program.file",

@@ -8,7 +8,8 @@ import mujoco
 
 from washsim3d.errors import InputError
 
-MJCF_DIR = Path(__file__).resolve().parents[2] / "mjcf" / "washer"
+# package data: washsim3d/mjcf links to the top-level mjcf/ (installed as files, pyproject.toml)
+MJCF_DIR = (Path(__file__).resolve().parents[1] / "mjcf" / "washer").resolve()
 SCENE_XML = MJCF_DIR / "scene.xml"
 
 # Bodies

@@ -139,6 +139,12 @@ class Simulation:
 
     The element states (drive, MR dampers, controller filter) live in one place, the
     element tables (``self.tables``); ``volts``, ``active_force`` and ``steps`` read them.
+
+    >>> import washsim3d as ws
+    >>> sim = ws.Simulation(ws.parameter_set("thesis_2002"), hold_rpm=180.0)
+    >>> trajectory = sim.run(0.5)                 # 0.5 s at 180 rpm
+    >>> trajectory["tub_displacement_m"].shape    # 51 samples of the tub's (x, y, z) [m]
+    (51, 3)
     """
 
     def __init__(

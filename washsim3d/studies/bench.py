@@ -34,10 +34,11 @@ import numpy as np
 import tomli_w
 from mujoco import rollout
 
+from washsim3d.inputs.programs import EXPERIMENT_DIR
 from washsim3d.inputs.scenario import Scenario, load_scenario, scenario_from_dict
 from washsim3d.studies import experiment
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
+EXPERIMENTS = EXPERIMENT_DIR  # shipped with the package
 BENCH_SCENARIO = EXPERIMENTS / "bench.toml"
 LONG_PROGRAM = EXPERIMENTS / "programs" / "ten_minutes.toml"
 TARGETS = {

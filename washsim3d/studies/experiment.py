@@ -24,12 +24,14 @@ import tomli_w
 
 from washsim3d import __version__
 from washsim3d.analysis import sections, signals
+from washsim3d.control.design import controller_gains
 from washsim3d.errors import SimulationDiverged, SimulationInterrupted
 from washsim3d.inputs.scenario import Scenario
 from washsim3d.quantities import to_dict
 from washsim3d.sim.simulation import Simulation
 from washsim3d.studies import rundir
 from washsim3d.studies.interrupts import interrupt
+from washsim3d.studies.provenance import provenance
 from washsim3d.studies.rundir import DirLock, Writer, prepare_run_dir
 from washsim3d.trajectory import Trajectory
 
@@ -130,7 +132,24 @@ def summarise(
     summary["walked_most_in"] = moving
     summary["sdof_vs_3d"] = sections.explain(summary)
     summary["sdof_params"] = to_dict(params.to_sdof())
+    summary["controller"] = controller_record(scenario, sim)
+    summary["provenance"] = provenance()
     return summary
+
+
+def controller_record(scenario: Scenario, sim: Simulation) -> dict[str, Any]:
+    """{kind, gains}: the controller kind and the values of its gains as run
+    (:func:`~washsim3d.control.design.controller_gains`; none for ``passive``)."""
+    kind = scenario.kind
+    # a passive or constant-voltage run has no controller object in the loop: the scenario's
+    controller = sim.controller if getattr(sim, "controller", None) is not None else scenario.controller()
+    gains = {}
+    for name in controller_gains(kind.name):
+        value = getattr(controller, name)
+        if isinstance(value, tuple):
+            value = list(value)
+        gains[name] = value.tolist() if hasattr(value, "tolist") else value  # JSON: arrays as lists
+    return {"kind": kind.name, "gains": gains}
 
 
 def run_scenario(
