@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = (
     'name = "tiny"\n[machine]\nparams = "thesis_2002_friction"\n'
     '[controller]\nkind = "skyhook_on_off"\n[machine.set]\n"suspension.damper_kind" = "mr"\n'
-    '[outputs]\nrecording = false\ntrajectory = true\n[run]\nbaseline = false\n'
+    "[outputs]\nrecording = false\ntrajectory = true\n[run]\nbaseline = false\n"
     '[[program.segment]]\nkind = "hold"\nspeed_rpm = 60.0\nduration_s = 0.3\n'
 )
 
@@ -77,7 +77,8 @@ def test_passive_runs_record_no_gains(tmp_path):
 
 def test_to_dataframe_lays_out_every_component():
     time = np.arange(3) * 0.1
-    t = Trajectory(signals={"time": time, "a": time * 2, "b": np.arange(12.0).reshape(3, 2, 2)}, units={"a": "m"})
+    signals = {"time": time, "a": time * 2, "b": np.arange(12.0).reshape(3, 2, 2)}
+    t = Trajectory(signals=signals, units={"a": "m"})
     frame = t.to_dataframe()
     assert list(frame.columns) == ["a", "b[0,0]", "b[0,1]", "b[1,0]", "b[1,1]"]
     assert frame.loc[0.1, "b[1,0]"] == 6.0 and frame.attrs["units"]["a"] == "m"

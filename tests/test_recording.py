@@ -52,9 +52,7 @@ def trajectory(run) -> Trajectory:
 @pytest.fixture(scope="module")
 def recording(trajectory, run, tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("rrd") / "hold.rrd"
-    return write_recording(
-        path, trajectory, run.model, application_id="washsim3d_test/hold", params=PARAMS
-    )
+    return write_recording(path, trajectory, run.model, application_id="washsim3d_test/hold", params=PARAMS)
 
 
 def _chunks(path: Path, entity: str) -> pa.Table:

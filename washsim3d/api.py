@@ -59,7 +59,7 @@ def run(scenario: str | Path | Scenario, out: str | Path | None = None, *, force
     # a diverged run raises SimulationDiverged (its directory written), as the CLI exits 3
     summary = experiment.run_scenario(scenario, out, force=force)
     paths = {"dir": out, **{p.name: p for p in sorted(out.iterdir()) if p.is_file()}}
-    load = (lambda name: Trajectory.load(paths[name]) if name in paths else None)  # noqa: E731
+    load = lambda name: Trajectory.load(paths[name]) if name in paths else None  # noqa: E731
     return Run(
         summary=summary,
         trajectory=load("trajectory.npz"),

@@ -31,6 +31,7 @@ def _emit(args: argparse.Namespace, rows: Any, table: list[str]) -> None:
 
 # --- commands -----------------------------------------------------------------------------
 
+
 def cmd_sdof(args: argparse.Namespace) -> None:
     from washsim3d.studies import sdof_steady
 

@@ -223,5 +223,3 @@ def sensitivity(
     plain = 1.0 / (1.0 + g_p)
     with_rc = plain / (1.0 + q * delay * b * g_p / ((1.0 + g_p) * (1.0 - q * delay)))
     return np.abs(plain), np.abs(with_rc)
-
-

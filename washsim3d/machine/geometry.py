@@ -237,5 +237,3 @@ def box_shell_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarr
 def parallel_axis(mass: float, offset: np.ndarray) -> np.ndarray:
     """(3, 3) kg m^2: a point mass at ``offset`` (3,) m, about the origin (Steiner)."""
     return mass * (float(offset @ offset) * np.eye(3) - np.outer(offset, offset))
-
-

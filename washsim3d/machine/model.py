@@ -454,5 +454,3 @@ def _sprung_spec(params: MachineParams, constraints: Constraints) -> mujoco.MjSp
     _set_foot_springs(spec, params, model)
     _level_feet(spec, params, model)
     return spec
-
-

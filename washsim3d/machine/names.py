@@ -166,5 +166,3 @@ HOME_KEY = "home"
 def has_joint(model: mujoco.MjModel, name: str) -> bool:
     """Whether the compiled ``model`` has a joint named ``name`` (constraints delete some)."""
     return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0
-
-

@@ -186,7 +186,6 @@ class Washer:
         """Damper lengths, m (order: names.DAMPERS)."""
         return self.tendon_lengths(names.DAMPERS, ten_length)
 
-
     # --- recorded frames -----------------------------------------------------------------
     def new_frames(self, n: int) -> Frames:
         """Empty frames for ``n`` samples."""

@@ -319,6 +319,8 @@ def damper_loop(
 def _damper_index() -> int:
     """Index of names.DAMPERS[0] in Washer.tendon_forces (SPRINGS, DAMPERS, BELLOWS order)."""
     return len(names.SPRINGS)
+
+
 def _machine_on_its_feet(params: MachineParams) -> tuple[Washer, np.ndarray]:
     """The machine at home with its tub welded to the cabinet, and the feet's mounts: where
     each foot meets the cabinet (a rubber pad's body, a contact foot's sphere centre), (4, 3)

@@ -205,6 +205,7 @@ def _point_error(err: InputError, point: dict[str, Any], fixed: dict[str, Any], 
 DONE = ("ok", "diverged")
 """Statuses of finished runs: a resumed sweep keeps these and redoes every other run."""
 
+
 class SweepInterrupted(RuntimeError):
     """Ctrl-C or SIGTERM stopped a sweep: finished runs kept, the running ones marked interrupted."""
 

@@ -159,9 +159,7 @@ def run_ladder(
 
 def worst_error(rows: list[Comparison], configuration: str) -> float:
     """Largest |relative error| of ``configuration`` over its rows that have one (not stuck)."""
-    return float(
-        np.max([abs(r.rel_error) for r in rows if r.configuration == configuration and not r.stuck])
-    )
+    return float(np.max([abs(r.rel_error) for r in rows if r.configuration == configuration and not r.stuck]))
 
 
 def configurations(text: str | None) -> tuple[str, ...]:
