@@ -157,10 +157,10 @@ def test_transmitted_force_counts_the_optional_elements(params):
         assert abs(forces[element]) < 1e-9
 
 
-def test_thesis_machine_builds_no_optional_element():
+def test_thesis_machine_builds_no_optional_element(thesis_model):
     # thesis_2002 keeps the MJCF file's topology (tests/test_model.py compares the two):
     # hanging springs without friction, no side damper, no mount springs.
-    model = build_model(thesis_2002())
+    model = thesis_model
     for element in names.OPTIONAL_ELEMENTS:
         assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, element) < 0
     for spring in names.SPRINGS:
