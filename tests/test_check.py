@@ -11,7 +11,7 @@ import pytest
 
 from washsim3d import cli
 from washsim3d.inputs.programs import load_program
-from washsim3d.machine.params import parameter_set
+from washsim3d.machine.parameter_sets import parameter_set
 from washsim3d.studies import check
 
 KEYS = {"rule", "ok", "value", "limit", "unit", "detail"}

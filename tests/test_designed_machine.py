@@ -13,13 +13,9 @@ from washsim3d import sdof
 from washsim3d.machine import names
 from washsim3d.machine.dampers import bushed_friction_loop_energy
 from washsim3d.machine.model import Constraints, build_model
-from washsim3d.machine.params import (
-    SdofParams,
-    override,
-    parameter_set,
-    thesis_2002_designed,
-    thesis_2002_friction,
-)
+from washsim3d.machine.parameter_sets import parameter_set, thesis_2002_designed, thesis_2002_friction
+from washsim3d.machine.params import SdofParams
+from washsim3d.quantities import override
 from washsim3d.studies.modes import modes, vertical_bounce
 from washsim3d.studies.rigs import damper_loop
 

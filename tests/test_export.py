@@ -14,7 +14,7 @@ import pytest
 from scipy.io import loadmat
 
 from washsim3d.errors import InputError
-from washsim3d.machine.params import thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.sim.simulation import Simulation
 from washsim3d.studies import export
 from washsim3d.trajectory import SIGNAL_UNITS, Trajectory
@@ -98,10 +98,10 @@ def test_run_view_streams_to_the_viewer_and_needs_no_recording_file(tmp_path, mo
 
     from rerun.chunk import RrdReader
 
-    from viz.live import LiveRecording
     from washsim3d import cli
-    from washsim3d.cli import viewer_command
     from washsim3d.cli_parser import build_parser
+    from washsim3d.commands import viewer_command
+    from washsim3d.viz.live import LiveRecording
 
     args = build_parser().parse_args(["run", "x.toml", "--view"])
     assert args.view is True

@@ -12,7 +12,7 @@ import pytest
 
 from washsim3d import cli
 from washsim3d.machine.model import Constraints, build_model
-from washsim3d.machine.params import parameter_set
+from washsim3d.machine.parameter_sets import parameter_set
 from washsim3d.studies.modes import modes
 
 REVIEW_HZ, REVIEW_ZETA = 1.645, 0.070

@@ -94,7 +94,8 @@ def tcp_service(kind: str) -> Iterator[tuple[str, threading.Event]]:
 
 
 @pytest.mark.parametrize(
-    "kind", ["silent", "banner", pytest.param("http", marks=pytest.mark.slow)]  # up to 7 s each
+    "kind",
+    ["silent", "banner", pytest.param("http", marks=pytest.mark.slow)],  # up to 7 s each
 )
 def test_f6_f7_a_service_that_is_not_dask_is_refused_in_bounded_time(kind):
     with tcp_service(kind) as (address, _):

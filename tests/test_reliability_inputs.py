@@ -35,8 +35,17 @@ def test_f9_a_controller_files_bad_ctrl_dt_s_is_one_line(tmp_path, capsys, value
     path.write_text(f'name = "af"\n[controller]\nkind = "acceleration_feedback"\nctrl_dt_s = {value}\n')
     line = _one_line(
         capsys,
-        ["evaluate", "--controllers", str(path), "--ensemble", str(TINY), "--cases", "1",
-         "--out", str(tmp_path / "out")],
+        [
+            "evaluate",
+            "--controllers",
+            str(path),
+            "--ensemble",
+            str(TINY),
+            "--cases",
+            "1",
+            "--out",
+            str(tmp_path / "out"),
+        ],
     )
     assert "controller.ctrl_dt_s" in line and "control period" in line, line
     assert not (tmp_path / "out").exists()
@@ -74,7 +83,7 @@ def test_f14_view_exits_non_zero_when_the_viewer_fails(tmp_path, monkeypatch, ca
 
 def test_f15_a_bom_is_named(tmp_path, capsys):
     path = tmp_path / "ctl.toml"
-    path.write_bytes("\ufeff[controller]\nkind = \"passive\"\n".encode())
+    path.write_bytes('\ufeff[controller]\nkind = "passive"\n'.encode())
     argv = ["evaluate", "--controllers", str(path), "--ensemble", str(TINY), "--out", str(tmp_path / "out")]
     line = _one_line(capsys, argv)
     assert "byte-order mark" in line and "Invalid statement" not in line, line

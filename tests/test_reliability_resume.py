@@ -127,8 +127,14 @@ def fake_runs(monkeypatch):
             for case in ensemble.cases:
                 walk = 0.001 * (1.0 + sum((v - 1.0) ** 2 for v in volts)) * (1 + case.index)
                 rows.append(
-                    {"controller": e.label, "case": case.index, "status": "ok", "walk_m": walk,
-                     "max_tub_amplitude_m": 0.01, "strike_count": 0}
+                    {
+                        "controller": e.label,
+                        "case": case.index,
+                        "status": "ok",
+                        "walk_m": walk,
+                        "max_tub_amplitude_m": 0.01,
+                        "strike_count": 0,
+                    }
                 )
         return rows
 
@@ -240,9 +246,23 @@ def test_f4_an_extended_design_simulates_the_trials_of_an_uninterrupted_one(tmp_
 
     def design(out: Path, trials: str) -> dict:
         done = subprocess.run(
-            [sys.executable, "-m", "washsim3d", "design", str(TINY_DESIGN), "--trials", trials,
-             "--out", str(out), "--workers", "1", "--json"],
-            capture_output=True, text=True, timeout=600,
+            [
+                sys.executable,
+                "-m",
+                "washsim3d",
+                "design",
+                str(TINY_DESIGN),
+                "--trials",
+                trials,
+                "--out",
+                str(out),
+                "--workers",
+                "1",
+                "--json",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=600,
         )
         assert done.returncode == 0, done.stderr[-2000:]
         return json.loads(done.stdout)

@@ -38,7 +38,7 @@ def _refused(capsys, argv: list[str]) -> str:
 @pytest.fixture(scope="module")
 def finished_run(tmp_path_factory):
     """A finished run's directory: 0.2 s of the thesis machine at 300 rpm, status "ok"."""
-    from washsim3d.machine.params import thesis_2002
+    from washsim3d.machine.parameter_sets import thesis_2002
     from washsim3d.sim.simulation import Simulation
 
     out = tmp_path_factory.mktemp("export_run")

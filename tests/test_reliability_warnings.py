@@ -124,7 +124,7 @@ def test_f1_run_view_whose_viewer_went_away_exits_0_with_one_warning(tmp_path):
         f"""
         import sys, warnings
         from pathlib import Path
-        from viz import live
+        from washsim3d.viz import live
         from washsim3d import cli
 
         def spawn(application_id, params, **options):

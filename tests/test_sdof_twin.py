@@ -13,8 +13,10 @@ import numpy as np
 import pytest
 
 from washsim3d import cli, sdof
-from washsim3d.machine.params import SdofParams, override, parameter_set
-from washsim3d.studies import metrics
+from washsim3d.analysis import sections as metrics
+from washsim3d.machine.parameter_sets import parameter_set
+from washsim3d.machine.params import SdofParams
+from washsim3d.quantities import override
 from washsim3d.trajectory import Trajectory
 
 GRID_RPM = np.arange(1.0, 1001.0, 1.0)

@@ -19,16 +19,10 @@ from washsim3d.machine.model import (
     check_buildable,
     spring_preloads,
 )
-from washsim3d.machine.params import (
-    TURKAY_1995_SOURCES,
-    MachineParams,
-    describe,
-    override,
-    parameter_set,
-    thesis_2002,
-    turkay_1995,
-)
+from washsim3d.machine.parameter_sets import TURKAY_1995_SOURCES, parameter_set, thesis_2002, turkay_1995
+from washsim3d.machine.params import MachineParams
 from washsim3d.machine.physics import Washer
+from washsim3d.quantities import describe, override
 from washsim3d.sdof import reduce_model
 
 
@@ -163,10 +157,10 @@ def test_transmitted_force_counts_the_optional_elements(params):
         assert abs(forces[element]) < 1e-9
 
 
-def test_thesis_machine_builds_no_optional_element():
+def test_thesis_machine_builds_no_optional_element(thesis_model):
     # thesis_2002 keeps the MJCF file's topology (tests/test_model.py compares the two):
     # hanging springs without friction, no side damper, no mount springs.
-    model = build_model(thesis_2002())
+    model = thesis_model
     for element in names.OPTIONAL_ELEMENTS:
         assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, element) < 0
     for spring in names.SPRINGS:

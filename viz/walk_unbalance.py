@@ -107,7 +107,8 @@ def walk_against_unbalance_figure(sweep_dir: Path, out_png: Path, *, base) -> Pa
         value = critical[key]
         name = "eq. 2.14" if key == "static" else "dynamic criterion"
         if math.isfinite(value) and value < 2.0:
-            ax.axvline(value, color="0.3", ls=style, lw=2, label=f"SDOF twin slides from {value:.2f} kg m ({name})")
+            label = f"SDOF twin slides from {value:.2f} kg m ({name})"
+            ax.axvline(value, color="0.3", ls=style, lw=2, label=label)
         else:
             ax.plot([], [], " ", label=f"SDOF twin ({name}): no slide below 2 kg m")
     ax.plot([], [], "k:", label="3D: first unbalance that slid (per position colour)")

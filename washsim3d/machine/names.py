@@ -4,9 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import mujoco
+
 from washsim3d.errors import InputError
 
-MJCF_DIR = Path(__file__).resolve().parents[2] / "mjcf" / "washer"
+# package data: washsim3d/mjcf links to the top-level mjcf/ (installed as files, pyproject.toml)
+MJCF_DIR = (Path(__file__).resolve().parents[1] / "mjcf" / "washer").resolve()
 SCENE_XML = MJCF_DIR / "scene.xml"
 
 # Bodies
@@ -168,3 +171,8 @@ DRUM_SPEED = "drum_speed"
 FOOT_FORCES = tuple(f"{foot}_force" for foot in FEET)
 
 HOME_KEY = "home"
+
+
+def has_joint(model: mujoco.MjModel, name: str) -> bool:
+    """Whether the compiled ``model`` has a joint named ``name`` (constraints delete some)."""
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0

@@ -34,10 +34,11 @@ import numpy as np
 import tomli_w
 from mujoco import rollout
 
+from washsim3d.inputs.programs import EXPERIMENT_DIR
 from washsim3d.inputs.scenario import Scenario, load_scenario, scenario_from_dict
 from washsim3d.studies import experiment
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
+EXPERIMENTS = EXPERIMENT_DIR  # shipped with the package
 BENCH_SCENARIO = EXPERIMENTS / "bench.toml"
 LONG_PROGRAM = EXPERIMENTS / "programs" / "ten_minutes.toml"
 TARGETS = {
@@ -145,7 +146,7 @@ def step_costs(scenario: Scenario, *, repeats: int) -> dict[str, Any]:
 
 
 def recording_overhead(scenario: Scenario, sim: Any, trajectory: Any, simulated_s: float) -> float:
-    import viz.recording  # noqa: F401  (importing rerun, ~1 s, is once a process, not per recording)
+    import washsim3d.viz.recording  # noqa: F401  (importing rerun, ~1 s, is once a process, not per recording)
 
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()

@@ -410,7 +410,8 @@ def machine_and_program(
 ) -> tuple[MachineParams, Program]:
     """The machine and program ``check`` judges: the scenario's (``changes`` applied to its
     machine) or the parameter set's with :data:`DEFAULT_PROGRAM`."""
-    from washsim3d.machine.params import override, parameter_set
+    from washsim3d.machine.parameter_sets import parameter_set
+    from washsim3d.quantities import override
 
     if scenario is not None:
         from washsim3d.inputs.scenario import load_scenario

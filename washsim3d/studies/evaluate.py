@@ -59,7 +59,7 @@ METRICS = (
     "damper_energy_j",
     "actuator_power_w",
 )
-"""The summary keys a case row holds (washsim3d.studies.metrics; the last two where present),
+"""The summary keys a case row holds (washsim3d.analysis.sections; the last two where present),
 beside ``spin_rpm``: the speed the run spun at (a spin supervisor's choice, 0 where it refused
 the spin; else the program's spin plateau)."""
 
@@ -166,7 +166,7 @@ def entry(
     changes: dict[str, Any] = {"controller.kind": kind, **machine_changes(kind, ensemble, ctrl_dt)}
     if kind == "mr_scheduled" and not gains:
         from washsim3d.control.design import design_schedule
-        from washsim3d.machine.params import override
+        from washsim3d.quantities import override
 
         params = override(ensemble.base.params, {"suspension.damper_kind": "mr"})
         speeds, volts = design_schedule(params)

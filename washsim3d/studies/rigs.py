@@ -3,7 +3,7 @@ the dampers (a sinusoidal stroke, :func:`damper_loop`).
 
 The tub alone (suspension, gravity and cabinet motion switched off) in the real model,
 with the element step installed as in a run, so the forces measured are those a run
-records. Two rigs, each returning a dict (``table`` formats one):
+records. Three rigs, each returning a dict (``table`` formats one):
 
 - :func:`bumper_impact`: the tub, kept to the one slide normal to ``wall``, launched at it
   at ``speed_m_s`` from touching. Every pad facing that wall strikes at once, so the rig's
@@ -28,6 +28,9 @@ the feet's rectangle so that it sinks without tilting:
   steady loop of each foot's floor force against its mount's height: the loss factor
   eta = E / (pi k X^2) (E the energy per cycle, X the amplitude), against
   cabinet.foot_loss_factor (the damper c = eta k / omega has exactly this loss at omega).
+
+Over 500 lines because it holds five rigs of one kind (a component of the real model driven
+through :meth:`Simulation.stepper` and measured against its law); each is short.
 """
 
 from __future__ import annotations
@@ -42,12 +45,12 @@ import numpy as np
 from washsim3d.errors import InputError
 from washsim3d.machine import names
 from washsim3d.machine.dampers import BinghamParams, bushed_friction_loop_energy, check_voltage
-from washsim3d.machine.geometry import _WALL_NORMALS, bumper_free_clearance
+from washsim3d.machine.geometry import WALL_NORMALS, bumper_free_clearance
 from washsim3d.machine.geometry import foot_positions as _points_on_cabinet
 from washsim3d.machine.model import Constraints, build_model
-from washsim3d.machine.params import DAMPER_KINDS, MachineParams, thesis_2002
+from washsim3d.machine.parameter_sets import thesis_2002
+from washsim3d.machine.params import DAMPER_KINDS, MachineParams
 from washsim3d.machine.physics import Washer
-from washsim3d.sim import callback as callbacks
 from washsim3d.sim.element_step import BUMPER_STRIDE, State
 from washsim3d.sim.simulation import Simulation
 
@@ -110,7 +113,7 @@ def bumper_impact(
         raise InputError("--speed-m-s", speed_m_s, "a speed > 0 m/s")
     if wall not in names.WALLS:
         raise InputError("--wall", wall, "one of " + ", ".join(names.WALLS))
-    axis, sign = _WALL_NORMALS[wall]
+    axis, sign = WALL_NORMALS[wall]
     sim, _ = _tub_alone(params, axis)
     m, d = sim.model, sim.washer.data
     ids = _bumper_ids(wall)
@@ -124,7 +127,7 @@ def bumper_impact(
     m_eff = float(m.body_subtreemass[m.body(names.TUB).id]) - struck
     dt = m.opt.timestep
     peak = penetration = 0.0
-    with callbacks.installed(sim.tables, None if sim.compiled else sim._callback):
+    with sim.stepper():
         previous = 0.0
         for _ in range(int(round(duration_s / dt))):
             mujoco.mj_step(m, d)
@@ -165,7 +168,7 @@ def bumper_static(
     if not force_n > 0:
         raise InputError("--force-n", force_n, "a push > 0 N")
     wall = "cabinet_top"
-    axis, sign = _WALL_NORMALS[wall]
+    axis, sign = WALL_NORMALS[wall]
     sim, _ = _tub_alone(params, axis)
     m, d = sim.model, sim.washer.data
     bumpers = [names.BUMPERS[i] for i in _bumper_ids(wall)]
@@ -175,7 +178,7 @@ def bumper_static(
     d.xfrc_applied[m.body(names.TUB).id, axis] = -sign * force_n * len(bumpers)
     mujoco.mj_forward(m, d)
     pads = [m.joint(names.bumper_joint(b)).qposadr[0] for b in bumpers]
-    with callbacks.installed(sim.tables, None if sim.compiled else sim._callback):
+    with sim.stepper():
         mujoco.mj_step(m, d, int(round(settle_s / m.opt.timestep)))
     expected = force_n / params.bumpers.stiffness
     return {
@@ -289,7 +292,7 @@ def damper_loop(
     n = cycles * per_cycle
     force = np.empty(n)
     rate = np.empty(n)
-    with callbacks.installed(sim.tables, None if sim.compiled else sim._callback):
+    with sim.stepper():
         for k in range(n):
             t = k * dt
             d.qpos[qadr] = home + amplitude_m * math.sin(omega * t) * axis
@@ -339,6 +342,8 @@ def damper_loop(
 def _damper_index() -> int:
     """Index of names.DAMPERS[0] in Washer.tendon_forces (SPRINGS, DAMPERS, BELLOWS order)."""
     return len(names.SPRINGS)
+
+
 def _machine_on_its_feet(params: MachineParams) -> tuple[Washer, np.ndarray]:
     """The machine at home with its tub welded to the cabinet, and the feet's mounts: where
     each foot meets the cabinet (a rubber pad's body, a contact foot's sphere centre), (4, 3)
