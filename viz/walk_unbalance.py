@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from washsim3d import sdof
+from washsim3d.files import read_toml
 
 POSITIONS = ("front", "middle", "rear")
 WALK_LIMIT_M = 1e-3
@@ -35,8 +36,9 @@ def sweep_rows(sweep_dir: Path) -> list[dict[str, float | str | int | None]]:
     for r in csv.DictReader((sweep_dir / "results.csv").open()):
         if r["status"] != "ok":
             continue
-        summary = json.loads((sweep_dir / r["run_id"] / "summary.json").read_text())
-        radius = float(summary["scenario"]["load"].get("unbalance_radius_m", 0.2))
+        run = sweep_dir / r["run_id"]
+        summary = json.loads((run / "summary.json").read_text())
+        radius = float(read_toml(run / "scenario.toml", what="scenario")["load"]["unbalance_radius_m"])
         kg = float(r["load.unbalance_kg"])
         rows.append(
             {
@@ -74,7 +76,7 @@ def top_speed_rpm(program) -> float:  # noqa: ANN001
 
 def walk_against_unbalance_figure(sweep_dir: Path, out_png: Path, *, base) -> Path:  # noqa: ANN001
     """Walk [mm] against m_u [kg m] per axial position (log scale, with the 1 mm bar), the
-    measured first slide per position (the smallest m_u whose run slid) and the SDOF twin's
+    measured first slide per position (the smallest m_u whose run slid, ringed) and the SDOF twin's
     critical unbalance (eq. 2.14 and dynamic) over the program's speeds as vertical lines.
     ``base``: the sweep's base scenario (its machine and program)."""
     import matplotlib
@@ -99,9 +101,9 @@ def walk_against_unbalance_figure(sweep_dir: Path, out_png: Path, *, base) -> Pa
         struck = [(m, w) for m, w, r in zip(mu, walk, mine, strict=True) if int(r["strike_count"]) > 0]
         if struck:
             ax.plot(*zip(*struck, strict=True), "x", color=colours[position], ms=10, mew=2)
-        slid = [m for m, r in zip(mu, mine, strict=True) if r["first_slide_rpm"] is not None]
-        if slid:
-            ax.axvline(min(slid), color=colours[position], ls=":", lw=1.5)
+        slid = [(m, w) for m, w, r in zip(mu, walk, mine, strict=True) if r["first_slide_rpm"] is not None]
+        if slid:  # the smallest unbalance whose run slid, ringed on its curve
+            ax.plot(*min(slid), "o", ms=14, mfc="none", mec=colours[position], mew=1.5)
     ax.axhline(WALK_LIMIT_M * 1e3, color="k", lw=0.8, ls="--", label="1 mm (issue 22's bar)")
     for key, style in (("static", "-"), ("dynamic", "-.")):
         value = critical[key]
@@ -111,13 +113,16 @@ def walk_against_unbalance_figure(sweep_dir: Path, out_png: Path, *, base) -> Pa
             ax.axvline(value, color="0.3", ls=style, lw=2, label=label)
         else:
             ax.plot([], [], " ", label=f"SDOF twin ({name}): no slide below 2 kg m")
-    ax.plot([], [], "k:", label="3D: first unbalance that slid (per position colour)")
+    ax.plot([], [], "o", ms=12, mfc="none", mec="k", label="3D: the smallest unbalance that slid")
     ax.plot([], [], "kx", ms=8, mew=2, label="3D: the tub struck the cabinet")
     ax.set_xscale("linear")
     ax.set_yscale("log")
     ax.set_xlabel("unbalance m_u = mass x radius [kg m]")
     ax.set_ylabel("net walk over the whole program [mm]")
-    ax.set_title(f"walk against unbalance: {params.name}, mu = {params.floor.friction:g}, spin {top:g} rpm")
+    ax.set_title(
+        f"{params.name}: walk against unbalance (mu = {params.floor.friction:g}, spin {top:g} rpm)",
+        fontsize=10,
+    )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)
     fig.savefig(out_png, dpi=120)

@@ -196,6 +196,10 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
     if have_matplotlib() and {"load.unbalance_kg", "program.spin_rpm"} <= set(sweep.grid_keys):
         figure = walk_map_figure(results, out / "walk_map.png", base=sweep.base)
+    elif have_matplotlib() and {"load.unbalance_kg", "load.unbalance_position"} <= set(sweep.grid_keys):
+        from washsim3d.viz.walk_unbalance import walk_against_unbalance_figure
+
+        figure = walk_against_unbalance_figure(out, out / "walk_against_unbalance.png", base=sweep.base)
     rows = {"results": str(results), "runs": len(sweep.runs), "figure": str(figure) if figure else None}
     _emit(args, rows, [f"{len(sweep.runs)} runs: {results}" + (f"; walk map: {figure}" if figure else "")])
 
