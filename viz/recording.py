@@ -171,6 +171,14 @@ def streamed_series(
 
 
 # --- model frames -------------------------------------------------------------------------
+AT_REST_BODIES = (
+    *names.BUMPERS,
+    *(names.foot_pad(f) for f in names.FEET),  # the rubber feet: < 1 mm
+    *(names.damper_bush(d) for d in names.DAMPERS),  # the damper bushes: F_c / (k/2) = 1.3 mm
+)
+"""Bodies on joints drawn at their joints' zero: their travel is a millimetre or so."""
+
+
 def pose_frame(
     model: mujoco.MjModel,
     body_id: int,
@@ -207,7 +215,11 @@ def site_world_positions(
     for k, site in enumerate(sites):
         s = model.site(site)
         index, p, _ = pose_frame(
-            model, int(model.site_bodyid[s.id]), model.site_pos[s.id], model.site_quat[s.id]
+            model,
+            int(model.site_bodyid[s.id]),
+            model.site_pos[s.id],
+            model.site_quat[s.id],
+            at_rest=AT_REST_BODIES,
         )
         if index is None:
             out[:, k] = p
@@ -256,7 +268,7 @@ def _log_geometry(rec: rr.RecordingStream, model: mujoco.MjModel) -> None:
             int(model.geom_bodyid[g]),
             model.geom_pos[g],
             model.geom_quat[g],
-            at_rest=(*names.BUMPERS, *(names.foot_pad(f) for f in names.FEET)),  # (feet: < 1 mm)
+            at_rest=AT_REST_BODIES,
         )
         parent = bp.WORLD if index is None else bp.body_path(names.POSE_BODIES[index])
         name = model.geom(g).name or f"geom_{g}"
