@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from washsim3d import cli
+from washsim3d import cli, commands
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "experiments" / "ensembles" / "tiny.toml"
@@ -73,7 +73,8 @@ def test_f9_a_designs_bad_fixed_ctrl_dt_s_is_one_line(tmp_path, capsys, value):
 def test_f14_view_exits_non_zero_when_the_viewer_fails(tmp_path, monkeypatch, capsys, viewer):
     # F14: `env -u DISPLAY washsim3d view RUN` printed rerun's error and exited 0
     (tmp_path / "recording.rrd").write_bytes(b"garbage")
-    monkeypatch.setattr(cli, "viewer_command", lambda recording: [*viewer, str(recording)][: len(viewer)])
+    fake = lambda recording: [*viewer, str(recording)][: len(viewer)]  # noqa: E731
+    monkeypatch.setattr(commands, "viewer_command", fake)
     line = _one_line(capsys, ["view", str(tmp_path)])
     assert "viewer" in line, line
 

@@ -46,7 +46,7 @@ def test_f1_a_warning_in_a_command_is_shown_once_with_its_exit_code():
         """
         import sys, warnings
         from washsim3d import cli
-        cli.cmd_sdof = lambda args: warnings.warn("x marks the spot")
+        cli.COMMANDS["sdof"] = lambda args: warnings.warn("x marks the spot")
         sys.exit(cli.main(["sdof", "--speeds-rpm", "100"]))
         """,
         timeout=30,
@@ -66,7 +66,7 @@ def test_f1_warnings_keep_the_commands_own_exit_code(tmp_path):
             warnings.warn("first")
             warnings.warn("first")
             raise RuntimeError("broken")
-        cli.cmd_sdof = boom
+        cli.COMMANDS["sdof"] = boom
         sys.exit(cli.main(["sdof", "--speeds-rpm", "100"]))
         """,
         timeout=30,
@@ -85,7 +85,7 @@ def test_f1_many_distinct_warnings_are_capped():
         def flood(args):
             for i in range(500):
                 warnings.warn(f"warning {i}")
-        cli.cmd_sdof = flood
+        cli.COMMANDS["sdof"] = flood
         sys.exit(cli.main(["sdof", "--speeds-rpm", "100"]))
         """,
         timeout=30,
