@@ -89,6 +89,12 @@ def suspension_anchors(params: MachineParams) -> dict[str, Anchor]:
     anchors: dict[str, Anchor] = {}
     z_top = math.sqrt(max(t.radius**2 - s.spring_y**2, 0.0))
     below = s.spring_mount == "bottom"  # struts from the cabinet base up to the tub's underside
+    if below and s.spring_angle != 0:
+        raise InputError(
+            "suspension.spring_angle",
+            s.spring_angle,
+            "0 with spring_mount = 'bottom' (the struts stand vertical)",
+        )
     for spring in names.SPRINGS:
         x = s.spring_front_x if "front" in spring else s.spring_rear_x
         y = s.spring_y if "left" in spring else -s.spring_y
@@ -256,6 +262,8 @@ def _add_damper_bushes(spec: mujoco.MjSpec, params: MachineParams) -> None:
         # bush body's (not the cabinet's): the stiffest stable time constant, 2 steps, keeps it
         # 30x the bushes' (washsim3d rig damper: the series loop's energy within 1 %)
         spec.tendon(damper).solref_friction = [2.0 * params.physics.timestep, 1.0]
+    # the machine's mass stays exact; the cabinet body keeps its centre and inertia, so the
+    # cabinet with its two 0.3 kg damper bodies at the base sits about 15 mm lower (of 0.44 m)
     cabinet.mass = cabinet.mass - len(names.DAMPERS) * s.damper_bush_mass
 
 
