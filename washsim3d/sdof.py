@@ -470,7 +470,11 @@ def _free_stroke_steady(omega: float, p: SdofParams) -> FrictionSteady:
     while residual(high) <= 0:
         high *= 2.0
     grid = s * np.geomspace(1.0 + 1e-9, high / s, 400)
-    values = np.array([residual(float(x)) for x in grid])
+    sigma = s / grid  # free_stroke_harmonics on the whole grid at once (all of it slides: X > s)
+    level = 4.0 * fc / math.pi
+    values = (
+        np.hypot(d * grid + level * np.sqrt(sigma * (1.0 - sigma)), wc * grid + level * (1.0 - sigma)) - f0
+    )
     first = int(np.argmax(values > 0))
     low = float(grid[first - 1]) if first > 0 else s  # residual(s) = s |D + i omega c| - F_0 < 0
     x = brentq(residual, low, float(grid[first]), xtol=1e-12 * s)

@@ -32,7 +32,6 @@
   <keyframe>
     <!-- Static equilibrium: tub joints at 0 (spring rest lengths are solved for it),
          cabinet settled on its feet. Recomputed by washsim3d.model for other parameters. -->
-    <key name="home" qpos="1.5947e-06 0 -3.2833e-05 1 0 -2.1076e-06 0  0 0 0 1 0 0 0  0
-      0 0 0 0 0 0 0 0  0 0 0 0 0 0 0 0  0 0 0 0  0 0 0 0  0"/>
+    <key name="home" qpos="1.5947e-06 0 -3.2833e-05 1 0 -2.1076e-06 0  0 0 0 1 0 0 0  0"/>
   </keyframe>
 </mujoco>

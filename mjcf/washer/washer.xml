@@ -31,17 +31,16 @@
       <default class="bellows">
         <tendon width="0.008" rgba="0.1 0.1 0.1 1"/>
       </default>
-      <!-- Bumpers: a 0.1 kg rubber pad on a slide joint (the pad's law: joint spring in N/m,
-           damper from the restitution e = 0.7) over a stiff contact with its wall; at its
-           5 mm thickness its stop (class bumper_stop) takes over, so the joint limit lies
-           beyond. The geom keeps contype = conaffinity = 0: it collides only through its
-           <pair>. -->
+      <!-- Bumpers: a rubber pad (sphere) on a body welded to the tub, meeting its wall in a
+           Kelvin-Voigt contact: solref in MuJoCo's direct format (-stiffness, -damping), set
+           per pad from its N/m law and its restitution (washsim3d.machine.bumpers), at a
+           near-zero impedance so that the force is that law whatever the configuration. At
+           its 5 mm thickness its stop (class bumper_stop) takes over. The geom keeps contype
+           = conaffinity = 0: it collides only through its <pair>. -->
       <default class="bumper">
-        <joint type="slide" stiffness="200000" range="-0.01 0.005" solreflimit="0.001 1"
-          solimplimit="0.95 0.95 0.001 0.5 2"/>
         <geom type="sphere" size="0.015" mass="0.1" rgba="0.1 0.1 0.1 1"/>
-        <pair condim="3" friction="0.3 0.3 0.005 0.0001 0.0001" solref="0.001 1"
-          solimp="0.95 0.95 0.001 0.5 2"/>
+        <pair condim="3" friction="0.3 0.3 0.005 0.0001 0.0001" solref="-22000 -40"
+          solreffriction="0.02 1" solimp="0.001 0.001 0.001 0.5 2"/>
       </default>
       <default class="bumper_stop">
         <geom type="sphere" size="0.015" mass="0" group="3" rgba="0.1 0.1 0.1 0.3"/>
@@ -115,31 +114,31 @@
              geom on the tub body itself (at the outline's corner next to the pad: the rim's,
              the top block's) meets the wall, a contact on the tub's mass (the rubber gone
              solid: the housing does not let the tub through). Massless. -->
-        <geom name="bumper_back_0_stop" class="bumper_stop" pos="-0.234791 0.26 0"/>
-        <geom name="bumper_back_1_stop" class="bumper_stop" pos="-0.234791 0.183848 0.183848"/>
-        <geom name="bumper_back_2_stop" class="bumper_stop" pos="-0.234791 0 0.26"/>
-        <geom name="bumper_back_3_stop" class="bumper_stop" pos="-0.234791 -0.183848 0.183848"/>
-        <geom name="bumper_back_4_stop" class="bumper_stop" pos="-0.234791 -0.26 0"/>
-        <geom name="bumper_back_5_stop" class="bumper_stop" pos="-0.234791 -0.183848 -0.183848"/>
-        <geom name="bumper_back_6_stop" class="bumper_stop" pos="-0.234791 0 -0.26"/>
-        <geom name="bumper_back_7_stop" class="bumper_stop" pos="-0.234791 0.183848 -0.183848"/>
-        <geom name="bumper_front_0_stop" class="bumper_stop" pos="0.204791 0.26 0"/>
-        <geom name="bumper_front_1_stop" class="bumper_stop" pos="0.204791 0.183848 0.183848"/>
-        <geom name="bumper_front_2_stop" class="bumper_stop" pos="0.204791 0 0.26"/>
-        <geom name="bumper_front_3_stop" class="bumper_stop" pos="0.204791 -0.183848 0.183848"/>
-        <geom name="bumper_front_4_stop" class="bumper_stop" pos="0.204791 -0.26 0"/>
-        <geom name="bumper_front_5_stop" class="bumper_stop" pos="0.204791 -0.183848 -0.183848"/>
-        <geom name="bumper_front_6_stop" class="bumper_stop" pos="0.204791 0 -0.26"/>
-        <geom name="bumper_front_7_stop" class="bumper_stop" pos="0.204791 0.183848 -0.183848"/>
-        <geom name="bumper_left_rear_stop" class="bumper_stop" pos="-0.25 0.244868 0"/>
-        <geom name="bumper_left_front_stop" class="bumper_stop" pos="0.22 0.244868 0"/>
-        <geom name="bumper_right_rear_stop" class="bumper_stop" pos="-0.25 -0.244868 0"/>
-        <geom name="bumper_right_front_stop" class="bumper_stop" pos="0.22 -0.244868 0"/>
-        <geom name="bumper_top_0_stop" class="bumper_stop" pos="0.12 0.06 0.304832"/>
-        <geom name="bumper_top_1_stop" class="bumper_stop" pos="0.12 -0.06 0.304832"/>
-        <geom name="bumper_top_2_stop" class="bumper_stop" pos="-0.12 0.06 0.304832"/>
-        <geom name="bumper_top_3_stop" class="bumper_stop" pos="-0.12 -0.06 0.304832"/>
-        <geom name="bumper_base_stop" class="bumper_stop" pos="0 0 -0.244899"/>
+        <geom name="bumper_back_0_stop" class="bumper_stop" pos="-0.235 0.26 0"/>
+        <geom name="bumper_back_1_stop" class="bumper_stop" pos="-0.235 0.183848 0.183848"/>
+        <geom name="bumper_back_2_stop" class="bumper_stop" pos="-0.235 1.59204e-17 0.26"/>
+        <geom name="bumper_back_3_stop" class="bumper_stop" pos="-0.235 -0.183848 0.183848"/>
+        <geom name="bumper_back_4_stop" class="bumper_stop" pos="-0.235 -0.26 3.18408e-17"/>
+        <geom name="bumper_back_5_stop" class="bumper_stop" pos="-0.235 -0.183848 -0.183848"/>
+        <geom name="bumper_back_6_stop" class="bumper_stop" pos="-0.235 -4.77612e-17 -0.26"/>
+        <geom name="bumper_back_7_stop" class="bumper_stop" pos="-0.235 0.183848 -0.183848"/>
+        <geom name="bumper_front_0_stop" class="bumper_stop" pos="0.205 0.26 0"/>
+        <geom name="bumper_front_1_stop" class="bumper_stop" pos="0.205 0.183848 0.183848"/>
+        <geom name="bumper_front_2_stop" class="bumper_stop" pos="0.205 1.59204e-17 0.26"/>
+        <geom name="bumper_front_3_stop" class="bumper_stop" pos="0.205 -0.183848 0.183848"/>
+        <geom name="bumper_front_4_stop" class="bumper_stop" pos="0.205 -0.26 3.18408e-17"/>
+        <geom name="bumper_front_5_stop" class="bumper_stop" pos="0.205 -0.183848 -0.183848"/>
+        <geom name="bumper_front_6_stop" class="bumper_stop" pos="0.205 -4.77612e-17 -0.26"/>
+        <geom name="bumper_front_7_stop" class="bumper_stop" pos="0.205 0.183848 -0.183848"/>
+        <geom name="bumper_left_rear_stop" class="bumper_stop" pos="-0.25 0.245 0"/>
+        <geom name="bumper_left_front_stop" class="bumper_stop" pos="0.22 0.245 0"/>
+        <geom name="bumper_right_rear_stop" class="bumper_stop" pos="-0.25 -0.245 0"/>
+        <geom name="bumper_right_front_stop" class="bumper_stop" pos="0.22 -0.245 0"/>
+        <geom name="bumper_top_0_stop" class="bumper_stop" pos="0.12 0.06 0.305"/>
+        <geom name="bumper_top_1_stop" class="bumper_stop" pos="0.12 -0.06 0.305"/>
+        <geom name="bumper_top_2_stop" class="bumper_stop" pos="-0.12 0.06 0.305"/>
+        <geom name="bumper_top_3_stop" class="bumper_stop" pos="-0.12 -0.06 0.305"/>
+        <geom name="bumper_base_stop" class="bumper_stop" pos="0 0 -0.245"/>
         <site name="tub_imu" pos="0.22 0 0"/>
         <site name="spring_front_left_tub" pos="0.12 0.15 0.212368"/>
         <site name="spring_front_right_tub" pos="0.12 -0.15 0.212368"/>
@@ -180,106 +179,80 @@
           </body>
         </body>
         <!-- Bumpers (washsim3d.geometry.bumper_layout): each pad stands 5 mm proud of the
-             tub's outline on its wall's side; its joint slides along the wall's normal. Kept
-             after the drum so their joints follow the drum's in qpos (one block). -->
+             tub's outline on its wall's side, on a body welded to the tub (no joint). -->
         <body name="bumper_back_0" pos="-0.24 0.245 0">
-          <joint name="bumper_back_0_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
           <geom name="bumper_back_0_pad" class="bumper"/>
         </body>
         <body name="bumper_back_1" pos="-0.24 0.173241 0.173241">
-          <joint name="bumper_back_1_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
           <geom name="bumper_back_1_pad" class="bumper"/>
         </body>
         <body name="bumper_back_2" pos="-0.24 0 0.245">
-          <joint name="bumper_back_2_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
           <geom name="bumper_back_2_pad" class="bumper"/>
         </body>
         <body name="bumper_back_3" pos="-0.24 -0.173241 0.173241">
-          <joint name="bumper_back_3_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
           <geom name="bumper_back_3_pad" class="bumper"/>
         </body>
         <body name="bumper_back_4" pos="-0.24 -0.245 0">
-          <joint name="bumper_back_4_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
           <geom name="bumper_back_4_pad" class="bumper"/>
         </body>
         <body name="bumper_back_5" pos="-0.24 -0.173241 -0.173241">
-          <joint name="bumper_back_5_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
           <geom name="bumper_back_5_pad" class="bumper"/>
         </body>
         <body name="bumper_back_6" pos="-0.24 0 -0.245">
-          <joint name="bumper_back_6_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
           <geom name="bumper_back_6_pad" class="bumper"/>
         </body>
         <body name="bumper_back_7" pos="-0.24 0.173241 -0.173241">
-          <joint name="bumper_back_7_slide" class="bumper" axis="-1 0 0" damping="278.62"/>
           <geom name="bumper_back_7_pad" class="bumper"/>
         </body>
         <body name="bumper_front_0" pos="0.21 0.245 0">
-          <joint name="bumper_front_0_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_0_pad" class="bumper"/>
         </body>
         <body name="bumper_front_1" pos="0.21 0.173241 0.173241">
-          <joint name="bumper_front_1_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_1_pad" class="bumper"/>
         </body>
         <body name="bumper_front_2" pos="0.21 0 0.245">
-          <joint name="bumper_front_2_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_2_pad" class="bumper"/>
         </body>
         <body name="bumper_front_3" pos="0.21 -0.173241 0.173241">
-          <joint name="bumper_front_3_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_3_pad" class="bumper"/>
         </body>
         <body name="bumper_front_4" pos="0.21 -0.245 0">
-          <joint name="bumper_front_4_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_4_pad" class="bumper"/>
         </body>
         <body name="bumper_front_5" pos="0.21 -0.173241 -0.173241">
-          <joint name="bumper_front_5_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_5_pad" class="bumper"/>
         </body>
         <body name="bumper_front_6" pos="0.21 0 -0.245">
-          <joint name="bumper_front_6_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_6_pad" class="bumper"/>
         </body>
         <body name="bumper_front_7" pos="0.21 0.173241 -0.173241">
-          <joint name="bumper_front_7_slide" class="bumper" axis="1 0 0" damping="278.62"/>
           <geom name="bumper_front_7_pad" class="bumper"/>
         </body>
         <body name="bumper_left_rear" pos="-0.2425 0.25 0">
-          <joint name="bumper_left_rear_slide" class="bumper" axis="0 1 0" damping="557.23"/>
           <geom name="bumper_left_rear_pad" class="bumper"/>
         </body>
         <body name="bumper_left_front" pos="0.2125 0.25 0">
-          <joint name="bumper_left_front_slide" class="bumper" axis="0 1 0" damping="557.23"/>
           <geom name="bumper_left_front_pad" class="bumper"/>
         </body>
         <body name="bumper_right_rear" pos="-0.2425 -0.25 0">
-          <joint name="bumper_right_rear_slide" class="bumper" axis="0 -1 0" damping="557.23"/>
           <geom name="bumper_right_rear_pad" class="bumper"/>
         </body>
         <body name="bumper_right_front" pos="0.2125 -0.25 0">
-          <joint name="bumper_right_front_slide" class="bumper" axis="0 -1 0" damping="557.23"/>
           <geom name="bumper_right_front_pad" class="bumper"/>
         </body>
         <body name="bumper_top_0" pos="0.105 0.045 0.31">
-          <joint name="bumper_top_0_slide" class="bumper" axis="0 0 1" damping="394.02"/>
           <geom name="bumper_top_0_pad" class="bumper"/>
         </body>
         <body name="bumper_top_1" pos="0.105 -0.045 0.31">
-          <joint name="bumper_top_1_slide" class="bumper" axis="0 0 1" damping="394.02"/>
           <geom name="bumper_top_1_pad" class="bumper"/>
         </body>
         <body name="bumper_top_2" pos="-0.105 0.045 0.31">
-          <joint name="bumper_top_2_slide" class="bumper" axis="0 0 1" damping="394.02"/>
           <geom name="bumper_top_2_pad" class="bumper"/>
         </body>
         <body name="bumper_top_3" pos="-0.105 -0.045 0.31">
-          <joint name="bumper_top_3_slide" class="bumper" axis="0 0 1" damping="394.02"/>
           <geom name="bumper_top_3_pad" class="bumper"/>
         </body>
         <body name="bumper_base" pos="0 0 -0.25">
-          <joint name="bumper_base_slide" class="bumper" axis="0 0 -1" damping="788.05"/>
           <geom name="bumper_base_pad" class="bumper"/>
         </body>
       </body>
@@ -439,7 +412,33 @@
       reduce="netforce"/>
     <contact name="foot_rear_right_force" geom1="foot_rear_right" data="found force"
       reduce="netforce"/>
-    <!-- The stops' forces on their walls (the strikes' share the pads' springs do not carry). -->
+    <!-- Each pad's contact force and depth on its wall (the pad's law; its compression). -->
+    <contact name="bumper_back_0_pad_force" geom1="bumper_back_0_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_back_1_pad_force" geom1="bumper_back_1_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_back_2_pad_force" geom1="bumper_back_2_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_back_3_pad_force" geom1="bumper_back_3_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_back_4_pad_force" geom1="bumper_back_4_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_back_5_pad_force" geom1="bumper_back_5_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_back_6_pad_force" geom1="bumper_back_6_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_back_7_pad_force" geom1="bumper_back_7_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_front_0_pad_force" geom1="bumper_front_0_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_front_1_pad_force" geom1="bumper_front_1_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_front_2_pad_force" geom1="bumper_front_2_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_front_3_pad_force" geom1="bumper_front_3_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_front_4_pad_force" geom1="bumper_front_4_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_front_5_pad_force" geom1="bumper_front_5_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_front_6_pad_force" geom1="bumper_front_6_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_front_7_pad_force" geom1="bumper_front_7_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_left_rear_pad_force" geom1="bumper_left_rear_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_left_front_pad_force" geom1="bumper_left_front_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_right_rear_pad_force" geom1="bumper_right_rear_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_right_front_pad_force" geom1="bumper_right_front_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_top_0_pad_force" geom1="bumper_top_0_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_top_1_pad_force" geom1="bumper_top_1_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_top_2_pad_force" geom1="bumper_top_2_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_top_3_pad_force" geom1="bumper_top_3_pad" data="force dist" reduce="mindist"/>
+    <contact name="bumper_base_pad_force" geom1="bumper_base_pad" data="force dist" reduce="mindist"/>
+    <!-- The stops' forces on their walls (the strikes' share beyond the pads' law). -->
     <contact name="bumper_back_0_stop_force" geom1="bumper_back_0_stop" data="force" reduce="netforce"/>
     <contact name="bumper_back_1_stop_force" geom1="bumper_back_1_stop" data="force" reduce="netforce"/>
     <contact name="bumper_back_2_stop_force" geom1="bumper_back_2_stop" data="force" reduce="netforce"/>

@@ -235,26 +235,26 @@ def test_command_is_held_between_control_steps():
     assert Counting.calls == 100  # 0.5 s / 5 ms
 
 
-def test_active_force_on_the_free_machine_diverges_and_is_reported(tmp_path, monkeypatch):
+def test_active_force_on_the_free_machine_is_reported_with_its_strikes(tmp_path, monkeypatch):
     # Found while comparing controllers: at 800 rpm, acceleration feedback (K = 170) needs
     # about 4 kN between tub and cabinet, five times the machine's weight; the free
-    # cabinet is thrown off its feet and the simulation blows up. It must stop with the time
-    # and the cause, never pass as a result. (The law as it was: on at every speed above
-    # 101 rpm, limited only at 10 kN per actuator; by default it is off above 250 rpm.)
-    from washsim3d.errors import SimulationDiverged
-
+    # cabinet is thrown off its feet. (The law as it was: on at every speed above 101 rpm,
+    # limited only at 10 kN per actuator; by default it is off above 250 rpm.) With sprung
+    # pads the tub went through the cabinet wall and the run stopped as diverged; since
+    # issue 23 the bumpers are contact laws whose solid stops hold it (its outline stays
+    # within the watchdog's 2 mm of the walls), so the run ends and its result shows what
+    # the law does: strikes of hundreds of kN (measured 1.1 MN; a hard 0.5 m/s strike on the
+    # bumper rig is 4.3 kN) and the cabinet thrown well off the floor (measured 0.15 m).
     params = override(thesis_2002(), {"physics.timestep": 5e-5})
     unlimited = active.AccelerationFeedback(speed_off_rpm=1600.0, fade_rpm=1.0, force_limit_n=1e4)
-    sim = Simulation(params, hold_rpm=800.0, controller=unlimited, sample_dt=1e-3)
-    with pytest.raises(SimulationDiverged) as err:
-        sim.run(2.0)
-    assert 0.0 < err.value.time_s < 2.0
-    # the first fault seen: the tub thrown through the cabinet wall (washsim3d.sim.watchdog), or
-    # MuJoCo's bad acceleration when the state blows up
-    assert "passed through the cabinet" in err.value.cause or "BADQACC" in err.value.cause
+    trajectory = Simulation(params, hold_rpm=800.0, controller=unlimited, sample_dt=1e-3).run(2.0)
+    assert trajectory["bumper_force_n"].max() > 1e5
+    rise = trajectory["cabinet_position_m"][:, 2] - trajectory["cabinet_position_m"][0, 2]
+    assert rise.max() > 0.05
     # and in a run directory it is written down as diverged, without metrics
     import json
 
+    from washsim3d.errors import SimulationDiverged
     from washsim3d.inputs.scenario import scenario_from_dict
     from washsim3d.studies import experiment
 

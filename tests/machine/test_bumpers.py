@@ -22,17 +22,18 @@ def _at_step(timestep: float):  # noqa: ANN202
 @pytest.mark.parametrize("speed", [0.1, 0.3, 0.5])
 @pytest.mark.parametrize("timestep", [0.0005, WALK_STEP_S])
 def test_impact_rig_restitution_impulse_and_penetration(speed, timestep):
-    # Reference: the tub (m_eff = M less the 8 struck pads) launched squarely at the back
+    # Reference: the tub (m_eff = M, its pads ride on it) launched squarely at the back
     # wall at v0 rebounds at e v0 and takes the impulse m_eff v0 (1 + e).
     # +-0.05 on e: a spring-dashpot pad releases the wall when its force, not its
     # deflection, returns to zero, which raises e = 0.7 to 0.718 (exact, Kelvin-Voigt);
-    # the contact's compliance and the step add < 0.01 (measured 0.716-0.725).
-    # 3 % on the impulse: that e bias alone is +1.1 %. Penetration < 2 mm (issue 13).
+    # the step adds < 0.01 (measured 0.717-0.727). 3 % on the impulse: that e bias alone
+    # is +1.1 % (measured +1.0 to +1.6 %). The pad's contact depth is its compression
+    # (the law is the contact's), within its 5 mm thickness.
     r = rigs.bumper_impact(_at_step(timestep), speed_m_s=speed)
     assert r["bumpers"] == 8
     assert r["restitution"] == pytest.approx(r["restitution_specified"], abs=0.05)
     assert r["impulse_ns"] == pytest.approx(r["impulse_expected_ns"], rel=0.03)
-    assert r["penetration_m"] < 0.002
+    assert r["penetration_m"] < thesis_2002().bumpers.thickness
     # the element step's integral of the pads' forces is the tub's momentum change (the
     # strikes' impulses in summary.json are this integral): within 0.5 %
     assert r["impulse_ns"] == pytest.approx(r["momentum_change_ns"], rel=0.005)
@@ -44,7 +45,8 @@ def test_impact_rig_restitution_impulse_and_penetration(speed, timestep):
 def test_static_rig_deflects_f_over_k(timestep):
     # The bumper law: 500 N on each of the 4 top pads rests at F / k = 2.5 mm; within
     # 5 % (issue 13) both for the pad's own compression and for the tub's travel past
-    # touching, which adds the contact's penetration (measured 0.5 %).
+    # touching (measured -0.1 %: the contact's static force is the law over 1 - d, d the
+    # pads' impedance 0.001).
     r = rigs.bumper_static(_at_step(timestep), force_n=500.0)
     assert r["deflection_m"] == pytest.approx(r["deflection_expected_m"], rel=0.05)
     assert r["deflection_max_m"] == pytest.approx(r["deflection_expected_m"], rel=0.05)
@@ -67,6 +69,19 @@ def test_free_clearance_comes_from_the_geometry():
     walls = geometry.wall_clearances(home, p)[0]
     assert walls[names.WALLS.index("cabinet_back")] == pytest.approx(0.015, abs=1e-12)
     assert walls[names.WALLS.index("cabinet_top")] == pytest.approx(0.020, abs=1e-12)
+
+
+def test_live_wall_clearances_equal_the_trajectory_function():
+    # The watchdog's per-sample WallClearances is the same geometry as wall_clearances
+    # (quaternion rotation of the outline): equal to rounding (1e-12 m) over random poses up
+    # to 0.1 rad and 40 mm, the range a tub reaches before it strikes.
+    p = thesis_2002()
+    rng = np.random.default_rng(3)
+    disp, rot = rng.uniform(-0.04, 0.04, (50, 3)), rng.uniform(-0.1, 0.1, (50, 3))
+    reference = geometry.wall_clearances({"tub_displacement_m": disp, "tub_rotation_rad": rot}, p)
+    live = geometry.WallClearances(p)
+    quats = geometry.rotvec_to_quat(rot)
+    np.testing.assert_allclose([live(d, q) for d, q in zip(disp, quats, strict=True)], reference, atol=1e-12)
 
 
 def test_rig_cli_json(capsys):

@@ -139,7 +139,7 @@ def test_every_rule_holding_exits_0(capsys, monkeypatch):
             ["--params", "thesis_2002", "--set", "suspension.spring_stiffness=1"],
             "suspension.spring_stiffness",
         ),
-        (["--params", "thesis_2002", "--set", "bumpers.radius=1e-7"], "compiles"),
+        (["--params", "thesis_2002", "--set", "drum.transverse_inertia=1e-12"], "compiles"),
         (["no_such_scenario.toml"], "no_such_scenario.toml"),
         ([str(NOMINAL), "--params", "thesis_2002"], "--params"),
     ],

@@ -29,9 +29,7 @@ def test_stuck_dampers_are_held_at_home_and_home_stays_an_equilibrium():
     home needs no constraint force: the machine is at rest there (qacc below 0.1 m/s^2, the
     unconstrained home's own residual: its cabinet settles on soft feet to ~1e-2)."""
     params = parameter_set("thesis_2002_friction")
-    stuck = build_model(
-        params, constraints=Constraints(drum_locked=True, pads_locked=True, friction_stuck=True)
-    )
+    stuck = build_model(params, constraints=Constraints(drum_locked=True, friction_stuck=True))
     assert sorted(stuck.equality(i).name for i in range(stuck.neq)) == [
         "damper_left_stuck",
         "damper_right_stuck",
@@ -91,9 +89,7 @@ def test_turkay_struts_and_side_damper_are_held():
     """turkay_1995: the four friction struts and the side damper stick too (Tuerkay et al. 1995,
     44 N struts, 99 N side damper): each gets its equality constraint."""
     params = parameter_set("turkay_1995")
-    model = build_model(
-        params, constraints=Constraints(drum_locked=True, pads_locked=True, friction_stuck=True)
-    )
+    model = build_model(params, constraints=Constraints(drum_locked=True, friction_stuck=True))
     held = {model.equality(i).name for i in range(model.neq)}
     assert {f"{s}_stuck" for s in ("spring_front_left", "spring_rear_right", "side_damper")} <= held
 

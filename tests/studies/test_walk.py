@@ -43,7 +43,7 @@ def _push(
     # slides shift the stick-slip amplitude at ratio 5 from +4.7 % to +5.3 %)
     model = build_model(
         override(thesis_2002(), {"floor.friction": mu, **(changes or {})}),
-        constraints=Constraints(tub_dofs=(), drum_locked=True, pads_locked=True),
+        constraints=Constraints(tub_dofs=(), drum_locked=True),
     )
     washer = Washer(model)
     washer.reset_home()

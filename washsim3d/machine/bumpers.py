@@ -1,9 +1,19 @@
 """The bumpers: pads on the tub that strike the cabinet's walls (a force element of contacts).
 
-:func:`_apply_bumpers` places each pad and sets its law (``params.BumperParams``: a sprung,
-damped pad over a soft contact with its wall, and a solid stop behind it);
-:func:`_take_pads_from_tub` keeps the tub's mass, centre and inertia those of the tub without
-bumpers. Called by :func:`washsim3d.machine.model.build_spec`.
+:func:`_apply_bumpers` places each pad and its solid stop (``params.BumperParams``);
+:func:`_set_bumper_laws` gives each pad's contact its Kelvin-Voigt law once the model is
+compiled (it needs the contact's mass scale); :func:`_take_pads_from_tub` keeps the tub's
+mass, centre and inertia those of the tub without bumpers. Called by
+:mod:`washsim3d.machine.model`.
+
+Why a contact law and not a sprung pad: until issue 23 each pad rode on its own slide joint
+(a joint spring and damper over a stiff contact), 25 DOFs that cost about 40 % of a step
+(measured: 52 against 37 us a step on the designed machine, same motion). A contact in
+MuJoCo's direct solref format (-stiffness, -damping) at a near-zero impedance d is that
+same spring and damper without the DOF: the solver's force is then
+f = -(stiffness r + damping r') / diagApprox (1 - d) to within d, diagApprox the contact's
+fixed mass scale (the two bodies' body_invweight0), so stiffness = k diagApprox and
+damping = c diagApprox give the pad's k (N/m) and c (N s/m) in any configuration.
 """
 
 from __future__ import annotations
@@ -17,21 +27,15 @@ from washsim3d.machine.geometry import parallel_axis as _parallel_axis
 from washsim3d.machine.geometry import quat_multiply, quat_rotate
 from washsim3d.machine.params import MachineParams
 
+PAD_IMPEDANCE = 0.001
+"""solimp d of the pads' contacts: small, so the solver's force is the direct-format law
+(k r + c r') to within d (0.1 %) whatever the contact's true effective mass; its friction
+rows share it (a stiff solreffriction keeps them near Coulomb)."""
+
 
 def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
-    """Place every bumper pad and set its law (params.BumperParams) and its contact pair."""
+    """Place every bumper pad and its solid stop (their laws: :func:`_set_bumper_laws`)."""
     b = params.bumpers
-    # MuJoCo's refsafe raises a time constant below 2 steps to 2 steps: say so in the model
-    timeconst = max(b.contact_timeconst, 2 * params.physics.timestep)
-    # the pad's spring is integrated explicitly (its damper implicitly): stable for
-    # omega dt < 2, omega = sqrt(k / m) of the free pad on the tub
-    lightest = b.stiffness * (params.physics.timestep / 2.0) ** 2
-    if b.pad_mass <= lightest:
-        raise InputError(
-            "bumpers.pad_mass",
-            b.pad_mass,
-            f"> {lightest:g} kg (sqrt(k / m) * timestep < 2 at {params.physics.timestep:g} s)",
-        )
     for name, gap in geometry.bumper_free_clearance(params).items():
         if gap <= 0:
             raise InputError(
@@ -39,62 +43,64 @@ def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
                 b.thickness,
                 f"a pad clear of its wall at rest ({name}: {gap * 1e3:.1f} mm)",
             )
-    facing = {wall: sum(names.bumper_wall(n) == wall for n in names.BUMPERS) for wall in names.WALLS}
     for name, spot in geometry.bumper_layout(params).items():
-        wall = names.bumper_wall(name)
         spec.body(name).pos = spot["centre"]
-        joint = spec.joint(names.bumper_joint(name))
-        joint.axis = spot["normal"]
-        joint.stiffness = [b.stiffness, 0.0, 0.0]
-        # the rig: the suspended mass launched squarely at the wall, stopped by all its pads
-        joint.damping = [b.damping(params.suspended_mass / facing[wall]), 0.0, 0.0]
-        # compressed to its thickness the pad is solid: its stop (below) meets the wall, so
-        # the joint's limit lies beyond (for a pad in free flight only)
-        joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-        joint.range = [-2.0 * b.thickness, b.thickness]
-        joint.solref_limit = [timeconst, 1.0]
-        joint.solimp_limit = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
         pad = spec.geom(names.bumper_pad(name))
         pad.size = [b.radius, 0.0, 0.0]
         pad.mass = b.pad_mass
         pair = spec.pair(names.bumper_pair(name))
         pair.friction = [b.friction, b.friction, 0.005, 0.0001, 0.0001]
-        pair.solref = [timeconst, 1.0]
-        pair.solimp = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
+        pair.solimp = [PAD_IMPEDANCE, PAD_IMPEDANCE, 0.001, 0.5, 2.0]
+        pair.solreffriction = [pad_friction_timeconst(params), 1.0]
         # the solid stop: a sphere on the tub body that meets the wall where the pad is
-        # compressed to its thickness (its tip the outline's corner next to the pad, less
-        # the pad contact's own give under the pad's solid force k t); the same contact
-        # law, on the tub's mass (mass-scaled: hundreds of times stiffer than on the pad);
-        # paired with its wall only, so it may stand beyond the outline elsewhere
-        give = pad_contact_give(
-            params, force=b.stiffness * b.thickness, damping=joint.damping[0], timeconst=timeconst
-        )
+        # compressed to its thickness (its tip the outline's corner next to the pad: the
+        # pad's compression is its contact's depth); stiff and mass-scaled, paired with its
+        # wall only, so it may stand beyond the outline elsewhere
         stop = spec.geom(names.bumper_stop(name))
         stop.size = [b.radius, 0.0, 0.0]
-        stop.pos = spot["guard"] - (b.radius + give) * spot["normal"]
+        stop.pos = spot["guard"] - b.radius * spot["normal"]
         stop_pair = spec.pair(names.bumper_stop_pair(name))
         stop_pair.friction = pair.friction
-        # solid: the stiffest contact MuJoCo allows at this step (refsafe: 2 steps; at the
-        # 0.5 ms machine step the pads' own 1 ms, at the active controllers' 0.05 ms 0.1 ms)
+        # solid: the stiffest contact MuJoCo allows at this step (refsafe: 2 steps)
         stop_pair.solref = [2.0 * params.physics.timestep, 1.0]
-        stop_pair.solimp = pair.solimp
-    if params.physics.integrator == "RK4":
-        # RK4 integrates joint damping explicitly: a pad's damping rate c/m (about 2e4 1/s)
-        # would need steps under 0.1 ms, so its pads ride rigidly on the tub (only the
-        # contact's solref remains); the other integrators take the damping implicitly
-        for name in names.BUMPERS:
-            spec.delete(spec.joint(names.bumper_joint(name)))
+        stop_pair.solimp = [b.contact_impedance, b.contact_impedance, 0.001, 0.5, 2.0]
 
 
-def pad_contact_give(params: MachineParams, *, force: float, damping: float, timeconst: float) -> float:
-    """How deep a bumper pad's soft contact sinks into its wall at rest under ``force``
-    (N), m. MuJoCo's soft contact (solimp d0 = d_width = d, solref (timeconst, 1)) rests
-    where d k r = (1 - d) a0 with k = 1 / (d tau^2): r = (1 - d) tau^2 F / m_eff, m_eff the
-    pad's mass plus dt c (the implicit integrators add the joint damping c to the mass
-    matrix). Measured on the machine (top pads, 6 kN lift): 0.167 mm at 999 N, this 0.168 mm."""
+def pad_friction_timeconst(params: MachineParams) -> float:
+    """s: the time constant of a pad contact's friction rows. At the pads' near-zero
+    impedance the solver's friction is an explicit viscous drag (capped by the cone) of
+    c_v = 2 impratio m / tau on the contact's mass m: stable only while c_v dt / m < 2, so
+    tau = 4 impratio dt keeps it at 0.5 (2 steps, the positive format's floor, made the
+    tub run away at the 1000 rpm spin: c_v dt / m = 10). c_v is then m / (2 dt), 61 kN s/m
+    for the tub at 0.5 ms: the pad slides at Coulomb's mu N from a few mm/s."""
+    p = params.physics
+    return 4.0 * p.impratio * p.timestep
+
+
+def pad_law(params: MachineParams) -> dict[str, tuple[float, float]]:
+    """Each pad's Kelvin-Voigt law (k N/m, c N s/m): k the pad's, c from its restitution on
+    its rig mass, the suspended mass M shared by the n bumpers facing its wall (the tub
+    launched squarely at a wall is stopped by all n at once)."""
     b = params.bumpers
-    mass = b.pad_mass + params.physics.timestep * damping
-    return (1.0 - b.contact_impedance) * timeconst**2 * force / mass
+    facing = {wall: sum(names.bumper_wall(n) == wall for n in names.BUMPERS) for wall in names.WALLS}
+    return {
+        name: (b.stiffness, b.damping(params.suspended_mass / facing[names.bumper_wall(name)]))
+        for name in names.BUMPERS
+    }
+
+
+def _set_bumper_laws(spec: mujoco.MjSpec, params: MachineParams, model: mujoco.MjModel) -> None:
+    """Each pad pair's direct solref from its law (:func:`pad_law`) and its contact's mass
+    scale in ``model`` (compiled from ``spec``): the pad body's and its wall body's
+    translational body_invweight0, which MuJoCo's diagApprox of a contact row is."""
+    for name, (k, c) in pad_law(params).items():
+        pair = spec.pair(names.bumper_pair(name))
+        if pair is None:  # Constraints(contacts=False) removed it
+            continue
+        pad = model.body(name).id
+        wall = int(model.geom_bodyid[model.geom(names.bumper_wall(name)).id])
+        scale = float(model.body_invweight0[pad, 0] + model.body_invweight0[wall, 0])
+        pair.solref = [-k * scale, -c * scale]
 
 
 def _take_pads_from_tub(spec: mujoco.MjSpec) -> None:

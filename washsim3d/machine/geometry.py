@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
+import mujoco
 import numpy as np
 
 from washsim3d.machine import names
@@ -196,12 +197,34 @@ def wall_clearances(
     )
     quat = rotvec_to_quat(trajectory["tub_rotation_rad"])
     world = centre[:, None, :] + quat_rotate(quat[:, None, :], outline[None, :, :])  # (n, k, 3)
+    axes, signs, faces = _wall_faces_arrays(params)
+    return (signs * (world[:, :, axes] - faces)).min(axis=1)
+
+
+def _wall_faces_arrays(params: MachineParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`wall_inner_faces` as arrays in names.WALLS order: (axes, signs, faces)."""
     faces = wall_inner_faces(params)
-    gaps = []
-    for wall in names.WALLS:
-        axis, sign, face = faces[wall]
-        gaps.append((sign * (world[:, :, axis] - face)).min(axis=1))
-    return np.stack(gaps, axis=1)
+    return tuple(np.array([faces[w][i] for w in names.WALLS]) for i in range(3))  # type: ignore[return-value]
+
+
+class WallClearances:
+    """:func:`wall_clearances` of one sample at a time, for the live watchdog: the outline
+    and the faces computed once, the rotation as a matrix (the general function's per-call
+    setup cost about 0.4 ms a sample, 2.9 s of a 68 s ensemble case)."""
+
+    def __init__(self, params: MachineParams, *, points: int = 24) -> None:
+        self.outline = tub_outline(params, points=points)
+        self.centre = np.array([params.tub.center_x, 0.0, params.tub.center_z])
+        self.axes, self.signs, self.faces = _wall_faces_arrays(params)
+        self._rot = np.empty(9)
+
+    def __call__(self, displacement: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
+        """(walls,) m: the outline's smallest distance to each inner face (< 0: beyond it),
+        the tub moved by ``displacement`` (3,) m and turned by ``quaternion`` (4,), w first."""
+        rot = self._rot
+        mujoco.mju_quat2Mat(rot, quaternion)
+        world = self.centre + displacement + self.outline @ rot.reshape(3, 3).T
+        return (self.signs * (world[:, self.axes] - self.faces)).min(axis=0)
 
 
 def tub_clearance(

@@ -23,7 +23,7 @@ import numpy as np
 
 from washsim3d.errors import InputError
 from washsim3d.machine import geometry, names
-from washsim3d.machine.bumpers import _apply_bumpers, _take_pads_from_tub
+from washsim3d.machine.bumpers import _apply_bumpers, _set_bumper_laws, _take_pads_from_tub
 from washsim3d.machine.feet import _apply_feet, _cabinet_less_pads, _level_feet, _set_foot_springs
 from washsim3d.machine.geometry import box_shell_inertia
 from washsim3d.machine.params import MachineParams
@@ -39,12 +39,10 @@ class Constraints:
     ``"rot"`` (the ball joint). ``cabinet_fixed`` welds the cabinet to the floor;
     ``drum_locked`` welds the drum to the tub (for modal analysis); ``contacts`` False
     removes the bumpers' contact pairs (the free suspension: the tub passes through the
-    cabinet, e.g. for a lossless energy check); ``pads_locked`` welds the bumper pads to
-    the tub (their slide joints removed: for modal analysis, where the pads are off their
-    walls and their own stiff, overdamped modes are local; the rubber feet's pads keep
-    their joints). ``friction_stuck`` holds every friction element that sticks at small
-    strokes (:data:`STICKING_TENDONS` with a ``frictionloss``: the friction dampers, the
-    friction struts and the side damper) at its home length by a tendon equality
+    cabinet, e.g. for a lossless energy check). ``friction_stuck`` holds every friction
+    element that sticks at small strokes (:data:`STICKING_TENDONS` with a
+    ``frictionloss``: the friction dampers, the friction struts and the side damper) at its
+    home length by a tendon equality
     constraint, its friction removed: the machine as it is while they stick (for modal
     analysis; a compliance in series with the element, between its ends and their bodies,
     stays compliant). The gasket is not held (its friction is rubber hysteresis).
@@ -57,7 +55,6 @@ class Constraints:
     tub_dofs: tuple[str, ...] = TUB_DOFS
     drum_locked: bool = False
     contacts: bool = True
-    pads_locked: bool = False
     friction_stuck: bool = False
     free_stroke_locked: bool = False
 
@@ -450,9 +447,6 @@ def _apply_constraints(spec: mujoco.MjSpec, constraints: Constraints) -> None:
             spec.delete(spec.joint(joint))
     if "rot" not in constraints.tub_dofs:
         spec.delete(spec.joint(names.TUB_ROT))
-    if constraints.pads_locked and spec.joint(names.bumper_joint(names.BUMPERS[0])) is not None:
-        for name in names.BUMPERS:
-            spec.delete(spec.joint(names.bumper_joint(name)))
     if constraints.free_stroke_locked:
         for damper in names.DAMPERS:
             joint = spec.joint(names.damper_free_stroke_joint(damper))
@@ -615,5 +609,6 @@ def _sprung_spec(params: MachineParams, constraints: Constraints) -> mujoco.MjSp
             )
         spec.tendon(spring).springlength = [rest, rest]
     _set_foot_springs(spec, params, model)
+    _set_bumper_laws(spec, params, model)
     _level_feet(spec, params, model)
     return spec

@@ -71,10 +71,6 @@ def bumper_wall(bumper: str) -> str:
     return "cabinet_" + bumper.split("_")[1]
 
 
-def bumper_joint(bumper: str) -> str:
-    return f"{bumper}_slide"
-
-
 def bumper_pad(bumper: str) -> str:
     return f"{bumper}_pad"
 
@@ -90,6 +86,11 @@ def bumper_stop(bumper: str) -> str:
 
 def bumper_stop_pair(bumper: str) -> str:
     return f"{bumper}_stop_pair"
+
+
+def bumper_pad_force(bumper: str) -> str:
+    """The contact sensor of the pad on its wall: force (contact frame, N) and depth (m)."""
+    return f"{bumper}_pad_force"
 
 
 def bumper_stop_force(bumper: str) -> str:
@@ -181,6 +182,11 @@ DRUM_SPEED = "drum_speed"
 FOOT_FORCES = tuple(f"{foot}_force" for foot in FEET)
 
 HOME_KEY = "home"
+
+
+def has_sensor(model: mujoco.MjModel, name: str) -> bool:
+    """Whether the compiled ``model`` has a sensor named ``name``."""
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name) >= 0
 
 
 def has_joint(model: mujoco.MjModel, name: str) -> bool:

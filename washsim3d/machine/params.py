@@ -579,15 +579,15 @@ class SuspensionParams(Checked):
 class BumperParams(Checked):
     """Rubber bumpers on the tub that stop it at the cabinet (fidelity review R2).
 
-    Each bumper is a sphere pad on a slide-joint child body of the tub, its axis the normal
-    of the wall it faces: a joint spring of ``stiffness`` (N/m, the pad's force-deflection
-    law) and a joint damper set from ``restitution`` (damping ratio
+    Each bumper is a sphere pad on a body welded to the tub, meeting the wall it faces in a
+    Kelvin-Voigt contact (washsim3d.machine.bumpers): a spring of ``stiffness`` (N/m, the
+    pad's force-deflection law) and a damper set from ``restitution`` (damping ratio
     zeta = -ln e / sqrt(pi^2 + ln^2 e), e = exp(-pi zeta / sqrt(1 - zeta^2))), the mass of
     its rig being the suspended mass M shared by the n bumpers facing that wall: the tub
-    launched squarely at a wall is stopped by all n at once. The pad sits on a stiff
-    contact (mass-scaled solref, so no N/m value), so the wall feels the pad spring. The
-    pads' masses, centres and inertia are taken from the tub body's, so M, the centre of
-    mass and the inertia are those of the tub without bumpers.
+    launched squarely at a wall is stopped by all n at once. Compressed to its
+    ``thickness`` the pad is solid: a stiff stop behind it takes over. The pads' masses,
+    centres and inertia are taken from the tub body's, so M, the centre of mass and the
+    inertia are those of the tub without bumpers.
     """
 
     radius: float = quantity(0.015, unit="m", source=_OURS + " (sphere pad)", gt=0)
@@ -604,22 +604,16 @@ class BumperParams(Checked):
     pad_mass: float = quantity(
         0.1,
         unit="kg",
-        source=_OURS + " (the 8 rear pads: 1.3 % of M; a lighter pad softens the mass-scaled contact)",
+        source=_OURS + " (the rubber pad, part of the tub's mass: 25 pads are 2.5 kg of the 42 kg tub)",
         gt=0,
     )
     friction: float = quantity(
         0.3, unit="1", source="fidelity review R2 (rubber on painted steel, wet)", ge=0
     )
-    contact_timeconst: float = quantity(
-        0.001,
-        unit="s",
-        source=_OURS + " (pad-wall contact: 2 x the 0.5 ms step, the stiffest MuJoCo allows)",
-        gt=0,
-    )
     contact_impedance: float = quantity(
         0.95,
         unit="1",
-        source=_OURS + " (solimp d, MuJoCo's default; 0.99 lets a loaded pad chatter at the 0.5 ms step)",
+        source=_OURS + " (solimp d of the solid stops' contacts, MuJoCo's default)",
         gt=0,
         lt=1,
     )

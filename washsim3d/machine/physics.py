@@ -125,6 +125,12 @@ class Washer:
             mujoco.mju_quat2Vel(out[index], quats[index], 1.0)
         return out
 
+    def tub_quaternion(self) -> np.ndarray:
+        """The tub's orientation relative to the cabinet now, a unit quaternion (w first)."""
+        if self._rot_q < 0:
+            return np.array([1.0, 0.0, 0.0, 0.0])
+        return self.data.qpos[self._rot_q : self._rot_q + 4]
+
     # --- drum -------------------------------------------------------------------------
     def drum_angle(self, qpos: np.ndarray | None = None) -> float | np.ndarray:
         """Drum angle about the tub axis (encoder), rad."""

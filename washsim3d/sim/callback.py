@@ -37,7 +37,6 @@ from numba.extending import intrinsic
 from washsim3d.control.controllers import V_MAX, Command, Controller, Measurements, check_law_constants
 from washsim3d.errors import SimulationBusy
 from washsim3d.sim.element_step import (
-    BUMPER_STRIDE,
     EXTERNAL_LAW,
     MAX_BUMPERS,
     N_SLOTS,
@@ -215,30 +214,19 @@ class ElementTables:
                     raise IndexError(f"slot {key} = {value}: outside 0..{self.slots[Slot[size]] - 1}")
             self.slots[Slot[key]] = value
 
-    def set_bumpers(
-        self, q0: int, v0: int, stiffness: np.ndarray, damping: np.ndarray, *, stops: int = -1
-    ) -> None:
-        """The bumpers' slide joints (one block from qpos address ``q0`` and qvel address
-        ``v0``) and each pad's law: ``stiffness`` (n,) N/m, ``damping`` (n,) N s/m.
-        ``stops``: sensordata address of the solid stops' contact forces (one block of n
-        (3,) net forces, N), added to the pads'; -1: none."""
-        n = len(stiffness)
-        if n > MAX_BUMPERS or len(damping) != n:
-            raise IndexError(f"{n} bumpers: at most {MAX_BUMPERS}, one damping each")
-        if n and not (
-            0 <= q0 and q0 + n <= self.slots[Slot.nq] and 0 <= v0 and v0 + n <= self.slots[Slot.nv]
-        ):
-            raise IndexError(f"bumper joints at qpos {q0}, qvel {v0}: outside the model's sizes")
+    def set_bumpers(self, n: int, *, pads: int, stops: int = -1) -> None:
+        """The ``n`` bumpers' contact sensors: ``pads``, the sensordata address of the pads'
+        block (n of force (3,) N and depth m); ``stops``, that of the solid stops' net forces
+        (n (3,) N, added to the pads'), -1: none."""
+        if n > MAX_BUMPERS:
+            raise IndexError(f"{n} bumpers: at most {MAX_BUMPERS}")
+        if n and not (0 <= pads and pads + 4 * n <= self.slots[Slot.nsensordata]):
+            raise IndexError(f"bumper pad sensors at sensordata {pads}: outside the model's sizes")
         if stops != -1 and not (0 <= stops and stops + 3 * n <= self.slots[Slot.nsensordata]):
             raise IndexError(f"bumper stop sensors at sensordata {stops}: outside the model's sizes")
+        self.slots[Slot.bumper_pads] = pads
         self.slots[Slot.bumper_stops] = stops
-        for i in range(n):
-            base = State.bumper_k0 + BUMPER_STRIDE * i
-            self.state[base] = stiffness[i]
-            self.state[base + 1] = damping[i]
         self.slots[Slot.n_bumpers] = n
-        self.slots[Slot.bumper_q0] = q0
-        self.slots[Slot.bumper_v0] = v0
 
     def set_force_tracking(self, *, tub_body: int, drum_q: int, feet: int) -> None:
         """Track the forces into the cabinet at every step (element step 7): the tub's body

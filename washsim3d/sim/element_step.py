@@ -11,10 +11,11 @@ natively happens here, in this order:
 3. the two dampers: Spencer MR (state y, z, u; RK4 sub-steps), Bingham (writes the
    model's tendon friction and damping), or native viscous/friction (only the active force);
 4. the load cells the next control step reads, and the optional control log;
-5. the bumpers: each pad's force on the tub, k delta + c delta' from its slide joint
-   (delta: its compression), plus its solid stop's contact force once the pad is
-   compressed to its thickness (a sensor: the previous step's value); its peak, impulse
-   and deepest compression since the recorder last read (and cleared) them;
+5. the bumpers: each pad's contact force on its wall (its Kelvin-Voigt law, k delta +
+   c delta', delta its compression, is the contact's: washsim3d.machine.bumpers), plus its
+   solid stop's once the pad is compressed to its thickness (both contact sensors: the
+   previous step's values); its peak, impulse and deepest compression since the recorder
+   last read (and cleared) them;
 6. the tub's peak amplitude hypot(y, z) since the recorder last read (and cleared) it;
 7. the forces into the cabinet at every step (:func:`_track_forces`): the peaks of the
    dynamic vertical and the horizontal suspension force, of the floor friction and of each
@@ -58,7 +59,8 @@ Slot = IntEnum(
         *("tendon0", "tendon1", "actuator0", "actuator1"),
         *("damper_kind", "law", "ctrl_every", "steps", "has_drive"),
         *("ctrl_log", "ctrl_log_rows"),  # optional: the controls of every step, for replays
-        *("n_bumpers", "bumper_q0", "bumper_v0"),  # the pads' slide joints: one block in qpos/qvel
+        "n_bumpers",
+        "bumper_pads",  # sensordata of the pads' contacts, (force (3,), depth) each; -1: none
         "bumper_stops",  # sensordata of the solid stops' contact forces, (3,) each; -1: none
         "slide_yq",  # qpos of the tub's y slide (-1: none), for the amplitude's peak
         *("cfrc_ext", "nbody", "tub_body"),  # MjData.cfrc_ext (nbody, 6), the tub's row (-1: none)
@@ -71,9 +73,9 @@ Slot = IntEnum(
 MR_FIELDS = ("home", "y", "z", "u", "force")
 """One Spencer damper's block of ``State``: home length, Bouc-Wen states, applied force."""
 
-BUMPER_FIELDS = ("bumper_k", "bumper_c", "bumper_peak", "bumper_impulse", "bumper_deflection")
-"""One bumper's block of ``State``: its law (N/m, N s/m), and since the last read its peak
-force (N), impulse (N s) and deepest compression (m)."""
+BUMPER_FIELDS = ("bumper_peak", "bumper_impulse", "bumper_deflection")
+"""One bumper's block of ``State``: since the last read its peak force (N), impulse (N s)
+and deepest compression (m)."""
 MAX_BUMPERS = len(names.BUMPERS)
 
 HARMONIC_BASIS = ("n", "sin", "cos", "sin_sin", "sin_cos")
@@ -131,7 +133,7 @@ assert [State[f"h_{f}_{b}"] for f in TRACKED_FORCES for b in ("1", "sin", "cos")
 assert [State[k] for k in SPENCER_COEFFICIENTS] == list(range(State.c0a, State.c0a + 12))
 assert State.last_force1 == State.last_force0 + 1 and State.bingham_u1 == State.bingham_u0 + 1
 assert [State[f"{f}{i}"] for i in range(MAX_BUMPERS) for f in BUMPER_FIELDS] == list(
-    range(State.bumper_k0, State.bumper_k0 + MAX_BUMPERS * BUMPER_STRIDE)
+    range(State.bumper_peak0, State.bumper_peak0 + MAX_BUMPERS * BUMPER_STRIDE)
 )
 
 
@@ -292,18 +294,18 @@ def element_step(  # noqa: ANN201
             if kind == KIND_MR:
                 passive += s[State.force0 + MR_STRIDE * i]
             s[State.last_force0 + i] = passive
-    q0, v0 = c[Slot.bumper_q0], c[Slot.bumper_v0]
-    for i in range(c[Slot.n_bumpers]):  # the pads' forces on the tub (its joint spring and damper)
-        base = State.bumper_k0 + BUMPER_STRIDE * i
-        compression = -qpos[q0 + i]  # each slide's axis points at its wall
-        force = s[base] * compression - s[base + 1] * qvel[v0 + i]
-        stops = c[Slot.bumper_stops]
-        if stops >= 0:  # the solid stop's share (its contact sensor: the previous step's)
+    pads, stops = c[Slot.bumper_pads], c[Slot.bumper_stops]
+    for i in range(c[Slot.n_bumpers]):  # each pad's and its stop's contact force (the sensors)
+        base = State.bumper_peak0 + BUMPER_STRIDE * i
+        a = pads + 4 * i  # force (3,) in the contact frame, then the depth (dist < 0: in)
+        force = math.sqrt(sensordata[a] ** 2 + sensordata[a + 1] ** 2 + sensordata[a + 2] ** 2)
+        compression = -sensordata[a + 3]
+        if stops >= 0:  # the solid stop's share
             a = stops + 3 * i
             force += math.sqrt(sensordata[a] ** 2 + sensordata[a + 1] ** 2 + sensordata[a + 2] ** 2)
-        s[base + 2] = max(s[base + 2], force)
-        s[base + 3] += force * dt
-        s[base + 4] = max(s[base + 4], compression)
+        s[base] = max(s[base], force)
+        s[base + 1] += force * dt
+        s[base + 2] = max(s[base + 2], compression)
     # the tub's amplitude at every step, so its maximum does not depend on the sample rate
     amplitude = math.hypot(_at(qpos, c[Slot.slide_yq]), _at(qpos, c[Slot.slide_zq]))
     s[State.peak_amplitude] = max(s[State.peak_amplitude], amplitude)

@@ -91,23 +91,25 @@ def element_tables(
         tables.set(static=-p.k1 * p.x0, k1=p.k1, x0=p.x0)
         tables.set(**dict(zip(("sub_rate", "sub_z", "sub_rest"), substep_coefficients(p), strict=True)))
         tables.set(home0=home_lengths[0], home1=home_lengths[1])
-    # the pads ride rigidly (no slide joints) under RK4 (washsim3d.machine.bumpers)
-    has_bumpers = names.has_joint(m, names.bumper_joint(names.BUMPERS[0]))
-    joints = [m.joint(names.bumper_joint(b)).id for b in names.BUMPERS] if has_bumpers else []
-    if joints:
-        q0, v0 = int(m.jnt_qposadr[joints[0]]), int(m.jnt_dofadr[joints[0]])
-        if list(m.jnt_qposadr[joints]) != list(range(q0, q0 + len(joints))):
-            raise RuntimeError("the bumpers' slide joints are not one block of qpos (see washer.xml)")
-        dofs = m.jnt_dofadr[joints]
-        sensors = [m.sensor(names.bumper_stop_force(b)) for b in names.BUMPERS]
-        stops = int(sensors[0].adr[0])
-        if [int(x.adr[0]) for x in sensors] != list(range(stops, stops + 3 * len(sensors), 3)):
-            raise RuntimeError("the bumpers' stop sensors are not one block (see washer.xml)")
-        tables.set_bumpers(q0, v0, m.jnt_stiffness[joints], m.dof_damping[dofs], stops=stops)
+    if names.has_sensor(m, names.bumper_pad_force(names.BUMPERS[0])):
+        tables.set_bumpers(
+            len(names.BUMPERS),
+            pads=_sensor_block(m, [names.bumper_pad_force(b) for b in names.BUMPERS], 4),
+            stops=_sensor_block(m, [names.bumper_stop_force(b) for b in names.BUMPERS], 3),
+        )
     _track_forces(tables, m, w)
     b = bingham
     tables.set(fc_a=b.fc_a, fc_b=b.fc_b, c0_a=b.c0_a, c0_b=b.c0_b, f0=b.f0, b_eta=b.eta)
     return tables
+
+
+def _sensor_block(model: mujoco.MjModel, sensors: list[str], width: int) -> int:
+    """The sensordata address of ``sensors``, which must lie in one block of ``width`` each
+    (the element step reads them by offset)."""
+    adr = [int(model.sensor(s).adr[0]) for s in sensors]
+    if adr != list(range(adr[0], adr[0] + width * len(adr), width)):
+        raise RuntimeError(f"the sensors {sensors[0]}... are not one block of {width} (see washer.xml)")
+    return adr[0]
 
 
 def _track_forces(tables: callback.ElementTables, model: mujoco.MjModel, washer: Washer) -> None:
@@ -195,11 +197,6 @@ class Simulation:
                     )
                 ctrl_every = int(round(ratio))
         self.sample_every = max(1, int(round(sample_dt / self.model.opt.timestep)))
-        # the pads ride rigidly (no slide joints) under RK4 (washsim3d.machine.model)
-        self.has_bumpers = (
-            mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, names.bumper_joint(names.BUMPERS[0]))
-            >= 0
-        )
         self._damper_tendons = [self.model.tendon(t).id for t in names.DAMPERS]
         self._damper_actuators = [self.model.actuator(a).id for a in names.DAMPER_FORCES]
         self._home_lengths = self.washer.tendon_lengths(names.DAMPERS)

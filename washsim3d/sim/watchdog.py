@@ -25,7 +25,7 @@ import numpy as np
 
 from washsim3d.errors import SimulationDiverged
 from washsim3d.machine import names
-from washsim3d.machine.geometry import wall_clearances
+from washsim3d.machine.geometry import WallClearances
 from washsim3d.machine.params import MachineParams
 from washsim3d.machine.physics import Washer
 
@@ -69,6 +69,7 @@ class Watchdog:
         self._time = self.data.time
         self.energy0 = self.energy()
         self._clearances: np.ndarray | None = None  # m, per wall at the last sample
+        self._wall_clearances = WallClearances(params)
         self._dampers = [self.model.actuator(a).id for a in names.DAMPER_FORCES]
         self.damper_work = 0.0  # J, the damper actuators' (active or MR force) net work
         self._damper_power = 0.0
@@ -119,11 +120,7 @@ class Watchdog:
 
     def _check_tub_inside(self, *, since: float) -> None:
         w = self.washer
-        sample = {
-            "tub_displacement_m": w.tub_displacement()[None],
-            "tub_rotation_rad": w.tub_rotation()[None],
-        }
-        clearances = wall_clearances(sample, self.params)[0]
+        clearances = self._wall_clearances(w.tub_displacement(), w.tub_quaternion())
         previous, self._clearances = self._clearances, clearances
         wall = int(np.argmin(clearances))
         clearance = float(clearances[wall])

@@ -13,6 +13,10 @@ both sides alike (speed targets live here, never in timed unit tests):
 - ``realtime_factor``: simulated seconds per wall second of the full simulation;
 - ``sweep_speedup``: an 8-run sweep's throughput on 2 workers over 1 worker;
 - ``recording_overhead``: writing the Rerun recording over simulating the run;
+- ``ensemble_cases_per_hour``: the held-out ensemble's first ``ENSEMBLE_CASES`` cases
+  (passive) run by ``washsim3d evaluate --workers 2`` in a child process, wall clock from
+  its start to its table (imports, worker start-up and the summaries included): what a
+  user's controller evaluation gets through in an hour on this machine;
 - ``peak_rss_mb`` / ``recording_mb``: a ten-minute program run as ``washsim3d run`` in a
   child process (its peak resident memory from wait4, its recording's size).
 """
@@ -41,6 +45,9 @@ from washsim3d.studies import experiment
 EXPERIMENTS = EXPERIMENT_DIR  # shipped with the package
 BENCH_SCENARIO = EXPERIMENTS / "bench.toml"
 LONG_PROGRAM = EXPERIMENTS / "programs" / "ten_minutes.toml"
+HELD_OUT = EXPERIMENTS / "ensembles" / "held_out.toml"
+ENSEMBLE_CASES = 8
+"""Cases of the held-out ensemble the cases-per-hour measurement runs (4 a worker)."""
 TARGETS = {
     "ratio_full_over_bare": ("<=", 1.3),
     "sweep_speedup": (">=", 1.8),
@@ -191,6 +198,26 @@ def sweep_speedup(scenario: Scenario, *, runs: int = 8, duration_s: float = 40.0
     }
 
 
+def ensemble_throughput(*, cases: int = ENSEMBLE_CASES, workers: int = 2) -> dict[str, float]:
+    """Held-out ensemble cases an hour: ``washsim3d evaluate`` on its first ``cases`` cases
+    (passive, ``workers`` processes) in a child process, timed from start to exit."""
+    with tempfile.TemporaryDirectory() as tmp:
+        command = [sys.executable, "-m", "washsim3d", "evaluate", "--controllers", "passive"]
+        command += ["--ensemble", str(HELD_OUT), "--cases", str(cases), "--workers", str(workers)]
+        command += ["--out", f"{tmp}/evaluate", "--json"]
+        start = time.perf_counter()
+        child = subprocess.run(command, capture_output=True, text=True)
+        seconds = time.perf_counter() - start
+        if child.returncode != 0:
+            raise RuntimeError(f"the ensemble evaluation failed: {child.stderr[-2000:]}")
+    return {
+        "ensemble_cases": cases,
+        "ensemble_workers": workers,
+        "ensemble_wall_s": seconds,
+        "ensemble_cases_per_hour": cases / seconds * 3600.0,
+    }
+
+
 def long_run_memory(scenario: Scenario) -> dict[str, float]:
     """Peak RSS and recording size of a ten-minute program run by ``washsim3d run``."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -232,6 +259,8 @@ def run_bench(
         out.update(long_run_memory(scenario))
         say("sweep: 8 runs on 1 and on 2 workers ...")
         out.update(sweep_speedup(scenario))
+        say(f"held-out ensemble: {ENSEMBLE_CASES} cases on 2 workers ...")
+        out.update(ensemble_throughput())
     out["targets_met"] = {
         key: (out[key] <= limit if op == "<=" else out[key] >= limit)
         for key, (op, limit) in TARGETS.items()
@@ -259,6 +288,9 @@ def table(result: dict[str, Any]) -> list[str]:
             "target >= 1.8)",
             f"peak_rss_mb            {result['peak_rss_mb']:8.1f}   (10-minute program; target <= 500)",
             f"recording_mb           {result['recording_mb']:8.1f}   (10-minute program; target <= 50)",
+            f"ensemble_cases_per_hour {result['ensemble_cases_per_hour']:7.0f}   (held-out, "
+            f"{result['ensemble_cases']} cases on {result['ensemble_workers']} workers in "
+            f"{result['ensemble_wall_s']:.1f} s)",
         ]
     missed = [k for k, ok in result["targets_met"].items() if not ok]
     rows.append("targets: all met" if not missed else "targets missed: " + ", ".join(missed))

@@ -176,7 +176,7 @@ def modes(
     gasket) linearised as above."""
     if state not in STATES:
         raise InputError("--state", state, " or ".join(STATES))
-    constraints = constraints or Constraints(drum_locked=True, pads_locked=True)
+    constraints = constraints or Constraints(drum_locked=True)
     if state == "stuck":
         # held friction dampers with a free stroke move freely within it: the small-stroke state
         constraints = replace(constraints, friction_stuck=True)

@@ -12,8 +12,8 @@ form it is checked against.
   at ``speed_m_s`` from touching. Every pad facing that wall strikes at once, so the rig's
   mass per pad is M / n, the mass the pads' damping was set for (params.BumperParams):
   the restitution is the stated one. References: the impulse m_eff v0 (1 + e), with m_eff
-  the tub without the struck pads (they stop at the wall); the bumper law for the peak
-  force v0 sqrt(n k m_eff) (e = 1 limit, an upper bound).
+  the tub (its pads ride on it); the bumper law for the peak force v0 sqrt(n k m_eff)
+  (e = 1 limit, an upper bound).
 - :func:`bumper_static`: the tub, kept to its vertical slide, pushed up on the n pads of the
   top counterweight with n ``force_n`` until it rests: each pad deflects F / k.
 - :func:`damper_loop`: the machine's own damper (tendon ``frictionloss`` and ``damping`` for
@@ -126,8 +126,7 @@ def bumper_impact(
     d.qvel[slide.dofadr[0]] = -sign * speed_m_s
     mujoco.mj_forward(m, d)
     pads = {m.geom(names.bumper_pad(names.BUMPERS[i])).id for i in ids}
-    struck = sum(float(m.body_mass[m.body(names.BUMPERS[i]).id]) for i in ids)
-    m_eff = float(m.body_subtreemass[m.body(names.TUB).id]) - struck
+    m_eff = float(m.body_subtreemass[m.body(names.TUB).id])  # the pads ride on the tub
     dt = m.opt.timestep
     peak = penetration = 0.0
     with sim.stepper():
@@ -180,17 +179,18 @@ def bumper_static(
     d.qpos[slide.qposadr[0]] = gap
     d.xfrc_applied[m.body(names.TUB).id, axis] = -sign * force_n * len(bumpers)
     mujoco.mj_forward(m, d)
-    pads = [m.joint(names.bumper_joint(b)).qposadr[0] for b in bumpers]
     with sim.stepper():
         mujoco.mj_step(m, d, int(round(settle_s / m.opt.timestep)))
+    # each pad's compression: its contact's depth (the pad sensor's dist, < 0 inside)
+    depth = [-float(d.sensor(names.bumper_pad_force(b)).data[3]) for b in bumpers]
     expected = force_n / params.bumpers.stiffness
     return {
         "force_n": force_n,
         "stiffness_n_m": params.bumpers.stiffness,
         "deflection_expected_m": expected,
         "bumpers": len(bumpers),
-        "deflection_m": -float(d.qpos[pads].max()),
-        "deflection_max_m": -float(d.qpos[pads].min()),
+        "deflection_m": min(depth),
+        "deflection_max_m": max(depth),
         "travel_m": float(d.qpos[slide.qposadr[0]]) - gap,
         "velocity_m_s": float(d.qvel[slide.dofadr[0]]),
     }
