@@ -360,4 +360,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=whole, default=2, help="processes for the table (default 2)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run="estimate_unbalance")
+
+    p = sub.add_parser(
+        "report",
+        help="a run's, sweep's or evaluation's results as a Markdown page with its figures",
+        description="Write the results of a run directory (summary.json), a sweep directory"
+        " (results.csv) or an evaluation directory (evaluate.csv) as a Markdown page (index.md:"
+        " tables, the scenario as run, commit and library versions, the command that remakes it)"
+        " with its figures. The docs' results pages are its output (docs/results/regenerate.sh).",
+    )
+    p.add_argument("directory", metavar="RUN_OR_STUDY_DIR", help="a run, sweep or evaluation directory")
+    p.add_argument("--out", help="folder for index.md and the figures (default RUN_OR_STUDY_DIR/report)")
+    p.add_argument("--json", action="store_true", help="print {kind, page, figures} as JSON")
+    p.set_defaults(run="report")
     return parser

@@ -468,6 +468,13 @@ def cmd_rig(args: argparse.Namespace) -> None:
     _emit(args, result, rigs.table(result))
 
 
+def cmd_report(args: argparse.Namespace) -> None:
+    from washsim3d.studies.report import report
+
+    written = report(_path("RUN_OR_STUDY_DIR", args.directory), _path("--out", args.out) if args.out is not None else None)
+    _emit(args, written, [f"{written['kind']} report: {written['page']}", *written["figures"]])
+
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], None]] = {
     "sdof": cmd_sdof,
     "modes": cmd_modes,
@@ -487,5 +494,6 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], None]] = {
     "step_study": cmd_step_study,
     "rig": cmd_rig,
     "check": cmd_check,
+    "report": cmd_report,
 }
 """Each subcommand's function, by the parser's ``run`` name (the subcommand, dashes as underscores)."""

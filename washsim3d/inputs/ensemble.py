@@ -59,7 +59,7 @@ from washsim3d.inputs.scenario import (
     scenario_from_dict,
     scenario_keys,
 )
-from washsim3d.inputs.scenario_schema import parameter_meta
+from washsim3d.inputs.scenario_schema import Declared, parameter_meta
 from washsim3d.quantities import unit_text
 
 MAX_CASES = 10_000
@@ -96,7 +96,12 @@ def _pair(lo: float | None, hi: float | None, unit: str, *, parameter: str | Non
             raise ValueError(text)
         return float(value[0]), float(value[1])
 
-    return Annotated[tuple[float, float], BeforeValidator(check)]
+    def declared() -> dict[str, Any]:  # for the file-format reference: the same bounds
+        if parameter is not None:
+            return {**parameter_meta(parameter), "gt": None, "lt": None}
+        return {"unit": unit, "source": "", "ge": lo, "le": hi, "gt": None, "lt": None, "choices": None}
+
+    return Annotated[tuple[float, float], BeforeValidator(check), Declared(declared)]
 
 
 class DrawSection(BaseModel):

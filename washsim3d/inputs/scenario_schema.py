@@ -56,29 +56,47 @@ class ScenarioValues:
     sample_dt_s: float = quantity(0.01, unit="s", source="the trajectory's sample period", gt=0.0, le=1.0)
 
 
+@dataclass(frozen=True)
+class Declared:
+    """The marker a :func:`value_type` carries in its ``Annotated`` metadata: where its
+    quantity() metadata comes from, so that the file-format reference
+    (washsim3d.inputs.reference) reads the very range a value is checked against."""
+
+    meta: Callable[[], dict[str, Any]]
+    le: float | None = None
+    exclude: tuple[str, ...] = ()
+
+    def read(self) -> dict[str, Any]:
+        """The metadata now, with ``le`` narrowing the upper bound and ``exclude`` dropping choices."""
+        m = dict(self.meta())
+        if m.get("choices") is not None:
+            m["choices"] = tuple(c for c in m["choices"] if c not in self.exclude)
+        elif self.le is not None:
+            m["le"] = self.le if m.get("le") is None else min(m["le"], self.le)
+        return m
+
+
 def value_type(
     meta: Callable[[], dict[str, Any]], *, le: float | None = None, exclude: tuple[str, ...] = ()
 ) -> Any:
     """A field whose type and range are ``meta()``'s, a quantity's metadata read each time a
     value is validated: a float (TOML integers accepted) or one of its choices, the range in
     every error. ``le`` narrows the upper bound, ``exclude`` drops choices."""
+    declared = Declared(meta, le, exclude)
 
     def check(value: Any) -> Any:
-        m = dict(meta())
+        m = declared.read()
         if m.get("choices") is not None:
-            choices = tuple(c for c in m["choices"] if c not in exclude)
-            if isinstance(value, str) and value in choices:
+            if isinstance(value, str) and value in m["choices"]:
                 return value
-            raise ValueError(allowed_text({**m, "choices": choices}))
-        if le is not None:
-            m["le"] = le if m.get("le") is None else min(m["le"], le)
+            raise ValueError(allowed_text(m))
         try:  # the floor is the machine's own rule, checked where the parameter is set
             check_value("", value, {**m, "floor": None, "items": False, "length": None})
         except InputError as err:
             raise ValueError(err.allowed) from None
         return float(value)
 
-    return Annotated[Any, BeforeValidator(check)]
+    return Annotated[Any, BeforeValidator(check), declared]
 
 
 @functools.cache

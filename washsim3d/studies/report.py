@@ -1,0 +1,362 @@
+"""``washsim3d report DIR``: a run's, a sweep's or an evaluation's results as a Markdown page
+with its figures, made only from what the directory holds (summary.json, results.csv,
+evaluate.csv, the scenario as run, the provenance each run recorded).
+
+The docs' results pages are this module's output (``docs/results/regenerate.sh``), so a
+number on them is never typed by hand: each page names the directory, the commit and the
+library versions that produced it, and the command that remakes it.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from washsim3d.errors import InputError
+from washsim3d.files import read_toml, write_text
+from washsim3d.studies.provenance import provenance
+
+PAGE = "index.md"
+"""The report's page in its output folder (what mkdocs serves as the folder's page)."""
+
+ALLOWED = (
+    "a run directory (summary.json), a sweep directory (results.csv and sweep_setup.json)"
+    " or an evaluation directory (evaluate.csv)"
+)
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A summary.json key as a report row: label, unit, the factor from SI, decimals."""
+
+    key: str
+    label: str
+    unit: str
+    scale: float = 1.0
+    digits: int = 3
+
+
+RUN_METRICS = (
+    Metric("walk_m", "net walk (start to end)", "mm", 1e3),
+    Metric("baseline_walk_m", "net walk of the baseline (no unbalance)", "mm", 1e3),
+    Metric("walk_path_m", "walk path (length of the cabinet's track)", "mm", 1e3),
+    Metric("walk_yaw_rad", "walk yaw", "mrad", 1e3),
+    Metric("max_tub_amplitude_m", "max tub amplitude", "mm", 1e3),
+    Metric("min_clearance_m", "min clearance to a wall", "mm", 1e3, 1),
+    Metric("strike_count", "strikes (tub on a wall)", "", 1.0, 0),
+    Metric("max_strike_force_n", "hardest strike", "N", 1.0, 1),
+    Metric("max_f_ver_n", "max F_ver (vertical force on the floor, 1x)", "N", 1.0, 1),
+    Metric("max_f_hor_n", "max F_hor (horizontal force on the floor)", "N", 1.0, 1),
+    Metric("f_hor_over_f_ver_spin", "F_hor / F_ver at the spin (thesis: 0.25)", "", 1.0, 2),
+    Metric("first_slide_rpm", "first slide, drum speed", "rpm", 1.0, 0),
+    Metric("first_slide_program_rpm", "first slide, program speed", "rpm", 1.0, 0),
+    Metric("sdof_first_slide_rpm", "SDOF twin's first slide (eq. 2.14)", "rpm", 1.0, 0),
+    Metric("sdof_dynamic_first_slide_rpm", "SDOF twin's first slide (dynamic criterion)", "rpm", 1.0, 0),
+    Metric("hop_s", "time hopping (all feet off)", "s", 1.0, 2),
+    Metric("rocking_s", "time rocking (a foot off)", "s", 1.0, 2),
+    Metric("chatter_s", "time chattering (feet in and out of contact)", "s", 1.0, 2),
+    Metric("damper_energy_j", "energy dissipated in the dampers", "J", 1.0, 1),
+    Metric("actuator_power_w", "mean actuator power", "W", 1.0, 2),
+)
+"""The run report's headline rows, in the order an engineer reads them."""
+
+SWEEP_COLUMNS = (
+    Metric("walk_m", "walk", "mm", 1e3),
+    Metric("max_tub_amplitude_m", "max amplitude", "mm", 1e3, 2),
+    Metric("min_clearance_m", "min clearance", "mm", 1e3, 1),
+    Metric("max_f_ver_n", "max F_ver", "N", 1.0, 0),
+    Metric("first_slide_rpm", "first slide", "rpm", 1.0, 0),
+    Metric("sdof_dynamic_first_slide_rpm", "SDOF slide (dyn.)", "rpm", 1.0, 0),
+    Metric("chatter_s", "chatter", "s", 1.0, 2),
+)
+"""The columns of a sweep's results table beside its grid values (results.csv keys)."""
+
+
+def number(value: Any, metric: Metric) -> str:
+    """A value as the report prints it ("none": the event never happened, "-": not recorded)."""
+    if value is None or value == "":
+        return "none" if metric.key.endswith("_rpm") or metric.key.endswith("_s") else "-"
+    value = float(value) * metric.scale
+    if not math.isfinite(value):
+        return "-"
+    return f"{value:.{metric.digits}f}"
+
+
+def _table(header: list[str], rows: list[list[str]], right: set[int] | None = None) -> list[str]:
+    align = [" ---: |" if i in (right or set()) else " --- |" for i in range(len(header))]
+    lines = ["| " + " | ".join(header) + " |", "|" + "".join(align)]
+    return lines + ["| " + " | ".join(str(c).replace("|", "\\|") for c in row) + " |" for row in rows]
+
+
+def _code(text: str, language: str = "") -> list[str]:
+    return [f"```{language}", text.rstrip("\n"), "```"]
+
+
+def _provenance(recorded: dict[str, Any] | None, *, where: Path, out: Path) -> list[str]:
+    """Who made the numbers (the run's recorded provenance) and who made the page."""
+    made = provenance()
+    keys = ("git_commit", "washsim3d", "python", "mujoco", "numpy", "numba", "cpu")
+    rows = [[k, f"`{(recorded or {}).get(k)}`", f"`{made.get(k)}`"] for k in keys]
+    return [
+        "## Provenance",
+        "",
+        f"Numbers from the directory `{where}`, as its runs recorded them (summary.json"
+        " `provenance`); the page made by the report command below.",
+        "",
+        *_table(["", "the run", "this report"], rows),
+        "",
+        "Remake this page:",
+        "",
+        *_code(f"washsim3d report {where} --out {out}", "bash"),
+        "",
+    ]
+
+
+def _figures(made: list[Path], out: Path, notes: list[str]) -> list[str]:
+    lines = ["## Figures", ""]
+    for path in made:
+        lines += [f"![{path.stem}]({path.relative_to(out).as_posix()})", ""]
+    return lines + [f"- {n}" for n in notes] + ([""] if notes else [])
+
+
+def _try_figures(make: Callable[[], list[Path]]) -> tuple[list[Path], list[str]]:
+    """The figures, or a note why there are none (matplotlib is the ``figures`` extra)."""
+    from washsim3d.viz.figures import have_matplotlib
+
+    if not have_matplotlib():
+        return [], ["no figures: matplotlib is not installed (pip install -e '.[figures]')"]
+    return [p for p in make() if p is not None], []
+
+
+# --- a run ------------------------------------------------------------------------------------
+
+
+def run_report(run_dir: Path, out: Path) -> list[str]:
+    """The page of one run directory (its figures written into ``out``)."""
+    from washsim3d.inputs.scenario import load_scenario
+    from washsim3d.studies import experiment
+    from washsim3d.viz.figures import run_figures
+
+    summary = json.loads((run_dir / "summary.json").read_text())
+    scenario_file = run_dir / "scenario.toml"
+    scenario = load_scenario(scenario_file)
+    lines = [f"# Run `{scenario.name}`", ""]
+    if scenario.data.description:
+        lines += [scenario.data.description, ""]
+    if scenario.data.reproduces:
+        lines += [f"Reproduces: {scenario.data.reproduces}.", ""]
+    lines += [
+        f"Status **{summary.get('status', '?')}**, {scenario.duration_s:g} s of program, "
+        f"controller `{(summary.get('controller') or {}).get('kind', 'passive')}`.",
+        "",
+        "## Results",
+        "",
+        *_table(
+            ["quantity", "value", "unit"],
+            [[m.label, number(summary.get(m.key), m), m.unit] for m in RUN_METRICS if m.key in summary],
+            right={1},
+        ),
+        "",
+    ]
+    segments = summary.get("walk_by_segment") or []
+    if segments:
+        seg = Metric("walk_m", "", "mm", 1e3)
+        lines += [
+            "## Walk by segment",
+            "",
+            *_table(
+                ["segment", "kind", "from [s]", "to [s]", "drum speed [rpm]", "net walk [mm]", "path [mm]"],
+                [
+                    [
+                        s["segment"],
+                        s["kind"],
+                        f"{s['start_s']:g}",
+                        f"{s['end_s']:g}",
+                        f"{s['speed_rpm_min']:.0f}–{s['speed_rpm_max']:.0f}",
+                        number(s["walk_m"], seg),
+                        number(s["path_m"], seg),
+                    ]
+                    for s in segments
+                ],
+                right={0, 2, 3, 5, 6},
+            ),
+            "",
+        ]
+    printed = "\n".join(experiment.table(summary, scenario=scenario, out=run_dir))
+    lines += ["## As `washsim3d run` prints it", "", *_code(printed, "text"), ""]
+    made, notes = _try_figures(lambda: run_figures(run_dir, out))
+    lines += _figures(made, out, notes)
+    lines += ["## Scenario as run", "", *_code(scenario_file.read_text(), "toml"), ""]
+    return lines + _provenance(summary.get("provenance"), where=run_dir, out=out)
+
+
+# --- a sweep ----------------------------------------------------------------------------------
+
+
+def _csv_rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def _first_provenance(directory: Path, run_ids: list[str]) -> dict[str, Any] | None:
+    """The provenance of the first run that recorded one (a sweep's runs share a process's)."""
+    for run_id in run_ids:
+        path = directory / run_id / "summary.json"
+        if path.exists():
+            recorded = json.loads(path.read_text()).get("provenance")
+            if recorded:
+                return recorded
+    return None
+
+
+def sweep_report(sweep_dir: Path, out: Path) -> list[str]:
+    """The page of a sweep directory: its grid, the results table, the figure its grid has."""
+    setup = json.loads((sweep_dir / "sweep_setup.json").read_text())
+    rows = _csv_rows(sweep_dir / "results.csv")
+    header = list(rows[0]) if rows else []
+    grid = [k for k in header if "." in k]
+    base = setup.get("base", {})
+    name = setup.get("name") or sweep_dir.name
+    lines = [f"# Sweep `{name}`", ""]
+    if base.get("description"):
+        lines += [f"Base scenario `{base.get('name')}`: {base['description']}.", ""]
+    done = sum(r["status"] == "ok" for r in rows)
+    lines += [
+        f"{len(rows)} runs over {', '.join(f'`{k}`' for k in grid)}; {done} finished (status ok).",
+        "",
+        "## Results",
+        "",
+    ]
+    columns = [m for m in SWEEP_COLUMNS if m.key in header]
+    table_rows = [
+        [*(r[k] for k in grid), r["status"], *(number(r[m.key], m) for m in columns)] for r in rows
+    ]
+    lines += _table(
+        [*grid, "status", *(f"{m.label} [{m.unit}]" for m in columns)],
+        table_rows,
+        right=set(range(len(grid) + 1, len(grid) + 1 + len(columns))),
+    )
+    lines.append("")
+    sweep_file = sweep_dir / "sweep_base.toml"
+    figures: list[Callable[[], Path]] = []
+    keys = set(grid)
+    if {"load.unbalance_kg", "load.unbalance_position"} <= keys or {"load.unbalance_kg", "program.spin_rpm"} <= keys:
+        from washsim3d.inputs.scenario import load_scenario
+
+        scenario = load_scenario(sweep_file)
+        if "program.spin_rpm" in keys:
+            from washsim3d.viz.figures import walk_map_figure
+
+            figures.append(lambda: walk_map_figure(sweep_dir / "results.csv", out / "walk_map.png", base=scenario))
+        else:
+            from washsim3d.viz import walk_unbalance
+
+            lines += ["## Walk against unbalance", "", *walk_unbalance.table(walk_unbalance.sweep_rows(sweep_dir))]
+            lines.append("")
+            figures.append(
+                lambda: walk_unbalance.walk_against_unbalance_figure(
+                    sweep_dir, out / "walk_against_unbalance.png", base=scenario
+                )
+            )
+    made, notes = _try_figures(lambda: [f() for f in figures])
+    if made or notes:
+        lines += _figures(made, out, notes)
+    if sweep_file.exists():
+        lines += ["## Base scenario as run", "", *_code(sweep_file.read_text(), "toml"), ""]
+    recorded = _first_provenance(sweep_dir, [r["run_id"] for r in rows])
+    return lines + _provenance(recorded, where=sweep_dir, out=out)
+
+
+# --- an evaluation ----------------------------------------------------------------------------
+
+
+def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
+    """The page of an evaluation directory: each controller's statistics over the cases."""
+    from washsim3d.studies import evaluate
+    from washsim3d.viz.ensemble_figures import walk_amplitude_figure
+
+    rows: list[dict[str, Any]] = [
+        {k: (None if v == "" else v) for k, v in r.items()} for r in _csv_rows(eval_dir / evaluate.CASES_FILE)
+    ]
+    stats = evaluate.statistics(rows)
+    base_file = eval_dir / evaluate.BASE_FILE
+    base = read_toml(base_file, what="scenario") if base_file.exists() else {}
+    lines = [f"# Evaluation `{eval_dir.name}`", ""]
+    if base.get("description"):
+        lines += [f"Ensemble base scenario `{base.get('name')}`: {base['description']}.", ""]
+    mm = Metric("", "", "mm", 1e3, 2)
+    n = Metric("", "", "N", 1.0, 0)
+    lines += [
+        "## Statistics per controller",
+        "",
+        "Over each controller's finished cases (`washsim3d.studies.evaluate.statistics`).",
+        "",
+        *_table(
+            ["controller", "cases", "walk median [mm]", "walk p90 [mm]", "walk max [mm]",
+             "amplitude p90 [mm]", "strikes", "F_strike p90 [N]", "stopped"],  # fmt: skip
+            [
+                [
+                    s["controller"],
+                    s["cases"],
+                    number(s["walk_median_m"], mm),
+                    number(s["walk_p90_m"], mm),
+                    number(s["walk_max_m"], mm),
+                    number(s["peak_amplitude_p90_m"], mm),
+                    s["strikes"],
+                    number(s["strike_force_p90_n"], n),
+                    len(s["stopped"]),
+                ]
+                for s in stats
+            ],
+            right=set(range(1, 9)),
+        ),
+        "",
+    ]
+    title = f"{eval_dir.name}: {len(rows)} runs"
+    made, notes = _try_figures(lambda: [walk_amplitude_figure(stats, out / "walk_vs_amplitude.png", title=title)])
+    if made or notes:
+        lines += _figures(made, out, notes)
+    if base_file.exists():
+        lines += ["## Ensemble base scenario as run", "", *_code(base_file.read_text(), "toml"), ""]
+    run_ids = [str(r.get("run_id")) for r in rows if r.get("run_id")]
+    return lines + _provenance(_first_provenance(eval_dir, run_ids), where=eval_dir, out=out)
+
+
+# --- the command ------------------------------------------------------------------------------
+
+
+def kind_of(directory: Path) -> str:
+    """"run", "sweep" or "evaluation": what ``directory`` holds (InputError: none of them)."""
+    from washsim3d.studies import evaluate
+
+    if (directory / "summary.json").is_file():
+        return "run"
+    if (directory / evaluate.CASES_FILE).is_file():
+        return "evaluation"
+    if (directory / "results.csv").is_file() and (directory / "sweep_setup.json").is_file():
+        return "sweep"
+    raise InputError("RUN_OR_STUDY_DIR", str(directory), ALLOWED)
+
+
+REPORTS = {"run": run_report, "sweep": sweep_report, "evaluation": evaluation_report}
+
+
+def report(directory: str | Path, out: str | Path | None = None) -> dict[str, Any]:
+    """Write ``directory``'s report into ``out`` (default ``<directory>/report``): the page
+    (:data:`PAGE`) and its figures; returns {"kind", "page", "figures"}."""
+    directory = Path(directory)
+    kind = kind_of(directory)
+    out = Path(out) if out is not None else directory / "report"
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", str(out), "a folder (this is a file)")
+    out.mkdir(parents=True, exist_ok=True)
+    lines = REPORTS[kind](directory, out)
+    page = out / PAGE
+    write_text(page, "\n".join(lines).rstrip("\n") + "\n")
+    figures = sorted(str(p) for p in out.glob("*.png"))
+    return {"kind": kind, "page": str(page), "figures": figures}
