@@ -6,6 +6,9 @@ site_description: 3D multibody study of the vibration and walk of front-loading 
 docs_dir: docs
 site_dir: site
 strict: true
+exclude_docs: |
+  hooks.py
+  results/regenerate.sh
 theme:
   name: material
   features:
@@ -16,6 +19,7 @@ hooks:
   - docs/hooks.py
 markdown_extensions:
   - admonition
+  - def_list
   - tables
   - toc:
       permalink: true

@@ -16,6 +16,12 @@ import argparse
 import os
 import re
 from pathlib import Path
+from typing import Any
+
+from markdown import Markdown
+from markdown.extensions import Extension
+from markdown.preprocessors import Preprocessor
+from mkdocs.plugins import event_priority
 
 ROOT = Path(__file__).resolve().parents[1]
 MARKER = re.compile(r"^<!-- washsim3d:(\w+)(?: (\S+))? -->$", re.MULTILINE)
@@ -101,3 +107,34 @@ def _generate(kind: str, arg: str | None) -> str:
 
 def on_page_markdown(markdown: str, **kwargs: object) -> str:
     return MARKER.sub(lambda m: _generate(m.group(1), m.group(2)), markdown)
+
+
+class _DoctestBlocks(Preprocessor):
+    """Docstrings' ``>>>`` examples as code blocks (Markdown would read them as quotes):
+    each run of ``>>>``/``...`` lines outside a fence becomes a ```pycon fence."""
+
+    def run(self, lines: list[str]) -> list[str]:
+        out: list[str] = []
+        in_fence = in_example = False
+        for line in lines:
+            if line.lstrip().startswith("```"):
+                in_fence = not in_fence
+            example = not in_fence and re.match(r"^\s*(>>>|\.\.\.)( |$)", line) is not None
+            if example and not in_example:
+                out += ["", "```pycon"]
+            elif in_example and not example:
+                out += ["```", ""]
+            in_example = example
+            out.append(line.strip() if example else line)
+        return out + (["```"] if in_example else [])
+
+
+class _DoctestExtension(Extension):
+    def extendMarkdown(self, md: Markdown) -> None:  # noqa: N802 (Python-Markdown's name)
+        md.preprocessors.register(_DoctestBlocks(md), "washsim3d_doctest", 30)
+
+
+@event_priority(100)  # before mkdocstrings reads the extensions
+def on_config(config: Any, **kwargs: object) -> Any:
+    config.markdown_extensions.append(_DoctestExtension())
+    return config

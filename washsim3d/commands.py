@@ -471,7 +471,8 @@ def cmd_rig(args: argparse.Namespace) -> None:
 def cmd_report(args: argparse.Namespace) -> None:
     from washsim3d.studies.report import report
 
-    written = report(_path("RUN_OR_STUDY_DIR", args.directory), _path("--out", args.out) if args.out is not None else None)
+    out = _path("--out", args.out) if args.out is not None else None
+    written = report(_path("RUN_OR_STUDY_DIR", args.directory), out)
     _emit(args, written, [f"{written['kind']} report: {written['page']}", *written["figures"]])
 
 

@@ -154,6 +154,9 @@ def describe_type(annotation: Any, metadata: list[Any]) -> tuple[str, str, str, 
 
 
 def _range(meta: dict[str, Any]) -> str:
+    bounds = [meta.get(k) for k in ("ge", "gt", "le", "lt")]
+    if meta.get("choices") is None and all(b is None for b in bounds):
+        return "any finite number"
     text = allowed_text(meta)
     if meta.get("floor") is not None:
         text += f" (practical: >= {meta['floor']:g})"
@@ -240,9 +243,7 @@ def program_tables() -> list[Table]:
     tables = [Table("", model_keys(ProgramFile))]
     for kind, model in SEGMENTS.items():
         keys = [
-            dataclasses.replace(k, default=_dataclass_default(Segment, k.key))
-            if k.default == "unset"
-            else k
+            dataclasses.replace(k, default=_dataclass_default(Segment, k.key)) if k.default == "unset" else k
             for k in model_keys(model)
         ]
         tables.append(Table(f'segment (kind = "{kind}")', tuple(keys)))

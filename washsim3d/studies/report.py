@@ -58,8 +58,8 @@ RUN_METRICS = (
     Metric("sdof_first_slide_rpm", "SDOF twin's first slide (eq. 2.14)", "rpm", 1.0, 0),
     Metric("sdof_dynamic_first_slide_rpm", "SDOF twin's first slide (dynamic criterion)", "rpm", 1.0, 0),
     Metric("hop_s", "time hopping (all feet off)", "s", 1.0, 2),
-    Metric("rocking_s", "time rocking (a foot off)", "s", 1.0, 2),
-    Metric("chatter_s", "time chattering (feet in and out of contact)", "s", 1.0, 2),
+    Metric("rocking_s", "time rocking (some feet off, not all)", "s", 1.0, 2),
+    Metric("chatter_s", "time chattering (floor normal force off the weight by > 5 %)", "s", 1.0, 2),
     Metric("damper_energy_j", "energy dissipated in the dampers", "J", 1.0, 1),
     Metric("actuator_power_w", "mean actuator power", "W", 1.0, 2),
 )
@@ -233,9 +233,7 @@ def sweep_report(sweep_dir: Path, out: Path) -> list[str]:
         "",
     ]
     columns = [m for m in SWEEP_COLUMNS if m.key in header]
-    table_rows = [
-        [*(r[k] for k in grid), r["status"], *(number(r[m.key], m) for m in columns)] for r in rows
-    ]
+    table_rows = [[*(r[k] for k in grid), r["status"], *(number(r[m.key], m) for m in columns)] for r in rows]
     lines += _table(
         [*grid, "status", *(f"{m.label} [{m.unit}]" for m in columns)],
         table_rows,
@@ -244,24 +242,21 @@ def sweep_report(sweep_dir: Path, out: Path) -> list[str]:
     lines.append("")
     sweep_file = sweep_dir / "sweep_base.toml"
     figures: list[Callable[[], Path]] = []
-    keys = set(grid)
-    if {"load.unbalance_kg", "load.unbalance_position"} <= keys or {"load.unbalance_kg", "program.spin_rpm"} <= keys:
+    if "load.unbalance_kg" in grid and {"load.unbalance_position", "program.spin_rpm"} & set(grid):
         from washsim3d.inputs.scenario import load_scenario
+        from washsim3d.viz import walk_unbalance
+        from washsim3d.viz.figures import walk_map_figure
 
-        scenario = load_scenario(sweep_file)
-        if "program.spin_rpm" in keys:
-            from washsim3d.viz.figures import walk_map_figure
-
-            figures.append(lambda: walk_map_figure(sweep_dir / "results.csv", out / "walk_map.png", base=scenario))
-        else:
-            from washsim3d.viz import walk_unbalance
-
-            lines += ["## Walk against unbalance", "", *walk_unbalance.table(walk_unbalance.sweep_rows(sweep_dir))]
-            lines.append("")
+        base_scenario = load_scenario(sweep_file)
+        if "program.spin_rpm" in grid:  # the walk map: unbalance x spin speed
+            results = sweep_dir / "results.csv"
+            figures.append(lambda: walk_map_figure(results, out / "walk_map.png", base=base_scenario))
+        else:  # walk against unbalance, per axial position
+            table = walk_unbalance.table(walk_unbalance.sweep_rows(sweep_dir))
+            lines += ["## Walk against unbalance", "", *table, ""]
+            png = out / "walk_against_unbalance.png"
             figures.append(
-                lambda: walk_unbalance.walk_against_unbalance_figure(
-                    sweep_dir, out / "walk_against_unbalance.png", base=scenario
-                )
+                lambda: walk_unbalance.walk_against_unbalance_figure(sweep_dir, png, base=base_scenario)
             )
     made, notes = _try_figures(lambda: [f() for f in figures])
     if made or notes:
@@ -297,8 +292,17 @@ def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
         "Over each controller's finished cases (`washsim3d.studies.evaluate.statistics`).",
         "",
         *_table(
-            ["controller", "cases", "walk median [mm]", "walk p90 [mm]", "walk max [mm]",
-             "amplitude p90 [mm]", "strikes", "F_strike p90 [N]", "stopped"],  # fmt: skip
+            [
+                "controller",
+                "cases",
+                "walk median [mm]",
+                "walk p90 [mm]",
+                "walk max [mm]",
+                "amplitude p90 [mm]",
+                "strikes",
+                "F_strike p90 [N]",
+                "stopped",
+            ],
             [
                 [
                     s["controller"],
@@ -318,7 +322,8 @@ def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
         "",
     ]
     title = f"{eval_dir.name}: {len(rows)} runs"
-    made, notes = _try_figures(lambda: [walk_amplitude_figure(stats, out / "walk_vs_amplitude.png", title=title)])
+    png = out / "walk_vs_amplitude.png"
+    made, notes = _try_figures(lambda: [walk_amplitude_figure(stats, png, title=title)])
     if made or notes:
         lines += _figures(made, out, notes)
     if base_file.exists():
@@ -331,7 +336,7 @@ def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
 
 
 def kind_of(directory: Path) -> str:
-    """"run", "sweep" or "evaluation": what ``directory`` holds (InputError: none of them)."""
+    """What ``directory`` holds: "run", "sweep" or "evaluation" (InputError: none of them)."""
     from washsim3d.studies import evaluate
 
     if (directory / "summary.json").is_file():

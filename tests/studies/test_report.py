@@ -1,0 +1,109 @@
+"""``washsim3d report``: a run's, a sweep's and an evaluation's page holds the numbers of
+the directory it was made from (never others), its scenario, its provenance and figures."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+from conftest import EXPERIMENTS, SHORT_SCENARIO
+
+from washsim3d.cli import main
+from washsim3d.errors import InputError
+from washsim3d.inputs.scenario import load_scenario
+from washsim3d.studies import evaluate, experiment
+from washsim3d.studies.report import PAGE, report
+from washsim3d.studies.sweep import run_sweep
+
+UNBALANCE_SWEEP = """name = "tiny_unbalance"
+scenario = "short.toml"
+[grid]
+"load.unbalance_kg" = [0.5, 2.0]
+"load.unbalance_position" = ["front"]
+[set]
+"outputs.trajectory" = false
+"load.unbalance_radius_m" = 0.2
+"""
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> Path:
+    """A finished run directory: 0.3 s at 60 rpm on the default machine."""
+    where = tmp_path_factory.mktemp("report_run")
+    (where / "short.toml").write_text(SHORT_SCENARIO)
+    experiment.run_scenario(load_scenario(where / "short.toml"), where / "run")
+    return where / "run"
+
+
+@pytest.fixture(scope="module")
+def sweep_dir(tmp_path_factory) -> Path:
+    """A finished two-point unbalance sweep of the same short scenario (in this process)."""
+    where = tmp_path_factory.mktemp("report_sweep")
+    (where / "short.toml").write_text(SHORT_SCENARIO)
+    (where / "sweep.toml").write_text(UNBALANCE_SWEEP)
+    run_sweep(where / "sweep.toml", where / "sweep", workers=1)
+    return where / "sweep"
+
+
+def _mm(value: float) -> str:
+    return f"{value * 1e3:.3f}"
+
+
+def test_a_runs_page_holds_its_summary_scenario_provenance_and_figures(run_dir, tmp_path):
+    written = report(run_dir, tmp_path / "page")
+    assert written["kind"] == "run"
+    page = (tmp_path / "page" / PAGE).read_text()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert f"| net walk (start to end) | {_mm(summary['walk_m'])} | mm |" in page
+    assert f"| max tub amplitude | {_mm(summary['max_tub_amplitude_m'])} | mm |" in page
+    assert f"| strikes (tub on a wall) | {summary['strike_count']} |" in page
+    assert summary["provenance"]["mujoco"] in page
+    commit = summary["provenance"]["git_commit"]
+    assert commit is None or commit in page
+    assert (run_dir / "scenario.toml").read_text().strip() in page  # the scenario as run
+    assert f"washsim3d report {run_dir} --out {tmp_path / 'page'}" in page  # how to remake it
+    segments = summary["walk_by_segment"]
+    assert len(segments) == 1 and "| 0 | hold |" in page
+    assert written["figures"], "matplotlib is in the dev extra"
+    for figure in written["figures"]:
+        assert Path(figure).stat().st_size > 0 and f"({Path(figure).name})" in page
+
+
+def test_a_sweeps_page_has_a_row_per_run_with_its_results(sweep_dir, tmp_path):
+    written = report(sweep_dir, tmp_path / "page")
+    assert written["kind"] == "sweep"
+    page = (tmp_path / "page" / PAGE).read_text()
+    rows = list(csv.DictReader((sweep_dir / "results.csv").open()))
+    assert len(rows) == 2
+    for row in rows:
+        cells = f"| {row['load.unbalance_kg']} | {row['load.unbalance_position']} | {row['status']} | "
+        assert cells + _mm(float(row["walk_m"])) + " |" in page
+    assert "## Walk against unbalance" in page
+    assert (tmp_path / "page" / "walk_against_unbalance.png").stat().st_size > 0
+    first = json.loads((sweep_dir / rows[0]["run_id"] / "summary.json").read_text())
+    assert first["provenance"]["numpy"] in page
+
+
+def test_an_evaluations_page_has_each_controllers_statistics(tmp_path):
+    import washsim3d as ws
+
+    out = tmp_path / "eval"
+    result = ws.evaluate(EXPERIMENTS / "ensembles" / "tiny.toml", "passive", out, cases=1, workers=1)
+    written = report(out, tmp_path / "page")
+    assert written["kind"] == "evaluation"
+    page = (tmp_path / "page" / PAGE).read_text()
+    (stats,) = result["statistics"]
+    assert stats["controller"] == "passive" and stats["cases"] == 1
+    assert f"| passive | 1 | {stats['walk_median_m'] * 1e3:.2f} | {stats['walk_p90_m'] * 1e3:.2f} |" in page
+    assert (out / evaluate.BASE_FILE).read_text().strip() in page
+
+
+def test_a_directory_without_results_is_one_line_and_exit_2(tmp_path, capsys):
+    with pytest.raises(InputError) as err:
+        report(tmp_path)
+    assert err.value.field == "RUN_OR_STUDY_DIR"
+    assert main(["report", str(tmp_path)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "RUN_OR_STUDY_DIR" in lines[0] and "summary.json" in lines[0]
