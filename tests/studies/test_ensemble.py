@@ -418,7 +418,7 @@ def test_committed_controller_files_are_accepted_on_the_held_out_ensemble():
 
 def test_fast_program_ensemble_is_the_held_out_cases_on_the_supervisors_fixed_cap_program():
     # experiments/ensembles/held_out_fast_program.toml judges damper laws on the program the
-    # spin supervisor runs with a fixed 1000 rpm cap (README "Which control reduces walk"): the
+    # spin supervisor runs with a fixed 1000 rpm cap (docs/topics/which-control.md): the
     # same 32 drawn cases as held_out.toml, and a program that is the supervisor's defaults
     # applied to ensemble_spin.toml (80 rpm distribution, cut after settle + measure, ramps at
     # ramp_rpm_per_s, the saved time spent spinning, the same 68 s). Exact up to float sums.

@@ -12,7 +12,7 @@ is passive (compiled, so the native element step keeps its speed), and the progr
 supervision itself, Python called at the sample times, lives in washsim3d.sim.supervisor.
 
 The default tables are measured on the nominal machine (``thesis_2002_friction``, 4.5 kg
-balanced, unbalance at 0.2 m, mu = 0.3; README "Spin supervisor"):
+balanced, unbalance at 0.2 m, mu = 0.3; docs/topics/supervisor.md):
 
 - calibration ``calibration_std_rpm`` -> ``calibration_unbalance_kg_m``: the ripple that the
   supervisor's own measurement (``settle_s`` after the plateau starts, ``measure_s`` long)
@@ -46,14 +46,14 @@ its phase; every second more on the plateau walks (0.7 kg m: 10.2 mm after 3 + 5
 after 1.5 + 2.5 s)."""
 LAUNDRY_STICKS_RPM = 70.0
 """rpm: the laundry sticks to the drum wall above this speed (thesis section 3.2, eq. 3.11)."""
-# measured on thesis_2002_friction (README "Spin supervisor"; washsim3d.studies.ripple.calibrate)
+# measured on thesis_2002_friction (docs/topics/supervisor.md; washsim3d.studies.ripple.calibrate)
 CALIBRATION_UNBALANCE_KG_M = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 CALIBRATION_STD_RPM = (0.001, 1.838, 3.649, 5.150, 6.669, 8.124, 9.544, 10.898)
 CAP_UNBALANCE_KG_M = (0.2, 0.22)
 CAP_SPIN_RPM = (1400.0, 0.0)
 """Measured on the nominal machine with this supervisor's defaults (80 rpm plateau, 300 rpm/s
-ramps, braked run-down) over experiments/programs/supervisor_short.toml, mu = 0.3 (README
-"Spin supervisor"), walk over the run. Middle unbalance: at 1400 rpm 0.05 mm at 0.2 kg m but
+ramps, braked run-down) over experiments/programs/supervisor_short.toml, mu = 0.3
+(docs/topics/supervisor.md), walk over the run. Middle unbalance: at 1400 rpm 0.05 mm at 0.2 kg m but
 38 mm at 0.25 (the spin walks); at 1000 rpm 1.2, 2.7, 2.4, 14.9 mm at 0.3, 0.4, 0.5, 0.6.
 Front or rear (the ripple cannot tell): 1.9 mm at 0.15 (front, 1400 rpm), 3.2 mm at 0.2 (rear,
 1400 and 1000 rpm), but 38 mm at 0.25 (rear, 1000 rpm) and 6.3-9.8 mm at 0.3 (front, rear,
@@ -70,7 +70,7 @@ def _table(default: tuple[float, ...], unit: str, source: str, **bounds: float) 
     """A column of a supervisor's table: a list of values >= 0 (``bounds``: an upper one too)."""
     return quantity(
         unit=unit,
-        source=f'{source}, measured on thesis_2002_friction (README "Spin supervisor")',
+        source=f"{source}, measured on thesis_2002_friction (docs/topics/supervisor.md)",
         ge=0.0,
         items=True,
         default_factory=lambda: list(default),
@@ -109,7 +109,7 @@ class SpinSupervisor(Controller):
 
     plateau_rpm: float = _rpm(100.0, "the program's distribution plateau")
     distribution_rpm: float = _rpm(DISTRIBUTION_RPM, "the speed the supervisor measures at")
-    ramp_rpm_per_s: float = quantity(300.0, unit="rpm/s", source='README "Spin supervisor"', ge=0.0)
+    ramp_rpm_per_s: float = quantity(300.0, unit="rpm/s", source="docs/topics/supervisor.md", ge=0.0)
     settle_s: float = quantity(SETTLE_S, unit="s", source="the PI loop's slowest pole (SETTLE_S)", ge=0.0)
     measure_s: float = quantity(MEASURE_S, unit="s", source="three revolutions at 80 rpm (MEASURE_S)", gt=0.0)
     cut_plateau: float = quantity(1.0, unit="1", source="0 keeps the plateau, 1 cuts it", ge=0.0, le=1.0)

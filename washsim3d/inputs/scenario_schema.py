@@ -233,8 +233,8 @@ ControllerSection = Annotated[
 
 
 WALK_TIMESTEP_S = 0.000125
-"""s: the default step of a walk experiment, chosen by ``washsim3d step-study`` (README,
-"Physics step"): the coarsest whose tub amplitude and walk path are within 1 % of a 4x
+"""s: the default step of a walk experiment, chosen by ``washsim3d step-study``
+(docs/topics/physics-step.md): the coarsest whose tub amplitude and walk path are within 1 % of a 4x
 finer step, for either foot kind. The machine's own default (0.5 ms, washsim3d.machine.params)
 converges the tub amplitude (0.03 %) but not the walk (soft-contact sliding converges at
 first order). On rubber feet (thesis_2002_friction) walk converges at 0.25 ms, which the

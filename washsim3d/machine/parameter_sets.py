@@ -102,7 +102,7 @@ def thesis_2002_friction() -> MachineParams:
     suspension = dataclasses.replace(suspension, damper_friction=resonance_friction(suspension, target))
     # the identified machine stands on rubber feet (a sprung, damped pad over a stiff
     # contact, cabinet.foot_*): its walk converges at a 0.25 ms step where the soft-contact
-    # feet need 0.125 ms (README, "Physics step")
+    # feet need 0.125 ms (docs/topics/physics-step.md)
     cabinet = dataclasses.replace(base.cabinet, foot_kind="rubber")
     return dataclasses.replace(base, name="thesis_2002_friction", suspension=suspension, cabinet=cabinet)
 

@@ -643,7 +643,7 @@ class PhysicsParams(Checked):
     """MuJoCo options (contact settings: REFERENCES.md, mujoco issue #3328)."""
 
     timestep: float = quantity(
-        0.0005, unit="s", source=_OURS + " (see README, step study)", gt=0, le=0.01, floor=1e-6
+        0.0005, unit="s", source=_OURS + " (see docs/topics/physics-step.md)", gt=0, le=0.01, floor=1e-6
     )
     integrator: str = quantity("implicitfast", unit="", source=_OURS, choices=INTEGRATORS)
     impratio: float = quantity(10.0, unit="1", source="REFERENCES.md (creep 0.42 -> 0.02 mm/s)", ge=1)

@@ -68,7 +68,7 @@ CLEARANCE_MARGIN_M = 0.005
 sag of the rated 3.5 kg of wet laundry on k_eq (3.5 x 9.81 / 16000 = 2.1 mm, the tub sits
 lower loaded than at home) plus 3 mm, about 13 % of the thesis's 22.8 mm peak: what the
 free 3D tub exceeds the SDOF by through the resonance (validate-sdof, free cabinet at 140-155
-rpm, +13 to +40 %; README table)."""
+rpm, +13 to +40 %; docs/topics/validation.md)."""
 
 DAMPER_FRICTION_RANGE_N = (44.0, 150.0)
 """N per damper (warning): Tuerkay et al. 1995's 44 N struts; 100 N per damper on a production

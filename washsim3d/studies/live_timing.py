@@ -1,4 +1,4 @@
-"""Wall time of a scenario's run without and with a live recording (README "Live view").
+"""Wall time of a scenario's run without and with a live recording (docs/topics/performance.md, "Live view").
 
     python -m washsim3d.studies.live_timing SCENARIO [--duration-s 20] [--out DIR]
 

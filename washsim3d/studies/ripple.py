@@ -16,7 +16,7 @@ inertia) |Z| = |J j w0 + B|.
 
 :func:`candidate_table` varies each parameter that sets the ripple; :func:`calibrate`
 measures, on the 3D machine, the spin supervisor's calibration table
-(washsim3d.control.supervision; its cap table comes from scenario runs, README).
+(washsim3d.control.supervision; its cap table comes from scenario runs, docs/topics/supervisor.md).
 """
 
 from __future__ import annotations

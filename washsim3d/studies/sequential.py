@@ -31,7 +31,8 @@ DEFAULT_BATCH = 8
 DEFAULT_MAX_CASES = 128
 DEFAULT_RESOLUTION_M = 5e-3
 """m: the half-width of the p90-walk difference's interval below which more cases are not worth
-running (the README's walk bar is 1 mm; 5 mm is a tenth of the passive p90 on realistic loads)."""
+running (the designed machine's walk bar is 1 mm, docs/topics/designed-machine.md; 5 mm is a
+tenth of the passive p90 on realistic loads)."""
 
 
 def planned_looks(batch: int, max_cases: int) -> int:
