@@ -62,7 +62,7 @@ def _knot_type(name: str) -> Any:
 
 
 class _Table(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, use_attribute_docstrings=True)
 
 
 class ScheduleSection(_Table):
@@ -75,26 +75,42 @@ Weight = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
 class ObjectiveSection(_Table):
     amplitude_weight: Weight = 10.0
+    """per m of p90 tub amplitude above passive's (J = p90 walk + the weighted terms, m)"""
     strike_weight: Weight = 0.002
+    """per strike per case above passive's"""
     stopped_weight: Weight = 1.0
+    """per stopped (diverged) case, as a fraction of the cases"""
 
 
 class SpecFile(_Table):
     """The design file's keys and types (strict: unknown keys and wrong types are refused)."""
 
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
+    """the design's name; its directory is ``runs/design_<name>`` by default"""
     description: str = ""
+    """what it designs, in a line"""
     ensemble: str
+    """the training ensemble file, relative to the design file"""
     cases: Annotated[int, Field(ge=1)] | None = None
+    """use the ensemble's first N cases (default: all of them)"""
     kind: str
+    """the controller kind whose gains are designed (docs: Controller)"""
     trials: Annotated[int, Field(ge=1, le=10_000)]
+    """optuna trials in all (a rerun continues to this many)"""
     sampler: Literal["tpe", "cmaes"] = "tpe"
+    """optuna's sampler"""
     seed: Annotated[int, Field(ge=0)] = 0
+    """the sampler's seed"""
     batch: Annotated[int, Field(ge=1, le=1000)] = 1
+    """trials run together (their cases share the workers)"""
     schedule: ScheduleSection | None = None
+    """mr_scheduled only: the table's speeds and its voltage range (each knot's voltage is designed)"""
     parameters: dict[str, Box] = {}
+    """gain = [low, high] or [low, high, "log"]: the box each designed gain is searched in"""
     fixed: Annotated[dict[str, Any], BeforeValidator(_floats)] = {}
+    """gain = value: gains held, not designed"""
     objective: ObjectiveSection = ObjectiveSection()
+    """the weights of the objective J, which the design minimises"""
 
 
 def _tables(loc: tuple[Any, ...]) -> tuple[str, list[str]] | None:

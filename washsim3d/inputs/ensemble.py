@@ -105,11 +105,14 @@ def _pair(lo: float | None, hi: float | None, unit: str, *, parameter: str | Non
 
 
 class DrawSection(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, use_attribute_docstrings=True)
 
     unbalance_kg_m: _pair(0.0, 5.0, "kg m") = (0.1, 0.7)
+    """m_u of each case, drawn uniformly from [low, high]"""
     unbalance_axial_m: _pair(-0.5, 0.5, "m") = (-0.12, 0.12)
+    """the unbalance's axial position from the drum's middle (front positive), drawn uniformly"""
     floor_mu: _pair(None, None, "", parameter="floor.friction") = (0.3, 0.5)
+    """the floor's friction, drawn uniformly"""
 
 
 def _spread_value(value: Any) -> float:
@@ -121,17 +124,26 @@ def _spread_value(value: Any) -> float:
 class EnsembleFile(BaseModel):
     """The ensemble file's keys and types (strict: unknown keys and wrong types are refused)."""
 
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, use_attribute_docstrings=True)
 
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
+    """the ensemble's name (an evaluation's directory is ``runs/evaluate_<name>_s<seed>``)"""
     description: str = ""
+    """what the cases are, in a line"""
     scenario: str
+    """the base scenario file, relative to the ensemble file"""
     program: str | None = None
+    """a program file replacing the base scenario's, relative to the ensemble file"""
     seed: Annotated[int, Field(ge=0)]
+    """the draw's seed: the same seed draws the same cases (``evaluate --seed`` redraws)"""
     cases: Annotated[int, Field(ge=1, le=MAX_CASES)]
+    """how many cases to draw"""
     draw: DrawSection = DrawSection()
+    """the ranges drawn per case"""
     spread: dict[str, Any] = {}
+    """machine parameter path = relative half-width (0.1: each case scales it by 1 +- 10 %, at most 0.5)"""
     set: dict[str, Any] = {}
+    """scenario key = value, for every case"""
 
     @field_validator("spread", "set", mode="before")
     @classmethod

@@ -153,7 +153,7 @@ _REQUIRED = ("duration_s", "speed_rpm", "to_rpm")
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, use_attribute_docstrings=True)
 
 
 def _segment_model(kind: str) -> type[BaseModel]:
@@ -176,7 +176,9 @@ def _segment_kind(value: Any) -> str | None:
 
 class ProgramFile(_Strict):
     name: Any = None
+    """the program's name (default: the file's)"""
     description: Any = None
+    """what the program is, in a line"""
     segment: Annotated[
         list[
             Annotated[

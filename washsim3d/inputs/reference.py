@@ -233,9 +233,13 @@ def _dataclass_default(cls: type, name: str) -> str:
 def scenario_tables() -> list[Table]:
     notes = _scenario_notes()
     tables = [Table("", model_keys(ScenarioFile))]
+    sets = allowed_text({"choices": tuple(PARAMETER_SETS)})  # the names parameter_set() takes
     for name, model in _sub_tables(ScenarioFile):
         unset = "the parameter set's" if name in notes else "unset"
-        tables.append(Table(name, model_keys(model, notes.get(name), unset=unset)))
+        keys = model_keys(model, notes.get(name), unset=unset)
+        if name == "machine":
+            keys = tuple(dataclasses.replace(k, allowed=sets) if k.key == "params" else k for k in keys)
+        tables.append(Table(name, keys))
     return tables
 
 

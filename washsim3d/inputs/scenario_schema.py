@@ -152,12 +152,15 @@ def flatten_tables(value: Any) -> Any:
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+    # a field's docstring is its description (the docs' file-format reference shows it)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, use_attribute_docstrings=True)
 
 
 class MachineSection(_Section):
     params: str = "thesis_2002"
+    """the named parameter set the machine starts from"""
     set: dict[str, Any] = {}
+    """machine parameters changed, by path: ``"cabinet.mass" = 20.0`` (docs: Machine parameters)"""
 
     @field_validator("set", mode="before")
     @classmethod
@@ -175,16 +178,22 @@ class LoadSection(_Section):
 class FloorSection(_Section):
     mu: parameter_type("floor.friction") = 0.4
     foot_mu: Annotated[list[parameter_type("floor.friction_per_foot")], FourValues] | None = None
+    """a friction per foot instead of ``mu`` (front left, front right, rear left, rear right)"""
     foot_height_offsets_m: (
         Annotated[list[parameter_type("cabinet.foot_height_offsets")], FourValues] | None
     ) = None
+    """each foot's height above the floor (a rocking machine; order as ``foot_mu``)"""
 
 
 class ProgramSection(_Section):
     file: str | None = None
+    """a program file, relative to the scenario (else the shipped ``programs/<name>.toml``)"""
     name: str | None = None
+    """the program's name, where its segments are written inline"""
     segment: list[Any] | None = None
+    """the segments inline, instead of ``file`` (each a table as a program file's ``[[segment]]``)"""
     spin_rpm: own_type("spin_rpm") | None = None
+    """replaces the speed of the program's fastest hold (its spin) and of the ramp into it"""
 
 
 # --- the controller: one table per kind, generated from washsim3d.control.registry -----------
@@ -254,27 +263,42 @@ class PhysicsSection(_Section):
 
 class RunSection(_Section):
     duration_s: own_type("duration_s") | None = None
+    """how long to run (shorter than the program: its start only)"""
     sample_dt_s: own_type("sample_dt_s") = ScenarioValues.sample_dt_s
     baseline: bool = True
+    """also run the program without the unbalance (``baseline_walk_m``, baseline_trajectory.npz)"""
 
 
 class OutputsSection(_Section):
     trajectory: bool = True
+    """write trajectory.npz (the signals; summary.json is always written)"""
     recording: bool = True
+    """write recording.rrd (the Rerun recording, ``washsim3d view``)"""
 
 
 class ScenarioFile(_Section):
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
+    """the scenario's name; its run directory is ``runs/<name>`` by default"""
     description: str = ""
+    """what it runs, in a line (shown on its report)"""
     reproduces: str = ""
+    """what it reproduces: a thesis section, a figure, a paper"""
     machine: MachineSection = MachineSection()
+    """the machine: a named parameter set and the changes to it"""
     load: LoadSection = LoadSection()
+    """the laundry and its unbalance"""
     floor: FloorSection = FloorSection()
+    """the floor's friction and level"""
     program: ProgramSection
+    """the drum's speed program: a file or segments inline"""
     controller: ControllerSection = CONTROLLER_SECTIONS["passive"]()
+    """the suspension's controller; its keys by ``kind`` (see Controller below)"""
     physics: PhysicsSection = PhysicsSection()
+    """the physics step and integrator"""
     run: RunSection = RunSection()
+    """how long, how finely sampled, with or without a baseline"""
     outputs: OutputsSection = OutputsSection()
+    """which files the run directory gets beside summary.json"""
 
 
 SECTIONS: dict[str, type[_Section]] = {

@@ -54,13 +54,18 @@ MAX_RUNS = 10_000
 class SweepFile(BaseModel):
     """The sweep file's keys and types (strict: unknown keys and wrong types are refused)."""
 
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, use_attribute_docstrings=True)
 
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")] | None = None
+    """the sweep's name (default: the file's); its directory is ``runs/<name>`` by default"""
     description: str = ""
+    """what it sweeps, in a line"""
     scenario: str
+    """the base scenario file, relative to the sweep file"""
     grid: Annotated[dict[str, Annotated[list[Any], Field(min_length=1)]], Field(min_length=1)]
+    """scenario key = list of values (``"load.unbalance_kg" = [0.5, 1.0]``); every combination is a run"""
     set: dict[str, Any] = {}
+    """scenario key = value, for every run (``"run.baseline" = false``)"""
 
     @field_validator("grid", "set", mode="before")
     @classmethod
