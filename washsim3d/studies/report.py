@@ -14,6 +14,7 @@ import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -97,16 +98,27 @@ def _code(text: str, language: str = "") -> list[str]:
     return [f"```{language}", text.rstrip("\n"), "```"]
 
 
-def _provenance(recorded: dict[str, Any] | None, *, where: Path, out: Path) -> list[str]:
-    """Who made the numbers (the run's recorded provenance) and who made the page."""
+def _finished(summaries: list[Path]) -> str:
+    """When the runs ended (their summary.json files' times, UTC, to the minute)."""
+    times = sorted(datetime.fromtimestamp(p.stat().st_mtime, tz=UTC) for p in summaries if p.is_file())
+    if not times:
+        return "no finished run"
+    first, last = (t.strftime("%Y-%m-%d %H:%M UTC") for t in (times[0], times[-1]))
+    return f"run {first}" if first == last else f"runs from {first} to {last}"
+
+
+def _provenance(
+    recorded: dict[str, Any] | None, *, where: Path, out: Path, summaries: list[Path]
+) -> list[str]:
+    """Who made the numbers (the run's recorded provenance, when) and who made the page."""
     made = provenance()
     keys = ("git_commit", "washsim3d", "python", "mujoco", "numpy", "numba", "cpu")
     rows = [[k, f"`{(recorded or {}).get(k)}`", f"`{made.get(k)}`"] for k in keys]
     return [
         "## Provenance",
         "",
-        f"Numbers from the directory `{where}`, as its runs recorded them (summary.json"
-        " `provenance`); the page made by the report command below.",
+        f"Numbers from the directory `{where}` ({_finished(summaries)}), as its runs recorded them"
+        " (summary.json `provenance`); the page made by the report command below.",
         "",
         *_table(["", "the run", "this report"], rows),
         "",
@@ -192,7 +204,9 @@ def run_report(run_dir: Path, out: Path) -> list[str]:
     made, notes = _try_figures(lambda: run_figures(run_dir, out))
     lines += _figures(made, out, notes)
     lines += ["## Scenario as run", "", *_code(scenario_file.read_text(), "toml"), ""]
-    return lines + _provenance(summary.get("provenance"), where=run_dir, out=out)
+    return lines + _provenance(
+        summary.get("provenance"), where=run_dir, out=out, summaries=[run_dir / "summary.json"]
+    )
 
 
 # --- a sweep ----------------------------------------------------------------------------------
@@ -264,7 +278,8 @@ def sweep_report(sweep_dir: Path, out: Path) -> list[str]:
     if sweep_file.exists():
         lines += ["## Base scenario as run", "", *_code(sweep_file.read_text(), "toml"), ""]
     recorded = _first_provenance(sweep_dir, [r["run_id"] for r in rows])
-    return lines + _provenance(recorded, where=sweep_dir, out=out)
+    summaries = [sweep_dir / r["run_id"] / "summary.json" for r in rows]
+    return lines + _provenance(recorded, where=sweep_dir, out=out, summaries=summaries)
 
 
 # --- an evaluation ----------------------------------------------------------------------------
@@ -329,7 +344,9 @@ def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
     if base_file.exists():
         lines += ["## Ensemble base scenario as run", "", *_code(base_file.read_text(), "toml"), ""]
     run_ids = [str(r.get("run_id")) for r in rows if r.get("run_id")]
-    return lines + _provenance(_first_provenance(eval_dir, run_ids), where=eval_dir, out=out)
+    recorded = _first_provenance(eval_dir, run_ids)
+    summaries = [eval_dir / run_id / "summary.json" for run_id in run_ids]
+    return lines + _provenance(recorded, where=eval_dir, out=out, summaries=summaries)
 
 
 # --- the command ------------------------------------------------------------------------------
