@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 from conftest import EXPERIMENTS, SHORT_SCENARIO
 
+from washsim3d.analysis import paired
 from washsim3d.cli import main
 from washsim3d.errors import InputError
 from washsim3d.inputs.scenario import load_scenario
@@ -90,13 +91,18 @@ def test_an_evaluations_page_has_each_controllers_statistics(tmp_path):
     import washsim3d as ws
 
     out = tmp_path / "eval"
-    result = ws.evaluate(EXPERIMENTS / "ensembles" / "tiny.toml", "passive", out, cases=1, workers=1)
+    tiny = EXPERIMENTS / "ensembles" / "tiny.toml"
+    result = ws.evaluate(tiny, "passive,mr_constant", out, cases=2, workers=1)
     written = report(out, tmp_path / "page")
     assert written["kind"] == "evaluation"
     page = (tmp_path / "page" / PAGE).read_text()
-    (stats,) = result["statistics"]
-    assert stats["controller"] == "passive" and stats["cases"] == 1
-    assert f"| passive | 1 | {stats['walk_median_m'] * 1e3:.2f} | {stats['walk_p90_m'] * 1e3:.2f} |" in page
+    assert [s["controller"] for s in result["statistics"]] == ["passive", "mr_constant"]
+    for stats in result["statistics"]:  # the statistics of the runs, read back from evaluate.csv
+        assert stats["cases"] == 2
+        walks = f"{stats['walk_median_m'] * 1e3:.2f} | {stats['walk_p90_m'] * 1e3:.2f}"
+        assert f"| {stats['controller']} | 2 | {walks} |" in page
+    # the paired comparison against passive, as evaluate printed it
+    assert "\n".join(paired.table(paired.paired(result["cases"], "passive"))) in page
     assert (out / evaluate.BASE_FILE).read_text().strip() in page
 
 

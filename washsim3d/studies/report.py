@@ -336,6 +336,21 @@ def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
         ),
         "",
     ]
+    labels = list(dict.fromkeys(str(r["controller"]) for r in rows))
+    if len(labels) > 1:
+        from washsim3d.analysis import paired
+
+        # the directory does not record evaluate's --reference: passive (its default) when it ran
+        reference = "passive" if "passive" in labels else labels[0]
+        lines += [
+            "## Paired comparison",
+            "",
+            f"Each controller against `{reference}` on the cases both finished"
+            " (`washsim3d.analysis.paired`), as `washsim3d evaluate` prints it:",
+            "",
+            *_code("\n".join(paired.table(paired.paired(rows, reference))), "text"),
+            "",
+        ]
     title = f"{eval_dir.name}: {len(rows)} runs"
     png = out / "walk_vs_amplitude.png"
     made, notes = _try_figures(lambda: [walk_amplitude_figure(stats, png, title=title)])
