@@ -79,6 +79,11 @@ def cli_markdown(parser: argparse.ArgumentParser, prog: str = "washsim3d", level
     return "\n".join(lines)
 
 
+def _anchor(name: str) -> str:
+    """The id the toc extension gives the heading ``washsim3d NAME`` (in backticks)."""
+    return "washsim3d-" + name.replace(" ", "-")
+
+
 def _include(path: str) -> str:
     text = (ROOT / path).read_text()
     return re.sub(r"^(#+) ", lambda m: "#" + m.group(1) + " ", text, flags=re.MULTILINE)
@@ -91,7 +96,9 @@ def _generate(kind: str, arg: str | None) -> str:
         os.environ["COLUMNS"] = "100"  # usage lines wrapped the same on every terminal
         parser = build_parser()
         top = ["```text", parser.format_usage().strip(), "```", "", parser.description or "", ""]
-        return "\n".join(top) + "\n" + cli_markdown(parser)
+        top += ["| command | what it does |", "| --- | --- |"]
+        top += [f"| [`{name}`](#{_anchor(name)}) | {_cell(text)} |" for name, text, _ in _subcommands(parser)]
+        return "\n".join(top) + "\n\n" + cli_markdown(parser)
     if kind == "format":
         from washsim3d.inputs.reference import format_markdown
 

@@ -370,7 +370,9 @@ def build_parser() -> argparse.ArgumentParser:
         " with its figures. The docs' results pages are its output (docs/results/regenerate.sh).",
     )
     p.add_argument("directory", metavar="RUN_OR_STUDY_DIR", help="a run, sweep or evaluation directory")
-    p.add_argument("--out", help="folder for index.md and the figures (default RUN_OR_STUDY_DIR/report)")
+    p.add_argument(
+        "--out", metavar="DIR", help="folder for index.md and the figures (default RUN_OR_STUDY_DIR/report)"
+    )
     p.add_argument("--json", action="store_true", help="print {kind, page, figures} as JSON")
     p.set_defaults(run="report")
     return parser
