@@ -6,8 +6,8 @@ A page asks for one with a marker line (nothing generated is committed, so it ca
   (washsim3d.cli_parser.build_parser);
 - ``<!-- washsim3d:format NAME -->``: file format NAME's keys (washsim3d.inputs.reference);
 - ``<!-- washsim3d:parameters -->``: every machine parameter path;
-- ``<!-- washsim3d:include PATH -->``: a repository file (e.g. mjcf/washer/README.md),
-  its headings one level down, so that the docs link to it instead of copying it.
+- ``<!-- washsim3d:include PATH -->``: a repository file (e.g. mjcf/washer/README.md), so
+  that the docs show it instead of copying it.
 """
 
 from __future__ import annotations
@@ -85,8 +85,10 @@ def _anchor(name: str) -> str:
 
 
 def _include(path: str) -> str:
+    """``path``'s text, its headings without their issue numbers (a reader of the docs cannot
+    see the tracker; the file itself keeps them)."""
     text = (ROOT / path).read_text()
-    return re.sub(r"^(#+) ", lambda m: "#" + m.group(1) + " ", text, flags=re.MULTILINE)
+    return re.sub(r"^(#+ .*?)\s*\(issue \d+[^)]*\)$", r"\1", text, flags=re.MULTILINE)
 
 
 def _generate(kind: str, arg: str | None) -> str:
