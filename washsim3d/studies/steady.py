@@ -29,9 +29,11 @@ class SteadyState:
     """Steady response at one drum speed.
 
     ``tub_amplitude`` (m) and ``tub_rotation_amplitude`` (rad) are per axis (x, y, z) of
-    the cabinet frame; the cabinet values are its motion on the floor over the whole run.
-    ``time`` (s), ``tub_displacement`` (n, 3) m, ``cabinet_position`` (n, 3) m and
-    ``cabinet_yaw`` (n,) rad are the recorded series (one sample per step).
+    the cabinet frame. The cabinet's motion on the floor is split at ``settle_s``: the drum
+    starts at full speed from rest, and that kick slides the cabinet (tens of mm in the first
+    50 ms on the soft-contact machines), which says nothing of how the machine walks once it
+    spins steadily. ``time`` (s), ``tub_displacement`` (n, 3) m, ``cabinet_position`` (n, 3) m
+    and ``cabinet_yaw`` (n,) rad are the recorded series (one sample per step).
     """
 
     speed_rpm: float
@@ -41,11 +43,22 @@ class SteadyState:
     tub_displacement: np.ndarray
     cabinet_position: np.ndarray
     cabinet_yaw: np.ndarray
+    settle_s: float = 0.0
+
+    @property
+    def _settled(self) -> int:
+        """The index of the first sample at or after ``settle_s``."""
+        return int(np.searchsorted(self.time, self.settle_s - 1e-9))
 
     @property
     def cabinet_walk(self) -> float:
-        """Planar distance the cabinet moved from its start, m."""
-        return signals.planar_distance(self.cabinet_position)
+        """Planar distance the cabinet moved after the settle (start transient excluded), m."""
+        return signals.planar_distance(self.cabinet_position[self._settled :])
+
+    @property
+    def cabinet_walk_start(self) -> float:
+        """Planar distance the cabinet moved during the settle (the start transient), m."""
+        return signals.planar_distance(self.cabinet_position[: self._settled + 1])
 
     def as_dict(self) -> dict[str, float]:
         out = {"speed_rpm": self.speed_rpm}
@@ -53,8 +66,12 @@ class SteadyState:
             out[f"tub_amplitude_{axis}_m"] = float(self.tub_amplitude[i])
         for i, axis in enumerate(AXES):
             out[f"tub_rotation_amplitude_{axis}_rad"] = float(self.tub_rotation_amplitude[i])
+        settled = self._settled
         out["cabinet_walk_m"] = self.cabinet_walk
-        out["cabinet_yaw_rad"] = float(self.cabinet_yaw[-1] - self.cabinet_yaw[0])
+        out["cabinet_yaw_rad"] = float(self.cabinet_yaw[-1] - self.cabinet_yaw[settled])
+        out["start_walk_m"] = self.cabinet_walk_start
+        out["start_yaw_rad"] = float(self.cabinet_yaw[settled] - self.cabinet_yaw[0])
+        out["settle_s"] = self.settle_s
         return out
 
 
@@ -100,6 +117,7 @@ def run_constant_speed(
         tub_displacement=tub,
         cabinet_position=trajectory["cabinet_position_m"][after_start],
         cabinet_yaw=trajectory["cabinet_yaw_rad"][after_start],
+        settle_s=settle_s,
     )
 
 
@@ -136,14 +154,18 @@ def spin(params: MachineParams, *, speed_rpm: float, settle_s: float) -> dict[st
 
 def table(row: dict[str, float], *, params: MachineParams) -> list[str]:
     """The lines ``washsim3d spin`` prints for :func:`spin`'s row (mm, mrad, N)."""
+    measured = row["duration_s"] - row["settle_s"]
     return [
-        f"drum held at {row['speed_rpm']:g} rpm for {row['duration_s']:.2f} s ({params.name}, "
-        f"mu = {params.floor.friction:g}, m_u = {params.load.unbalance_moment:.3f} kg m)",
+        f"machine {params.name}: drum held at {row['speed_rpm']:g} rpm for {row['duration_s']:.2f} s "
+        f"(mu = {params.floor.friction:g}, m_u = {params.load.unbalance_moment:.3f} kg m)",
         "tub amplitude [mm]     x {:.3f}   y {:.3f}   z {:.3f}".format(
             *(row[f"tub_amplitude_{axis}_m"] * 1e3 for axis in AXES)
         ),
         f"SDOF amplitude [mm]    {row['sdof_amplitude_m'] * 1e3:.3f} (eq. 2.5)",
         f"cabinet walk [mm]      {row['cabinet_walk_m'] * 1e3:.3f}   "
-        f"yaw [mrad] {row['cabinet_yaw_rad'] * 1e3:.3f}",
+        f"yaw [mrad] {row['cabinet_yaw_rad'] * 1e3:.3f}   (the last {measured:.2f} s, after the settle)",
+        f"start transient [mm]   {row['start_walk_m'] * 1e3:.3f}   "
+        f"yaw [mrad] {row['start_yaw_rad'] * 1e3:.3f}   (the first {row['settle_s']:g} s: the drum"
+        " starts at full speed from rest)",
         f"SDOF F_rsf [N]         {row['sdof_f_rsf_n']:.1f} (eq. 2.14; < 0 predicts sliding)",
     ]
