@@ -5,7 +5,8 @@ with code 2 and one line that names the field, the value and what is allowed (an
 process writing the same directory included); a diverging simulation exits with code 3 and
 says when and why; Ctrl-C or SIGTERM exits with code 130 and one line saying what was kept
 (``run`` and ``sweep`` mark the run in progress interrupted; the same command again
-resumes); anything else exits with code 1 and one line naming the crash log that holds the
+resumes); ``view`` without a display exits with code 1 and one line naming the headless alternatives;
+anything else exits with code 1 and one line naming the crash log that holds the
 traceback. No traceback reaches the terminal.
 """
 
@@ -21,7 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from washsim3d.cli_parser import EXIT_INPUT, attributed, build_parser
-from washsim3d.commands import COMMANDS, _CheckFailed, _Interrupted
+from washsim3d.commands import COMMANDS, _CheckFailed, _Interrupted, _NoViewer
 from washsim3d.errors import InputError, SimulationDiverged, SimulationInterrupted
 from washsim3d.studies import interrupts
 
@@ -29,6 +30,7 @@ __all__ = ["EXIT_CRASH", "EXIT_DIVERGED", "EXIT_INPUT", "EXIT_INTERRUPTED", "bui
 
 EXIT_CRASH = 1
 EXIT_CHECK_FAILED = 1  # washsim3d check: a design rule fails (the table says which)
+EXIT_NO_VIEWER = 1  # washsim3d view: no display to open the viewer on (the line names the alternatives)
 EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report Ctrl-C
 
@@ -57,7 +59,11 @@ MAX_WARNINGS = 20
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except InputError as err:  # a name outside a closed set (choices): the one line of any bad input
+        print(f"washsim3d: error: {err}", file=sys.stderr)
+        return EXIT_INPUT
     # warnings (MuJoCo's on an absurd model, a live viewer that went away) are recorded while
     # the command runs and shown once each after it, outside the recording context (shown
     # inside it, each one would be recorded again: an endless loop), with the command's own
@@ -91,6 +97,9 @@ def _dispatch(args: argparse.Namespace) -> int:
             return EXIT_INPUT
         except _CheckFailed:
             return EXIT_CHECK_FAILED
+        except _NoViewer as err:
+            print(f"washsim3d: error: {err}", file=sys.stderr)
+            return EXIT_NO_VIEWER
         except SimulationDiverged as err:
             print(f"washsim3d: {err}", file=sys.stderr)
             return EXIT_DIVERGED

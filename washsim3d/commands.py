@@ -12,7 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from washsim3d.cli_parser import machine, number_list
+from washsim3d.cli_parser import input_file, machine, machine_label, number_list
 from washsim3d.errors import InputError
 from washsim3d.studies.rundir import check_directory
 
@@ -21,7 +21,15 @@ class _Interrupted(Exception):
     """A command stopped by Ctrl-C or SIGTERM, with the line to print."""
 
 
-def _emit(args: argparse.Namespace, rows: Any, table: list[str]) -> None:
+def _emit(args: argparse.Namespace, rows: Any, table: list[str], *, machine: str | None = None) -> None:
+    """The result as JSON (``--json``) or as its table; ``machine``: the machine it ran, the
+    first line of the table and a ``machine`` key of the JSON (of each row of a list)."""
+    if machine is not None:
+        table = [f"machine: {machine}", *table]
+        if isinstance(rows, dict):
+            rows = {"machine": machine, **rows}
+        elif isinstance(rows, list):
+            rows = [{"machine": machine, **r} if isinstance(r, dict) else r for r in rows]
     if args.json:
         json.dump(rows, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -37,11 +45,11 @@ def cmd_sdof(args: argparse.Namespace) -> None:
 
     speeds = number_list("--speeds-rpm", args.speeds_rpm)
     given = {f: getattr(args, f) for f in sdof_steady.OPTIONS if getattr(args, f) is not None}
-    if args.set and args.params is None:
-        raise InputError("--set", args.set[0], "--set with --params (the options above set the SDOF)")
-    base = machine(args).to_sdof() if args.params is not None else None
-    rows = sdof_steady.steady_rows(speeds, given, base=base)
-    _emit(args, rows, sdof_steady.table(rows))
+    params = machine(args)
+    rows = sdof_steady.steady_rows(speeds, given, base=params.to_sdof())
+    label = machine_label(params, args) + " (SDOF reduction)"
+    changed = ", ".join(f"{sdof_steady.OPTIONS[f]} {v:g}" for f, v in given.items())
+    _emit(args, rows, sdof_steady.table(rows), machine=label + (f" with {changed}" if changed else ""))
 
 
 def cmd_modes(args: argparse.Namespace) -> None:
@@ -51,8 +59,9 @@ def cmd_modes(args: argparse.Namespace) -> None:
         raise InputError("--max-freq-hz", args.max_freq_hz, "a frequency > 0 Hz")
     if args.stroke_m is not None and not args.stroke_m > 0:
         raise InputError("--stroke-m", args.stroke_m, "a stroke amplitude > 0 m")
-    found = modes(machine(args), max_freq_hz=args.max_freq_hz, stroke_m=args.stroke_m, state=args.state)
-    _emit(args, [m.as_dict() for m in found], table(found))
+    params = machine(args)
+    found = modes(params, max_freq_hz=args.max_freq_hz, stroke_m=args.stroke_m, state=args.state)
+    _emit(args, [m.as_dict() for m in found], table(found), machine=machine_label(params, args))
 
 
 class _CheckFailed(Exception):
@@ -65,9 +74,13 @@ def cmd_check(args: argparse.Namespace) -> None:
 
     if args.scenario is not None:
         _path("SCENARIO", args.scenario)
-    params, program = check.machine_and_program(args.scenario, args.params, set_changes(args.set))
+    from washsim3d.inputs.main_job import main_machine
+
+    # neither a scenario nor --params: the main job's machine
+    name = args.params if args.params is not None or args.scenario is not None else main_machine()
+    params, program = check.machine_and_program(args.scenario, name, set_changes(args.set))
     rows = check.check(params, program)
-    _emit(args, rows, check.table(rows, params=params, program=program))
+    _emit(args, rows, check.table(rows, params=params, program=program), machine=machine_label(params, args))
     if not check.passed(rows):
         raise _CheckFailed
 
@@ -82,8 +95,9 @@ def cmd_validate_sdof(args: argparse.Namespace) -> None:
         if args.speeds_rpm is not None
         else validate_sdof.DEFAULT_SPEEDS_RPM
     )
-    rows = validate_sdof.run_ladder(machine(args), speeds_rpm=tuple(speeds), configurations=configurations)
-    _emit(args, [r.as_dict() for r in rows], validate_sdof.table(rows))
+    params = machine(args)
+    rows = validate_sdof.run_ladder(params, speeds_rpm=tuple(speeds), configurations=configurations)
+    _emit(args, [r.as_dict() for r in rows], validate_sdof.table(rows), machine=machine_label(params, args))
 
 
 def cmd_spin(args: argparse.Namespace) -> None:
@@ -92,7 +106,7 @@ def cmd_spin(args: argparse.Namespace) -> None:
     steady.check_spin(speed_rpm=args.speed_rpm, settle_s=args.settle_s)
     params = machine(args)
     row = steady.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
-    _emit(args, row, steady.table(row, params=params))
+    _emit(args, row, steady.table(row, params=params), machine=machine_label(params, args))
 
 
 def cmd_mr_loop(args: argparse.Namespace) -> None:
@@ -103,7 +117,7 @@ def cmd_mr_loop(args: argparse.Namespace) -> None:
     mr_loops.check_stroke(freq_hz=args.freq_hz, amplitude_m=args.amplitude_m)
     out = args.crash_dir = _path("--out", args.out)
     result = mr_loops.mr_loops(
-        args.params,
+        args.mr_model,
         volts=volts,
         freq_hz=args.freq_hz,
         amplitude_m=args.amplitude_m,
@@ -126,15 +140,16 @@ def cmd_estimate_unbalance(args: argparse.Namespace) -> None:
     unbalance.check_loads(balanced_kg=args.balanced_kg, unbalance_kg=args.unbalance_kg)
     if args.workers < 1:
         raise InputError("--workers", args.workers, "a whole number >= 1")
+    params = machine(args)
     row = unbalance.estimate(
-        machine(args),
+        params,
         balanced_kg=args.balanced_kg,
         unbalance_kg=args.unbalance_kg,
         table_path=_path("--table", args.table) if args.table is not None else None,
         workers=args.workers,
         say=lambda text: print(text, file=sys.stderr),
     )
-    _emit(args, row, unbalance.table(row))
+    _emit(args, row, unbalance.table(row), machine=machine_label(params, args))
 
 
 def cmd_run(args: argparse.Namespace) -> None:
@@ -211,6 +226,9 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     from washsim3d.studies.sweep import SweepInterrupted
 
     _check_workers(args)
+    ensemble_file = input_file(args, "ensemble", "ENSEMBLE", "an ensemble TOML file")
+    if ensemble_file is None:
+        raise InputError("ENSEMBLE", None, "an ensemble TOML file, e.g. experiments/ensembles/held_out.toml")
     out = args.crash_dir = _path("--out", args.out) if args.out is not None else None
     on_done = _run_progress(args)
 
@@ -229,7 +247,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     try:
         if args.cases == "auto":
             auto = sequential.run_auto(
-                args.ensemble,
+                ensemble_file,
                 args.controllers,
                 args.reference,
                 out,
@@ -242,7 +260,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
             )
             ensemble, rows, comparison, out = auto["ensemble"], auto["rows"], auto["paired"], auto["out"]
         else:
-            ensemble = load_ensemble(args.ensemble, seed=args.seed, cases=args.cases, say=_say)
+            ensemble = load_ensemble(ensemble_file, seed=args.seed, cases=args.cases, say=_say)
             entries, reference = evaluate.with_reference(args.controllers, args.reference, ensemble)
             out = out or Path("runs") / f"evaluate_{ensemble.name}_s{ensemble.seed}"
             rows = run(ensemble, entries, out)
@@ -327,11 +345,15 @@ def _check_workers(args: argparse.Namespace) -> None:
 def cmd_compare_controllers(args: argparse.Namespace) -> None:
     from washsim3d.studies import compare_controllers as study
 
-    names, models = study.check_choices(controllers=args.controllers, models=args.models, volts=args.volts)
-    if args.scenario is not None:
+    volts = args.mr_constant_volts
+    names, models = study.check_choices(controllers=args.controllers, models=args.models, volts=volts)
+    scenario_file = input_file(args, "scenario", "SCENARIO", "a scenario file")
+    if scenario_file is not None:
         from washsim3d.inputs.scenario import load_scenario
 
-        scenario = load_scenario(args.scenario)
+        if args.params is not None or args.set:
+            raise InputError("--params", args.params, "either a SCENARIO or --params/--set, not both")
+        scenario = load_scenario(scenario_file)
         params, program = scenario.params, scenario.program
     else:
         from washsim3d.machine.model import check_buildable
@@ -344,9 +366,9 @@ def cmd_compare_controllers(args: argparse.Namespace) -> None:
             print(f"  {row['controller']:<22} {row['model']:<4} done", file=sys.stderr)
 
     rows = study.compare_controllers(
-        params, names, program=program, models=models, volts=args.volts, progress=progress
+        params, names, program=program, models=models, volts=volts, progress=progress
     )
-    _emit(args, rows, study.table(rows))
+    _emit(args, rows, study.table(rows), machine=machine_label(params, args))
 
 
 def cmd_figures(args: argparse.Namespace) -> None:
@@ -372,7 +394,12 @@ def cmd_export(args: argparse.Namespace) -> None:
     _emit(args, [str(p) for p in paths], export.table(paths))
 
 
+class _NoViewer(Exception):
+    """``view`` cannot start the Rerun viewer here (no display): exit 1 with this one line."""
+
+
 def cmd_view(args: argparse.Namespace) -> None:
+    import os
     import subprocess
 
     recording = Path(args.run_dir) / "recording.rrd"
@@ -380,18 +407,27 @@ def cmd_view(args: argparse.Namespace) -> None:
         raise InputError(
             "RUN_DIR", args.run_dir, "a run directory with recording.rrd (washsim3d run writes it)"
         )
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise _NoViewer(
+            f"view needs a display (neither DISPLAY nor WAYLAND_DISPLAY is set); headless, the run is"
+            f" {recording}: copy it and open it with `rerun {recording.name}` on a machine with a display,"
+            " or read the run with washsim3d export / washsim3d figures (washsim3d run --out DIR writes"
+            " DIR/recording.rrd)"
+        )
     command = viewer_command(recording)
     try:
         code = subprocess.run(command, check=False).returncode
     except OSError as err:  # no viewer executable, or not runnable
         raise InputError("view", command[0], f"the Rerun viewer, runnable ({err.strerror})") from None
-    if code != 0:  # no display, a recording it cannot read: its own message is above
+    if code != 0:  # a display that refuses, a recording it cannot read: its own message is above
         raise InputError(
             "RUN_DIR",
             args.run_dir,
             f"a recording the Rerun viewer opens (it exited with code {code}; its message is above: "
-            "no display (DISPLAY, WAYLAND_DISPLAY), or a damaged recording.rrd)",
+            "a display it cannot open, or a damaged recording.rrd)",
         )
+    result = {"recording": str(recording), "viewer": command, "viewer_exit_code": code}
+    _emit(args, result, [f"viewed {recording} ({' '.join(command)})"])
 
 
 def cmd_bench(args: argparse.Namespace) -> None:
@@ -416,11 +452,15 @@ def cmd_bench(args: argparse.Namespace) -> None:
 
 
 def cmd_step_study(args: argparse.Namespace) -> None:
+    from washsim3d.inputs.programs import EXPERIMENT_DIR
     from washsim3d.inputs.scenario import load_scenario
     from washsim3d.inputs.scenario_schema import WALK_MAX_TIMESTEP_S, parameter_meta
     from washsim3d.studies.step_study import step_study, table
 
-    scenario = load_scenario(args.scenario)
+    scenario_file = input_file(args, "scenario", "SCENARIO", "a scenario file")
+    scenario = load_scenario(
+        scenario_file if scenario_file is not None else EXPERIMENT_DIR / "step_study.toml"
+    )
     # the steps a scenario may set: physics.timestep's declared floor, a walk's narrower maximum
     meta = parameter_meta("physics.timestep")
     low, high = (
@@ -448,16 +488,19 @@ def _path(flag: str, text: str) -> Path:
 def cmd_rig(args: argparse.Namespace) -> None:
     from washsim3d.studies import rigs
 
-    if not (rigs.MIN_SPEED_M_S <= args.speed_m_s <= rigs.MAX_SPEED_M_S):
-        allowed = f"a speed of at least {rigs.MIN_SPEED_M_S:g} m/s, at most {rigs.MAX_SPEED_M_S:g} m/s"
-        raise InputError("--speed-m-s", args.speed_m_s, allowed)
-    if not (rigs.MIN_FORCE_N <= args.force_n <= rigs.MAX_FORCE_N):
-        allowed = f"a push of at least {rigs.MIN_FORCE_N:g} N, at most {rigs.MAX_FORCE_N:g} N"
-        raise InputError("--force-n", args.force_n, allowed)
+    def within(flag: str, value: float, low: float, high: float, what: str, unit: str) -> None:
+        if not (low <= value <= high):
+            raise InputError(flag, value, f"{what} of at least {low:g} {unit}, at most {high:g} {unit}")
+
+    # each rig checks only its own options (the parser gives each rig only those)
+    if args.rig == "bumper":
+        within("--speed-m-s", args.speed_m_s, rigs.MIN_SPEED_M_S, rigs.MAX_SPEED_M_S, "a speed", "m/s")
+    elif args.rig in ("foot", "bumper-static"):
+        within("--force-n", args.force_n, rigs.MIN_FORCE_N, rigs.MAX_FORCE_N, "a push", "N")
     params = machine(args)
     if args.rig == "damper":
         result = rigs.damper_loop(
-            params, kind=args.kind, amplitude_m=args.amplitude_m, freq_hz=args.freq_hz, volts=args.volts
+            params, kind=args.damper, amplitude_m=args.amplitude_m, freq_hz=args.freq_hz, volts=args.volts
         )
     elif args.rig == "bumper":
         result = rigs.bumper_impact(params, speed_m_s=args.speed_m_s, wall=args.wall)
@@ -465,7 +508,16 @@ def cmd_rig(args: argparse.Namespace) -> None:
         result = rigs.foot(params, force_n=args.force_n)
     else:
         result = rigs.bumper_static(params, force_n=args.force_n)
-    _emit(args, result, rigs.table(result))
+    _emit(args, result, rigs.table(result), machine=machine_label(params, args))
+
+
+def cmd_params(args: argparse.Namespace) -> None:
+    from washsim3d.cli_parser import set_changes
+    from washsim3d.studies import params_list
+
+    params = machine(args)
+    found = params_list.rows(params, set_changes(args.set))
+    _emit(args, found, params_list.table(found), machine=machine_label(params, args))
 
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], None]] = {
@@ -487,5 +539,6 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], None]] = {
     "step_study": cmd_step_study,
     "rig": cmd_rig,
     "check": cmd_check,
+    "params": cmd_params,
 }
 """Each subcommand's function, by the parser's ``run`` name (the subcommand, dashes as underscores)."""

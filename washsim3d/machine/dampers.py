@@ -171,7 +171,7 @@ MR_PARAMETER_SETS = {"spencer_1997": spencer_1997, "washer_mr": washer_mr}
 
 def mr_parameter_set(name: str) -> SpencerParams:
     if name not in MR_PARAMETER_SETS:
-        raise InputError("--params", name, "one of " + ", ".join(sorted(MR_PARAMETER_SETS)))
+        raise InputError("--mr-model", name, "one of " + ", ".join(sorted(MR_PARAMETER_SETS)))
     return MR_PARAMETER_SETS[name]()
 
 

@@ -193,7 +193,7 @@ def check_choices(
             raise InputError("--models", model, "3d, sdof or both")
     try:
         # mr_constant's own gain: its declared range (ConstantVoltage.volts)
-        check_value("--volts", volts, field_meta(ctl.ConstantVoltage, "volts"))
+        check_value("--mr-constant-volts", volts, field_meta(ctl.ConstantVoltage, "volts"))
     except InputError as err:
         raise InputError(err.field, err.value, f"{err.allowed} (for mr_constant)") from None
     return names, chosen

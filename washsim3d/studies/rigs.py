@@ -254,7 +254,7 @@ def damper_loop(
     """
     params = params or thesis_2002()
     if kind not in DAMPER_KINDS:
-        raise InputError("--kind", kind, "one of " + ", ".join(DAMPER_KINDS))
+        raise InputError("--damper", kind, "one of " + ", ".join(DAMPER_KINDS))
     if not (DAMPER_FREQ_HZ[0] <= freq_hz <= DAMPER_FREQ_HZ[1]):
         low, high = DAMPER_FREQ_HZ
         raise InputError("--freq-hz", freq_hz, f"a frequency from {low:g} to {high:g} Hz")
