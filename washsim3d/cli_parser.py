@@ -194,32 +194,39 @@ GROUPS = {
 }
 """The top help's command list, by topic (each command in one group; a test keeps them all)."""
 
-_MACHINE_HELP = (
-    "machine parameter set: %(choices)s; the default is the main job's machine"
-    " (experiments/walk_nominal.toml); washsim3d params lists its values"
-)
-
 
 def _parents() -> dict[str, argparse.ArgumentParser]:
     """The flags several commands share, each defined once (argparse parent parsers)."""
     json_ = argparse.ArgumentParser(add_help=False)
     json_.add_argument("--json", action="store_true", help="print the result as JSON instead of the table")
-    machine_ = argparse.ArgumentParser(add_help=False)
-    machine_.add_argument(
-        "--params", choices=sorted(PARAMETER_SETS), default=main_machine(), metavar="NAME", help=_MACHINE_HELP
-    )
-    machine_.add_argument(
-        "--set",
-        action="append",
-        metavar="PATH=VALUE",
-        help="override a machine parameter, e.g. floor.friction=0.3 (repeatable; see washsim3d params)",
-    )
+
+    def machine_parent(default: str, why: str) -> argparse.ArgumentParser:
+        parent = argparse.ArgumentParser(add_help=False)
+        parent.add_argument(
+            "--params",
+            choices=sorted(PARAMETER_SETS),
+            default=default,
+            metavar="NAME",
+            help=f"machine parameter set: %(choices)s; the default is {why}; see washsim3d params",
+        )
+        parent.add_argument(
+            "--set",
+            action="append",
+            metavar="PATH=VALUE",
+            help="override a machine parameter, e.g. floor.friction=0.3 (repeatable; see washsim3d params)",
+        )
+        return parent
+
+    machine_ = machine_parent(main_machine(), "the main job's machine (experiments/walk_nominal.toml)")
+    # the SDOF validation checks the reduction eq. 2.5 holds for: the viscous machine whose
+    # reduction is the thesis's Table 2.1 (a friction machine has no closed form to match)
+    reduced = machine_parent("thesis_2002", "thesis_2002, whose reduction is the thesis's viscous SDOF")
     workers = argparse.ArgumentParser(add_help=False)
     workers.add_argument("--workers", type=whole, help="local worker processes (default: all cores)")
     workers.add_argument(
         "--scheduler", help="Dask scheduler address, e.g. tcp://host:8786 (needs the 'dask' extra)"
     )
-    return {"json": json_, "machine": machine_, "workers": workers}
+    return {"json": json_, "machine": machine_, "thesis machine": reduced, "workers": workers}
 
 
 def _machine_or_scenario(p: argparse.ArgumentParser, program: str) -> None:
@@ -607,7 +614,7 @@ def build_parser() -> argparse.ArgumentParser:
         "the 3D machine constrained to 1 DOF, then released, against eq. 2.5",
         "A ladder of configurations (vertical only, with rotation, the tub's 6 DOF, the free"
         " cabinet) at each speed: how far the 3D amplitude departs from the SDOF closed form.",
-        "machine",
+        "thesis machine",
         "json",
     )
     p.add_argument("--speeds-rpm", help="comma-separated drum speeds, rpm (default: 11 from 60 to 1400)")

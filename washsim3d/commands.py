@@ -59,7 +59,10 @@ def cmd_modes(args: argparse.Namespace) -> None:
         raise InputError("--max-freq-hz", args.max_freq_hz, "a frequency > 0 Hz")
     if args.stroke_m is not None and not args.stroke_m > 0:
         raise InputError("--stroke-m", args.stroke_m, "a stroke amplitude > 0 m")
+    from washsim3d.machine.model import check_buildable
+
     params = machine(args)
+    check_buildable(params)  # before the resonance stroke: an absurd load has none to find
     found = modes(params, max_freq_hz=args.max_freq_hz, stroke_m=args.stroke_m, state=args.state)
     _emit(args, [m.as_dict() for m in found], table(found), machine=machine_label(params, args))
 

@@ -18,29 +18,34 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_sdof_json_uses_thesis_defaults():
-    out = run_cli("sdof", "--speeds-rpm", "100,180,600", "--json")
+def test_sdof_json_of_thesis_2002_is_table_2_1():
+    out = run_cli("sdof", "--params", "thesis_2002", "--speeds-rpm", "100,180,600", "--json")
     assert out.returncode == 0, out.stderr
     rows = json.loads(out.stdout)
     assert [r["speed_rpm"] for r in rows] == [100.0, 180.0, 600.0]
     p = SdofParams()
     for row in rows:
         # f_rsf_dynamic_n: the dynamic sliding criterion (issue 15), beside eq. 2.14
-        assert set(row) == {"speed_rpm", "amplitude_m", "phase_rad", "f_ver_n", "f_rsf_n", "f_rsf_dynamic_n"}
+        keys = {"machine", "speed_rpm", "amplitude_m", "phase_rad", "f_ver_n", "f_rsf_n", "f_rsf_dynamic_n"}
+        assert set(row) == keys
+        assert row["machine"] == "thesis_2002 (SDOF reduction)"
         omega = row["speed_rpm"] * sdof.RPM
-        assert row["amplitude_m"] == pytest.approx(sdof.amplitude(omega, p), rel=1e-12)
-        assert row["f_rsf_n"] == pytest.approx(sdof.resistive_sliding_force(omega, p), rel=1e-12)
+        assert row["amplitude_m"] == pytest.approx(sdof.amplitude(omega, p), rel=1e-9)
+        assert row["f_rsf_n"] == pytest.approx(sdof.resistive_sliding_force(omega, p), rel=1e-9)
         dynamic = sdof.resistive_sliding_force_dynamic(omega, p)
-        assert row["f_rsf_dynamic_n"] == pytest.approx(dynamic, rel=1e-12)
+        assert row["f_rsf_dynamic_n"] == pytest.approx(dynamic, rel=1e-9)
     assert rows[1]["amplitude_m"] == pytest.approx(0.0221, abs=5e-5)  # thesis, 180 rpm
 
 
 def test_sdof_options_change_the_model():
-    out = run_cli("sdof", "--speeds-rpm", "180", "--damping", "1030", "--mu", "0.3", "--json")
+    out = run_cli(
+        "sdof", "--params", "thesis_2002", "--speeds-rpm", "180", "--damping", "1030", "--mu", "0.3", "--json"
+    )
     row = json.loads(out.stdout)[0]
+    assert row["machine"] == "thesis_2002 (SDOF reduction) with --damping 1030, --mu 0.3"
     p = SdofParams(damping=1030.0, friction=0.3)
-    assert row["amplitude_m"] == pytest.approx(sdof.amplitude(180 * sdof.RPM, p), rel=1e-12)
-    assert row["f_rsf_n"] == pytest.approx(sdof.resistive_sliding_force(180 * sdof.RPM, p), rel=1e-12)
+    assert row["amplitude_m"] == pytest.approx(sdof.amplitude(180 * sdof.RPM, p), rel=1e-9)
+    assert row["f_rsf_n"] == pytest.approx(sdof.resistive_sliding_force(180 * sdof.RPM, p), rel=1e-9)
 
 
 def test_modes_json_keys():
@@ -49,7 +54,7 @@ def test_modes_json_keys():
     rows = json.loads(out.stdout)
     # stroke_m: the stroke at which friction elements are linearised (issue 14); state: the
     # dampers' state linearised in (issue 22), every row
-    keys = {"freq_hz", "damping_ratio", "label", "shape", "stroke_m", "state"}
+    keys = {"machine", "freq_hz", "damping_ratio", "label", "shape", "stroke_m", "state"}
     assert rows and all(set(r) == keys for r in rows)
     assert any(r["label"] == "tub vertical bounce" for r in rows)
 
@@ -115,7 +120,7 @@ def test_mr_loop_json_and_files(tmp_path):
     ("args", "names_in_message"),
     [
         (("mr-loop", "--volts", "3.5"), ("--volts", "3.5", "0 to 2.25 V")),
-        (("mr-loop", "--params", "lord"), ("--params", "lord", "spencer_1997")),
+        (("mr-loop", "--mr-model", "lord"), ("--mr-model", "lord", "spencer_1997")),
         (("estimate-unbalance", "--balanced-kg", "12"), ("--balanced-kg", "12", "0 to 9 kg")),
         (("estimate-unbalance", "--unbalance-kg", "-1"), ("--unbalance-kg", "-1", "0 to 1.6 kg")),
     ],

@@ -52,13 +52,17 @@ def _refused(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
 BAD_NUMBERS = ["nan", "inf", "-inf", "", "abc", "1,2,x", "１２", "-1e300", " "]
 """Refused by every number option, whatever its range."""
 
+SDOF_VISCOUS = ["sdof", "--params", "thesis_2002", "--speeds-rpm", "100"]
+"""sdof on the viscous machine, whose closed forms overflow at absurd values (the friction
+machines' describing function answers them)."""
+
 NUMBER_FLAGS = [  # (command and the options that keep a valid run short, the flag, its out-of-range values)
-    (["sdof", "--speeds-rpm", "100"], "--mass", ["-1", "0", HUGE]),
-    (["sdof", "--speeds-rpm", "100"], "--stiffness", ["-1", "0", TINY]),
-    (["sdof", "--speeds-rpm", "100"], "--damping", ["-1", HUGE]),
-    (["sdof", "--speeds-rpm", "100"], "--unbalance", ["-1"]),
-    (["sdof", "--speeds-rpm", "100"], "--mu", ["-1"]),
-    (["sdof", "--speeds-rpm", "100"], "--machine-mass", ["-1", "0"]),
+    (SDOF_VISCOUS, "--mass", ["-1", "0", HUGE]),
+    (SDOF_VISCOUS, "--stiffness", ["-1", "0", TINY]),
+    (SDOF_VISCOUS, "--damping", ["-1", HUGE]),
+    (SDOF_VISCOUS, "--unbalance", ["-1"]),
+    (SDOF_VISCOUS, "--mu", ["-1"]),
+    (SDOF_VISCOUS, "--machine-mass", ["-1", "0"]),
     (["modes"], "--max-freq-hz", ["-1", "0"]),
     (["spin"], "--speed-rpm", ["-1", "0", HUGE, TINY]),
     (["spin"], "--settle-s", ["-1", HUGE]),
@@ -67,7 +71,7 @@ NUMBER_FLAGS = [  # (command and the options that keep a valid run short, the fl
     (["estimate-unbalance"], "--balanced-kg", ["-1", HUGE]),
     (["estimate-unbalance"], "--unbalance-kg", ["-1", HUGE]),
     (["estimate-unbalance"], "--workers", ["-1", "0"]),
-    (["compare-controllers"], "--volts", ["-1", HUGE]),
+    (["compare-controllers"], "--mr-constant-volts", ["-1", HUGE]),
     (["bench"], "--repeats", ["-1", "0"]),
     (["sweep", "{tmp}/missing.toml"], "--workers", ["-1", "0"]),
 ]
@@ -182,7 +186,7 @@ NAME_CASES = [
     (["validate-sdof"], "--configurations", ["", "x", "vertical,", "Vertical", "ｖｅｒｔｉｃａｌ"]),
     (["compare-controllers"], "--controllers", ["", "x", "passive,", "ｐａｓｓｉｖｅ"]),
     (["compare-controllers"], "--models", ["", "3d,", "2d", "3D"]),
-    (["mr-loop", "--out", "{tmp}/mr"], "--params", ["", "nope", "washer_mr ", "ｓｐｅｎｃｅｒ_1997"]),
+    (["mr-loop", "--out", "{tmp}/mr"], "--mr-model", ["", "nope", "washer_mr ", "ｓｐｅｎｃｅｒ_1997"]),
 ]
 
 

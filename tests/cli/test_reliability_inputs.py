@@ -75,6 +75,7 @@ def test_f14_view_exits_non_zero_when_the_viewer_fails(tmp_path, monkeypatch, ca
     (tmp_path / "recording.rrd").write_bytes(b"garbage")
     fake = lambda recording: [*viewer, str(recording)][: len(viewer)]  # noqa: E731
     monkeypatch.setattr(commands, "viewer_command", fake)
+    monkeypatch.setenv("DISPLAY", ":0")  # a display the viewer fails on (without one, view says so first)
     line = _one_line(capsys, ["view", str(tmp_path)])
     assert "viewer" in line, line
 

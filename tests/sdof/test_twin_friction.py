@@ -158,8 +158,8 @@ def test_vertical_friction_machine_full_ladder():
 
 
 def test_sdof_cli_reduces_a_friction_machine_with_the_describing_function():
-    # `washsim3d sdof --params P`: thesis_2002 reduces to Table 2.1 (same rows as the bare
-    # command); the friction machine is answered by the describing function, stuck at
+    # `washsim3d sdof --params P`: thesis_2002 reduces to Table 2.1 (same rows as Table 2.1's
+    # values given as options); the friction machine is answered by the describing function, stuck at
     # 100 rpm (m_u omega^2 = 77 N < 4 F_C / pi = 185 N) and with c_eq at its own amplitude at 180 rpm.
     import json
     import subprocess
@@ -173,7 +173,15 @@ def test_sdof_cli_reduces_a_friction_machine_with_the_describing_function():
         assert out.returncode == 0, out.stderr
         return json.loads(out.stdout)
 
-    for reduced, table in zip(cli("--params", "thesis_2002"), cli(), strict=True):
+    table_2_1 = ("--mass", "61", "--stiffness", "16000", "--damping", "515", "--unbalance", "0.7")
+    table_2_1 += ("--mu", "0.4", "--machine-mass", "77")
+    for reduced, table in zip(
+        cli("--params", "thesis_2002"), cli("--params", "thesis_2002", *table_2_1), strict=True
+    ):
+        assert reduced.pop("machine") == "thesis_2002 (SDOF reduction)"
+        assert table.pop("machine").startswith(
+            "thesis_2002 (SDOF reduction) with --mass 61, --stiffness 16000"
+        )
         assert reduced == pytest.approx(table, rel=1e-9)
     sets = [x for path, value in FRICTION.items() for x in ("--set", f"{path}={value}")]
     rows = cli("--params", "thesis_2002", *sets)

@@ -74,7 +74,17 @@ def test_mr_damper_in_the_machine_draws_the_mr_loop(volts):
 
 
 def test_rig_damper_cli_json_keys_and_bad_kind():
-    args = [sys.executable, "-m", "washsim3d", "rig", "damper", "--kind", "friction", "--amplitude-m", "0.01"]
+    args = [
+        sys.executable,
+        "-m",
+        "washsim3d",
+        "rig",
+        "damper",
+        "--damper",
+        "friction",
+        "--amplitude-m",
+        "0.01",
+    ]
     out = subprocess.run(
         [*args, "--freq-hz", "2", "--set", "suspension.damper_friction=80", "--json"],
         capture_output=True, text=True, timeout=600, check=False,
@@ -85,6 +95,6 @@ def test_rig_damper_cli_json_keys_and_bad_kind():
     assert keys <= set(row)
     assert row["energy_j"] == pytest.approx(row["energy_expected_j"], rel=5e-3)
     bad = subprocess.run(
-        [*args[:5], "--kind", "magic"], capture_output=True, text=True, timeout=600, check=False
+        [*args[:5], "--damper", "magic"], capture_output=True, text=True, timeout=600, check=False
     )
-    assert bad.returncode == 2 and "--kind" in bad.stderr and "magic" in bad.stderr
+    assert bad.returncode == 2 and "--damper" in bad.stderr and "magic" in bad.stderr

@@ -105,12 +105,11 @@ def test_modes_json_rows_carry_their_state(capsys):
         rows = json.loads(capsys.readouterr().out)
         assert rows and all(r["state"] == state for r in rows)
         assert cli.main(["modes", "--params", "thesis_2002_friction", "--state", state]) == 0
-        assert capsys.readouterr().out.startswith(f"state {state}")
+        first, second = capsys.readouterr().out.splitlines()[:2]
+        assert first == "machine: thesis_2002_friction" and second.startswith(f"state {state}")
 
 
 def test_a_bad_state_is_refused_in_one_line(capsys):
-    with pytest.raises(SystemExit) as exit_:
-        cli.main(["modes", "--state", "sliding"])
-    assert exit_.value.code == cli.EXIT_INPUT
+    assert cli.main(["modes", "--state", "sliding"]) == cli.EXIT_INPUT
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--state" in err[0]
+    assert len(err) == 1 and "--state = 'sliding'" in err[0] and "describing" in err[0]

@@ -41,7 +41,7 @@ def steady_rows(
     except InputError as err:
         raise InputError(OPTIONS[err.field], err.value, err.allowed) from None
     if p.damper_friction > 0:
-        return [friction_row(rpm, p) for rpm in speeds_rpm]
+        return [_finite_friction_row(rpm, p, given) for rpm in speeds_rpm]
     rows = []
     for rpm in speeds_rpm:
         row = _row(rpm, p)
@@ -49,6 +49,25 @@ def steady_rows(
             raise _overflow(rpm, given)
         rows.append(row)
     return rows
+
+
+def _finite_friction_row(rpm: float, p: SdofParams, given: dict[str, float]) -> dict[str, float]:
+    """:func:`friction_row`, refused with the option at fault where it overflows (an absurd
+    speed or value: the describing function's fixed point has no finite answer there)."""
+    try:
+        with np.errstate(divide="ignore", over="raise", invalid="ignore"):
+            row = friction_row(rpm, p)
+    except (OverflowError, FloatingPointError):
+        row = None
+    numbers = [v for v in (row or {}).values() if isinstance(v, float)]
+    if row is None or not all(math.isfinite(v) for v in numbers):
+        field = "--speeds-rpm" if not given else ", ".join(OPTIONS[f] for f in given) + " or --speeds-rpm"
+        raise InputError(
+            field,
+            rpm if not given else list(given.values()),
+            f"values whose steady state at {rpm:g} rpm is finite",
+        )
+    return row
 
 
 def friction_row(rpm: float, p: SdofParams) -> dict[str, float]:
