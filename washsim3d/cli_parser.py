@@ -229,15 +229,15 @@ def _parents() -> dict[str, argparse.ArgumentParser]:
     return {"json": json_, "machine": machine_, "thesis machine": reduced, "workers": workers}
 
 
-def _machine_or_scenario(p: argparse.ArgumentParser, program: str) -> None:
+def _machine_or_scenario(p: argparse.ArgumentParser, program: str = "") -> None:
     """``SCENARIO`` or ``--params``/``--set``: a command that studies a scenario's machine, or a
     parameter set's on ``program``."""
     p.add_argument(
         "--params",
         choices=sorted(PARAMETER_SETS),
         metavar="NAME",
-        help=f"machine parameter set (%(choices)s), on {program}, instead of a SCENARIO"
-        f" (default: the main job's machine, {main_machine()})",
+        help=f"machine parameter set (%(choices)s){', on ' + program if program else ''}, instead of a"
+        f" SCENARIO (default: the main job's machine, {main_machine()})",
     )
     p.add_argument(
         "--set",
@@ -512,10 +512,19 @@ def build_parser() -> argparse.ArgumentParser:
         "hold the drum at one speed: the steady tub amplitude and the cabinet's walk",
         "The drum starts at the speed from rest; after --settle-s the tub's amplitude is measured"
         " over whole revolutions beside the SDOF twin's, and the cabinet's walk is reported after"
-        " the settle, with the start transient (the kick of starting at full speed) apart.",
-        "machine",
+        " the settle, with the start transient (the kick of starting at full speed) apart. The"
+        " parameter set carries its own load (thesis_2002*: the rated 0.7 kg m) and floor; a"
+        " SCENARIO gives its machine with its [load] and [floor] instead (the main job's:"
+        " experiments/walk_nominal.toml).",
         "json",
     )
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        metavar="SCENARIO",
+        help="scenario file whose machine, load and floor spin (default: --params)",
+    )
+    _machine_or_scenario(p)
     p.add_argument("--speed-rpm", type=real, default=180.0, help="drum speed, rpm")
     p.add_argument("--settle-s", type=real, default=4.0, help="time before measuring, s")
 

@@ -107,9 +107,23 @@ def cmd_spin(args: argparse.Namespace) -> None:
     from washsim3d.studies import steady
 
     steady.check_spin(speed_rpm=args.speed_rpm, settle_s=args.settle_s)
-    params = machine(args)
+    if args.scenario is not None:  # the scenario's machine with its load and floor
+        from washsim3d.cli_parser import set_changes
+        from washsim3d.inputs.scenario import load_scenario
+        from washsim3d.quantities import override
+
+        if args.params is not None:
+            raise InputError("--params", args.params, "either a SCENARIO or --params, not both")
+        params = override(load_scenario(_path("SCENARIO", args.scenario)).params, set_changes(args.set))
+    else:
+        params = machine(args)
     row = steady.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
-    _emit(args, row, steady.table(row, params=params), machine=machine_label(params, args))
+    label = machine_label(params, args)
+    if args.scenario is not None:
+        label = label.replace(
+            params.name, f"{params.name} as {args.scenario} runs it (its load and floor)", 1
+        )
+    _emit(args, row, steady.table(row, params=params), machine=label)
 
 
 def cmd_mr_loop(args: argparse.Namespace) -> None:

@@ -156,14 +156,15 @@ def table(row: dict[str, float], *, params: MachineParams) -> list[str]:
     """The lines ``washsim3d spin`` prints for :func:`spin`'s row (mm, mrad, N)."""
     measured = row["duration_s"] - row["settle_s"]
     return [
-        f"machine {params.name}: drum held at {row['speed_rpm']:g} rpm for {row['duration_s']:.2f} s "
+        f"drum held at {row['speed_rpm']:g} rpm for {row['duration_s']:.2f} s "
         f"(mu = {params.floor.friction:g}, m_u = {params.load.unbalance_moment:.3f} kg m)",
         "tub amplitude [mm]     x {:.3f}   y {:.3f}   z {:.3f}".format(
             *(row[f"tub_amplitude_{axis}_m"] * 1e3 for axis in AXES)
         ),
         f"SDOF amplitude [mm]    {row['sdof_amplitude_m'] * 1e3:.3f} (eq. 2.5)",
         f"cabinet walk [mm]      {row['cabinet_walk_m'] * 1e3:.3f}   "
-        f"yaw [mrad] {row['cabinet_yaw_rad'] * 1e3:.3f}   (the last {measured:.2f} s, after the settle)",
+        f"yaw [mrad] {row['cabinet_yaw_rad'] * 1e3:.3f}   (the last {measured:.2f} s, after the settle:"
+        f" {row['cabinet_walk_m'] / measured * 1e3:.3g} mm/s)",
         f"start transient [mm]   {row['start_walk_m'] * 1e3:.3f}   "
         f"yaw [mrad] {row['start_yaw_rad'] * 1e3:.3f}   (the first {row['settle_s']:g} s: the drum"
         " starts at full speed from rest)",
