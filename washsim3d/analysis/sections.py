@@ -244,10 +244,15 @@ def vibration_metrics(trajectory: Trajectory, params: MachineParams) -> dict[str
     }
 
 
-def by_segment(trajectory: Trajectory, program: Program) -> list[dict[str, Any]]:
-    """Walk per program segment: where (which segment, which speeds) the cabinet moved."""
+def by_segment(trajectory: Trajectory, program: Program, *, strike_times: Any = ()) -> list[dict[str, Any]]:
+    """Walk per program segment: where (which segment, which speeds) the cabinet moved, its
+    net walk and path, its yaw, the strikes in it (``strike_times``, s: :func:`strikes`) and
+    the peak dynamic vertical force into the cabinet."""
     time, xy = trajectory["time"], trajectory["cabinet_position_m"][:, :2]
     speed = np.abs(trajectory["drum_speed_rpm"])
+    yaw = np.unwrap(trajectory["cabinet_yaw_rad"])
+    f_ver = transmitted_forces(trajectory)[0] if "suspension_force_n" in trajectory.signals else None
+    strike_times = np.asarray(strike_times, dtype=float)
     rows, start = [], 0.0
     for index, seg in enumerate(program.segments):
         end = start + seg.duration_s
@@ -266,6 +271,10 @@ def by_segment(trajectory: Trajectory, program: Program) -> list[dict[str, Any]]
                     "speed_rpm_max": float(speed[inside].max()),
                     "walk_m": planar_distance(part),
                     "path_m": float(steps.sum()),
+                    "yaw_rad": float(yaw[inside][-1] - yaw[inside][0]),
+                    # a strike at a boundary sample counts in the segment it starts
+                    "strikes": int(((strike_times >= start) & (strike_times < end)).sum()),
+                    "max_f_ver_n": float(f_ver[inside].max()) if f_ver is not None else None,
                     "fastest_walk_rpm": float(speed[inside][1:][np.argmax(rate)]) if len(rate) else None,
                 }
             )

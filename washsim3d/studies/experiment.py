@@ -126,11 +126,14 @@ def summarise(
     else:
         summary["baseline_walk_m"] = None
     as_run = getattr(sim, "program_as_run", None) or scenario.program  # a supervisor may rewrite it
-    summary["walk_by_segment"] = sections.by_segment(trajectory, as_run)
+    strike_times = [strike["time_s"] for strike in sections.strikes(trajectory, params)]
+    summary["walk_by_segment"] = sections.by_segment(trajectory, as_run, strike_times=strike_times)
     supervisor = getattr(sim, "supervisor", None)
     summary["supervisor"] = None if supervisor is None else supervisor.decision()
-    moving = max(summary["walk_by_segment"], key=lambda r: r["path_m"], default=None)
-    summary["walked_most_in"] = moving
+    # ranked by net walk (how far the segment carried the machine); by path (how much it slid
+    # back and forth) beside it, as the two can differ (a ramp's stick-slip, a plateau's drift)
+    summary["walked_most_in"] = max(summary["walk_by_segment"], key=lambda r: r["walk_m"], default=None)
+    summary["slid_most_in"] = max(summary["walk_by_segment"], key=lambda r: r["path_m"], default=None)
     summary["sdof_vs_3d"] = sections.explain(summary)
     summary["sdof_params"] = to_dict(params.to_sdof())
     summary["controller"] = controller_record(scenario, sim)
@@ -311,7 +314,6 @@ def recording_writer(scenario: Scenario, sim: Simulation, trajectory: Trajectory
 def table(summary: dict[str, Any], *, scenario: Scenario, out: Path) -> list[str]:
     """The lines ``washsim3d run`` prints for a finished run's summary (mm, mrad, N, rpm, s)."""
     mm = 1e3
-    most = summary.get("walked_most_in") or {}
     return [
         f"{scenario.name}: {scenario.duration_s:g} s program, run directory {out}",
         f"walk [mm]               {summary['walk_m'] * mm:9.3f}   (baseline without unbalance: "
@@ -329,8 +331,8 @@ def table(summary: dict[str, Any], *, scenario: Scenario, out: Path) -> list[str
             if summary.get("f_hor_over_f_ver_spin") is None
             else f"spin ratio (1x, same instant) {summary['f_hor_over_f_ver_spin']:.2f} (thesis: 0.25)"
         ),
-        "first slide [rpm]       "
-        + ("none" if summary["first_slide_rpm"] is None else f"{summary['first_slide_rpm']:.0f}")
+        "first slide [drum rpm]  "
+        + ("none" if summary["first_slide_rpm"] is None else f"{summary['first_slide_rpm']:9.0f}")
         + "   SDOF (eq. 2.14): "
         + ("none" if summary["sdof_first_slide_rpm"] is None else f"{summary['sdof_first_slide_rpm']:.0f}")
         + ", dynamic: "
@@ -343,21 +345,55 @@ def table(summary: dict[str, Any], *, scenario: Scenario, out: Path) -> list[str
         + (
             "none"
             if summary.get("first_slide_s") is None
-            else f"{summary['first_slide_s']:9.2f}   program {summary['first_slide_program_rpm']:.0f} rpm"
+            else f"{summary['first_slide_s']:9.2f}   (program speed "
+            f"{summary['first_slide_program_rpm']:.0f} rpm)"
         ),
         "first yaw / transl. slip "
         + " / ".join(_onset_text(summary, f"first_{kind}_slip") for kind in ("yaw", "translational")),
         f"lift-off [s]            {summary['lift_off_s']:9.3f}   hop {summary.get('hop_s', 0.0):.3f}, "
         f"rocking {summary.get('rocking_s', 0.0):.3f}, chatter {summary.get('chatter_s', 0.0):.3f}",
-        f"walked most in          segment {most.get('segment')} ({most.get('kind')}, "
-        f"{most.get('speed_rpm_min', 0):.0f}-{most.get('speed_rpm_max', 0):.0f} rpm): "
-        f"{most.get('path_m', 0) * mm:.2f} mm of path",
         f"SDOF vs 3D              {summary['sdof_vs_3d']}",
+        *segment_table(summary),
     ]
+
+
+def segment_table(summary: dict[str, Any]) -> list[str]:
+    """The printed per-segment table (net walk, path, yaw, strikes, peak F_ver; the drum's
+    measured speeds) and which segment walked most, by net walk and, where another, by path."""
+    rows = summary.get("walk_by_segment") or []
+    if not rows:
+        return []
+    mm = 1e3
+    lines = [
+        "per program segment (drum speeds as measured; walk = net displacement, path = distance slid):",
+        f"  {'#':>2} {'kind':<8} {'t [s]':>13} {'drum [rpm]':>11} {'walk [mm]':>10} {'path [mm]':>10}"
+        f" {'yaw [mrad]':>10} {'strikes':>7} {'F_ver max [N]':>13}",
+    ]
+    for r in rows:
+        f_ver = "" if r.get("max_f_ver_n") is None else f"{r['max_f_ver_n']:.1f}"
+        lines.append(
+            f"  {r['segment']:>2} {r['kind']:<8} {r['start_s']:6.1f}-{r['end_s']:<6.1f}"
+            f" {r['speed_rpm_min']:5.0f}-{r['speed_rpm_max']:<5.0f} {r['walk_m'] * mm:10.2f}"
+            f" {r['path_m'] * mm:10.2f} {r.get('yaw_rad', 0.0) * mm:10.1f} {r.get('strikes', 0):>7}"
+            f" {f_ver:>13}"
+        )
+    most, slid = summary.get("walked_most_in"), summary.get("slid_most_in")
+    if most is not None:
+        line = (
+            f"walked most in segment {most['segment']} ({most['kind']}, drum {most['speed_rpm_min']:.0f}-"
+            f"{most['speed_rpm_max']:.0f} rpm): {most['walk_m'] * mm:.1f} mm net"
+        )
+        if slid is not None and slid["segment"] != most["segment"]:
+            line += (
+                f"; slid most in segment {slid['segment']} ({slid['kind']}):"
+                f" {slid['path_m'] * mm:.1f} mm of path"
+            )
+        lines.append(line)
+    return lines
 
 
 def _onset_text(summary: dict[str, Any], prefix: str) -> str:
     """'none' or '<time> s (<program speed> rpm program)' of an onset in ``summary``."""
     if summary.get(f"{prefix}_s") is None:
         return "none"
-    return f"{summary[f'{prefix}_s']:.2f} s ({summary[f'{prefix}_program_rpm']:.0f} rpm program)"
+    return f"{summary[f'{prefix}_s']:.2f} s (program speed {summary[f'{prefix}_program_rpm']:.0f} rpm)"
