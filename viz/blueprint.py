@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import rerun as rr
 import rerun.blueprint as rrb
 
+from washsim3d.machine.params import MachineParams
+
 TIMELINE = "sim_time"
 """The duration timeline every temporal row is logged on (seconds of simulated time)."""
 
@@ -76,15 +78,15 @@ FOOT_SLIP = PlotGroup(
     ("front_left", "front_right", "rear_left", "rear_right"), _FEET,
 )  # fmt: skip
 LIFT_OFF = PlotGroup(
-    "plots/feet/lift_off", "Lift-off class (1 rocking, 2 hop) and chatter", "1", ("class", "chatter"), _PAIR
+    "plots/feet/lift_off", "Lift-off: 1 rocking, 2 hop; chatter", "1", ("class", "chatter"), _PAIR
 )
 FORCE_RATIO = PlotGroup(
-    "plots/force_ratio", "F_hor / F_ver (1x, same instant, per revolution window)", "1", ("ratio",),
+    "plots/force_ratio", "F_hor / F_ver at 1x, per revolution", "1", ("ratio",),
     ((23, 190, 207),),
 )  # fmt: skip
 CLEARANCE = PlotGroup(
     "plots/clearance",
-    "Tub clearance to the walls' inner faces",
+    "Tub clearance to the walls",
     "mm",
     ("back", "front", "left", "right", "top", "base"),
     ((214, 39, 40), (44, 160, 44), (31, 119, 180), (255, 127, 14), (148, 103, 189), (140, 86, 75)),
@@ -120,8 +122,39 @@ def _trace_overrides() -> list[rrb.VisibleTimeRanges | rrb.Visualizer]:
     ]
 
 
-def make_blueprint() -> rrb.Blueprint:
-    """The default layout: the 3D machine on the left, two columns of time series on the right."""
+TABS = (
+    ("Walk", (WALK_DISTANCE, WALK_YAW, DRUM_SPEED)),
+    ("Tub", (TUB_DISPLACEMENT, CLEARANCE, DRUM_SPEED)),
+    ("Forces", (TRANSMITTED_FORCE, SLIDING_MARGIN, FORCE_RATIO, DAMPER_FORCE, MR_VOLTS)),
+    ("Feet", (FOOT_NORMAL, FOOT_SLIP, LIFT_OFF)),
+)
+"""The plots by topic, one tab each (the first, the walk, open): at most five a tab, so that
+each reads (its legend whole, several ticks an axis) at 1600 x 1000. Drum speed repeats where
+a topic is read against it."""
+
+
+def shown(group: PlotGroup, params: MachineParams | None) -> bool:
+    """Whether a machine has the element a plot shows (no MR voltage without MR dampers)."""
+    return not (group is MR_VOLTS and params is not None and params.suspension.damper_kind != "mr")
+
+
+def _plot(group: PlotGroup) -> rrb.TimeSeriesView:
+    whole_run = rrb.VisibleTimeRange(
+        TIMELINE, start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()
+    )
+    return rrb.TimeSeriesView(
+        origin=group.path,
+        name=f"{group.title} [{group.unit}]",
+        plot_legend=rrb.PlotLegend(corner="LeftTop", visible=True),
+        time_ranges=whole_run,  # the whole run, whatever the cursor (not a window around it)
+    )
+
+
+def make_blueprint(params: MachineParams | None = None) -> rrb.Blueprint:
+    """The default layout: the 3D machine and the logs on the left, the plots in tabs by topic
+    on the right (:data:`TABS`; the plots of elements ``params`` lacks left out), the time
+    cursor following the data, so that a finished recording opens at its end (the walk it
+    made in view)."""
     scene = rrb.Spatial3DView(
         origin=WORLD,
         contents=f"{WORLD}/**",
@@ -135,22 +168,20 @@ def make_blueprint() -> rrb.Blueprint:
         ),
         overrides={path: _trace_overrides() for path in (FLOOR_TRACE_ORIGIN, FLOOR_TRACE_DOOR)},
     )
-    plots = [
-        rrb.TimeSeriesView(origin=group.path, name=f"{group.title} [{group.unit}]") for group in PLOT_GROUPS
-    ]
-    half = len(plots) // 2
+    tabs = [rrb.Vertical(*(_plot(g) for g in groups if shown(g, params)), name=name) for name, groups in TABS]
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
                 scene,
-                rrb.TextLogView(origin=STRIKE_LOG, name="Strikes"),
-                rrb.TextLogView(origin=EVENT_LOG, name="Events"),
-                row_shares=(4.0, 1.0, 1.0),
+                rrb.Horizontal(
+                    rrb.TextLogView(origin=EVENT_LOG, name="Events"),
+                    rrb.TextLogView(origin=STRIKE_LOG, name="Strikes"),
+                ),
+                row_shares=(3.0, 1.0),
             ),
-            rrb.Vertical(*plots[:half]),
-            rrb.Vertical(*plots[half:]),
-            column_shares=(2.2, 1.0, 1.0),
+            rrb.Tabs(*tabs, active_tab=0),
+            column_shares=(1.1, 1.0),
         ),
-        rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
+        rrb.TimePanel(timeline=TIMELINE, state="collapsed", play_state="following"),
         collapse_panels=True,
     )

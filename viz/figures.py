@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -284,7 +285,6 @@ def run_figures(run_dir: Path, out: Path) -> list[Path]:
     A run whose summary status is not "ok" (diverged, interrupted) is refused (InputError)."""
     import json
 
-    from washsim3d.analysis import signals
     from washsim3d.errors import InputError
     from washsim3d.trajectory import Trajectory
 
@@ -320,24 +320,60 @@ def run_figures(run_dir: Path, out: Path) -> list[Path]:
     ]
     trajectory_path = run_dir / "trajectory.npz"
     if trajectory_path.exists():
-        t = Trajectory.load(trajectory_path)
-        time = t["time"]
-        walk = signals.walk_series(t)
-        made.append(
-            _plot(
-                out,
-                "run_walk",
-                f"{summary['scenario']}: tub displacement and walk",
-                "time [s]",
-                "m",
-                [
-                    (time, t["tub_displacement_m"][:, 2], "tub z"),
-                    (time, t["tub_displacement_m"][:, 1], "tub y"),
-                    (time, walk, "cabinet walk"),
-                ],
-            )
-        )
+        made.append(run_walk_figure(Trajectory.load(trajectory_path), summary, out / "run_walk.png"))
     return made
+
+
+def run_walk_figure(t: Any, summary: dict[str, Any], path: Path) -> Path:
+    """A run over its program, on three axes that share time: the cabinet's walk (mm, with
+    its yaw, mrad, on a twin axis), the tub's displacement (mm: its own scale, tens of mm
+    against the walk's hundreds), and the drum's and the program's speed (rpm); each program
+    segment marked and numbered as the summary's table numbers it."""
+    import matplotlib.pyplot as plt
+
+    from washsim3d.analysis import signals
+
+    time = t["time"]
+    fig, (walk_ax, tub_ax, speed_ax) = plt.subplots(
+        3, 1, figsize=(10, 7.5), sharex=True, height_ratios=(1.2, 1.0, 0.8)
+    )
+    walk_ax.plot(time, signals.walk_series(t) * 1e3, color="C5", label="walk (net distance)")
+    walk_ax.set_ylabel("walk [mm]")
+    yaw_ax = walk_ax.twinx()
+    yaw_ax.plot(time, np.unwrap(t["cabinet_yaw_rad"]) * 1e3, color="C6", lw=0.8, label="yaw")
+    yaw_ax.set_ylabel("yaw [mrad]")
+    lines = walk_ax.get_lines() + yaw_ax.get_lines()
+    walk_ax.legend(lines, [line.get_label() for line in lines], loc="upper left")
+    for k, name in ((2, "z (vertical)"), (1, "y (lateral)")):
+        tub_ax.plot(time, t["tub_displacement_m"][:, k] * 1e3, lw=0.5, label=f"tub {name}")
+    tub_ax.set_ylabel("tub displacement [mm]")
+    tub_ax.legend(loc="upper left")
+    speed_ax.plot(time, np.abs(t["drum_speed_rpm"]), lw=0.8, label="drum (measured)")
+    if "reference_rpm" in t.signals:
+        speed_ax.plot(time, t["reference_rpm"], lw=0.8, ls="--", color="0.4", label="program")
+    speed_ax.set_ylabel("speed [rpm]")
+    speed_ax.set_xlabel("time [s]")
+    speed_ax.legend(loc="upper left")
+    for seg in summary.get("walk_by_segment") or []:
+        for ax in (walk_ax, tub_ax, speed_ax):
+            ax.axvline(seg["start_s"], color="0.6", lw=0.6, ls=":")
+        walk_ax.text(
+            0.5 * (seg["start_s"] + seg["end_s"]),
+            1.01,
+            f"{seg['segment']} {seg['kind']}",
+            transform=walk_ax.get_xaxis_transform(),
+            ha="center",
+            va="bottom",
+            fontsize=7,
+            rotation=90,
+        )
+    for ax in (walk_ax, tub_ax, speed_ax):
+        ax.grid(True, alpha=0.3)
+    walk_ax.set_title(f"{summary['scenario']}: walk, tub and drum over the program", pad=48)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def validation_figure(validation_json: Path, out: Path) -> Path:

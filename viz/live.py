@@ -125,7 +125,9 @@ class LiveRecording:
         executable = viewer_executable()
 
         def connect(rec: rr.RecordingStream) -> None:
-            rr.sinks.spawn(executable_path=executable, default_blueprint=bp.make_blueprint(), recording=rec)
+            rr.sinks.spawn(
+                executable_path=executable, default_blueprint=bp.make_blueprint(params), recording=rec
+            )
 
         return cls(application_id, params, connect=connect, **options)
 
@@ -135,7 +137,7 @@ class LiveRecording:
 
         def connect(rec: rr.RecordingStream) -> None:
             Path(path).parent.mkdir(parents=True, exist_ok=True)
-            rec.save(path, default_blueprint=bp.make_blueprint())
+            rec.save(path, default_blueprint=bp.make_blueprint(params))
 
         return cls(application_id, params, connect=connect, **options)
 

@@ -331,7 +331,7 @@ def write_recording(
     path.parent.mkdir(parents=True, exist_ok=True)
 
     rec = rr.RecordingStream(app_id)
-    rec.save(path, default_blueprint=bp.make_blueprint())
+    rec.save(path, default_blueprint=bp.make_blueprint(params))
     try:
         log_static(rec, model)
         log_samples(
