@@ -124,13 +124,12 @@ def _trace_overrides() -> list[rrb.VisibleTimeRanges | rrb.Visualizer]:
 
 TABS = (
     ("Walk", (WALK_DISTANCE, WALK_YAW, DRUM_SPEED)),
-    ("Tub", (TUB_DISPLACEMENT, CLEARANCE, DRUM_SPEED)),
-    ("Forces", (TRANSMITTED_FORCE, SLIDING_MARGIN, FORCE_RATIO, DAMPER_FORCE, MR_VOLTS)),
+    ("Tub", (TUB_DISPLACEMENT, CLEARANCE, DAMPER_FORCE, MR_VOLTS)),
+    ("Forces", (TRANSMITTED_FORCE, SLIDING_MARGIN, FORCE_RATIO)),
     ("Feet", (FOOT_NORMAL, FOOT_SLIP, LIFT_OFF)),
 )
-"""The plots by topic, one tab each (the first, the walk, open): at most five a tab, so that
-each reads (its legend whole, several ticks an axis) at 1600 x 1000. Drum speed repeats where
-a topic is read against it."""
+"""The plots by topic, one tab each (the first, the walk, open): three a tab (four with MR
+dampers), so that each reads at 1600 x 1000 (its legend whole, ticks on its axes)."""
 
 
 def shown(group: PlotGroup, params: MachineParams | None) -> bool:
@@ -142,11 +141,14 @@ def _plot(group: PlotGroup) -> rrb.TimeSeriesView:
     whole_run = rrb.VisibleTimeRange(
         TIMELINE, start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()
     )
+    # the whole run is queried and shown, whatever the cursor (not a window around it)
+    everything = rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite())
     return rrb.TimeSeriesView(
         origin=group.path,
         name=f"{group.title} [{group.unit}]",
         plot_legend=rrb.PlotLegend(corner="LeftTop", visible=True),
-        time_ranges=whole_run,  # the whole run, whatever the cursor (not a window around it)
+        time_ranges=whole_run,
+        axis_x=rrb.TimeAxis(view_range=everything),
     )
 
 
@@ -173,7 +175,7 @@ def make_blueprint(params: MachineParams | None = None) -> rrb.Blueprint:
         rrb.Horizontal(
             rrb.Vertical(
                 scene,
-                rrb.Horizontal(
+                rrb.Tabs(  # full width: a log line is long
                     rrb.TextLogView(origin=EVENT_LOG, name="Events"),
                     rrb.TextLogView(origin=STRIKE_LOG, name="Strikes"),
                 ),

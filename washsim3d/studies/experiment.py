@@ -373,20 +373,20 @@ def segment_table(summary: dict[str, Any]) -> list[str]:
         f_ver = "" if r.get("max_f_ver_n") is None else f"{r['max_f_ver_n']:.1f}"
         lines.append(
             f"  {r['segment']:>2} {r['kind']:<8} {r['start_s']:6.1f}-{r['end_s']:<6.1f}"
-            f" {r['speed_rpm_min']:5.0f}-{r['speed_rpm_max']:<5.0f} {r['walk_m'] * mm:10.2f}"
-            f" {r['path_m'] * mm:10.2f} {r.get('yaw_rad', 0.0) * mm:10.1f} {r.get('strikes', 0):>7}"
+            f" {r['speed_rpm_min']:5.0f}-{r['speed_rpm_max']:<5.0f} {r['walk_m'] * mm:10.3f}"
+            f" {r['path_m'] * mm:10.3f} {r.get('yaw_rad', 0.0) * mm:10.1f} {r.get('strikes', 0):>7}"
             f" {f_ver:>13}"
         )
     most, slid = summary.get("walked_most_in"), summary.get("slid_most_in")
     if most is not None:
         line = (
             f"walked most in segment {most['segment']} ({most['kind']}, drum {most['speed_rpm_min']:.0f}-"
-            f"{most['speed_rpm_max']:.0f} rpm): {most['walk_m'] * mm:.1f} mm net"
+            f"{most['speed_rpm_max']:.0f} rpm): {most['walk_m'] * mm:.3g} mm net"
         )
         if slid is not None and slid["segment"] != most["segment"]:
             line += (
                 f"; slid most in segment {slid['segment']} ({slid['kind']}):"
-                f" {slid['path_m'] * mm:.1f} mm of path"
+                f" {slid['path_m'] * mm:.3g} mm of path"
             )
         lines.append(line)
     return lines
