@@ -132,7 +132,6 @@ def test_every_rule_holding_exits_0(capsys, monkeypatch):
     ("argv", "fragment"),
     [
         (["--params", "nope"], "--params = 'nope'"),
-        ([], "SCENARIO"),
         (["--params", "thesis_2002", "--set", "load.rated_unbalance=-1"], "load.rated_unbalance"),
         (["--params", "thesis_2002", "--set", "load.rated_unbalance"], "PATH=VALUE"),
         (
@@ -152,6 +151,14 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path, monkeypatch, argv, fr
     lines = err.strip().splitlines()
     assert out == "" and len(lines) == 1 and "Traceback" not in err
     assert fragment in lines[0], lines[0]
+
+
+def test_without_a_scenario_or_params_the_main_jobs_machine_is_checked(capsys):
+    from washsim3d.inputs.main_job import main_machine
+
+    assert cli.main(["check", "--json"]) == 0  # the designed machine passes its rules
+    rows = json.loads(capsys.readouterr().out)
+    assert rows and all(r["machine"] == main_machine() for r in rows)
 
 
 def test_plateaus_of_the_default_program():

@@ -84,6 +84,8 @@ def test_rig_damper_cli_json_keys_and_bad_kind():
         "friction",
         "--amplitude-m",
         "0.01",
+        "--params",  # rigid dampers without a free stroke: a closed form to match
+        "thesis_2002",
     ]
     out = subprocess.run(
         [*args, "--freq-hz", "2", "--set", "suspension.damper_friction=80", "--json"],

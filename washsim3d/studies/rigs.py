@@ -538,6 +538,14 @@ def _unfollowed(measured: float, expected: float | None) -> list[str]:
     ]
 
 
+def _no_closed_form(result: dict[str, Any]) -> str:
+    """Why a damper loop has no expected energy beside it (so it does not read as a gap)."""
+    if result.get("bush_series_stiffness_n_per_m") is not None and (result.get("free_stroke_m") or 0) > 0:
+        free_mm = result["free_stroke_m"] * 1e3
+        return f"   (no closed form for rubber bushes and a {free_mm:g} mm free stroke in series)"
+    return ""
+
+
 def table(result: dict[str, Any]) -> list[str]:
     """Plain-text lines of a rig's result."""
     if "energy_j" in result:
@@ -546,7 +554,11 @@ def table(result: dict[str, Any]) -> list[str]:
             f"damper {result['kind']}: x = {result['amplitude_m']:g} m sin(2 pi {result['freq_hz']:g} t)"
             f" at {result['volts']:g} V (step {result['timestep_s'] * 1e3:.3g} ms)",
             f"energy/cycle [J]     {result['energy_j']:8.4f}"
-            + (f"   4 F_c X + pi c w X^2 = {_energy(expected)}" if expected is not None else ""),
+            + (
+                f"   4 F_c X + pi c w X^2 = {_energy(expected)}"
+                if expected is not None
+                else _no_closed_form(result)
+            ),
             *_unfollowed(result["energy_j"], expected),
             f"F_max / F_min [N]    {result['f_max_n']:8.2f} / {result['f_min_n']:.2f}",
             (
