@@ -82,3 +82,50 @@ def test_walk_amplitude_figure_is_written_with_every_controller(tmp_path):
     )
     out = walk_amplitude_figure(rows, tmp_path / "w.png", title="t")
     assert out == tmp_path / "w.png" and out.stat().st_size > 10_000
+
+
+def _walking_run(n: int = 2001):
+    """A synthetic run: a tumble, then a plateau on which the cabinet walks 0.3 m, the tub
+    shaking +-20 mm throughout."""
+    from washsim3d.analysis import sections
+    from washsim3d.inputs.programs import program_from_dict
+    from washsim3d.trajectory import Trajectory
+
+    time = np.linspace(0.0, 20.0, n)
+    walk = np.clip(time - 10.0, 0.0, None) * 0.03
+    zeros = np.zeros_like(time)
+    signals = {
+        "time": time,
+        "cabinet_position_m": np.column_stack([walk, zeros, zeros]),
+        "cabinet_yaw_rad": 0.01 * walk,
+        "tub_displacement_m": np.column_stack([zeros, 0.02 * np.sin(20 * time), 0.02 * np.cos(20 * time)]),
+        "drum_speed_rpm": np.where(time < 10.0, 50.0, 100.0),
+        "reference_rpm": np.where(time < 10.0, 50.0, 100.0),
+    }
+    program = program_from_dict(
+        {
+            "segment": [
+                {"kind": "hold", "speed_rpm": 50.0, "duration_s": 10.0},
+                {"kind": "hold", "speed_rpm": 100.0, "duration_s": 10.0},
+            ]
+        }
+    )
+    t = Trajectory(signals)
+    return t, sections.by_segment(t, program, strike_times=[3.0, 12.0, 15.0])
+
+
+def test_segments_carry_walk_path_yaw_and_strikes():
+    _, rows = _walking_run()
+    assert [r["strikes"] for r in rows] == [1, 2]
+    assert rows[0]["walk_m"] == pytest.approx(0.0, abs=1e-12)
+    assert rows[1]["walk_m"] == pytest.approx(0.3, rel=1e-9) and rows[1]["path_m"] == pytest.approx(
+        0.3, rel=1e-9
+    )
+    assert rows[1]["yaw_rad"] == pytest.approx(0.003, rel=1e-9)
+    assert rows[1]["max_f_ver_n"] is None  # no suspension force signal in this run
+
+
+def test_run_walk_figure_is_drawn_with_its_segments(tmp_path):
+    t, rows = _walking_run()
+    path = figures.run_walk_figure(t, {"scenario": "synthetic", "walk_by_segment": rows}, tmp_path / "w.png")
+    assert path.stat().st_size > 20_000

@@ -158,7 +158,7 @@ def washer_mr() -> SpencerParams:
 
     Washer dampers work at 50-200 N (Spelta et al. 2009: 100 N nominal; Tuerkay et al.
     1995: 44 N). Scaling by 0.15 gives +82/-82 N at 0 V and +243/-243 N at 2.25 V
-    for the 2.5 Hz, 1.5 cm test (``washsim3d mr-loop --params washer_mr``). k1 = 0: a
+    for the 2.5 Hz, 1.5 cm test (``washsim3d mr-loop --mr-model washer_mr``). k1 = 0: a
     through-rod damper has no gas accumulator, so it adds no static force to the tub.
     """
     from dataclasses import replace

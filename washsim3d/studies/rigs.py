@@ -245,7 +245,7 @@ def damper_loop(
     extension); the law's own ``friction_n`` (F_c) and ``damping_ns_per_m`` (c) and, for
     viscous, friction and bingham, ``energy_expected_j`` = 4 F_c X + pi c omega X^2 (mr: None,
     the Spencer model has no single Coulomb level or viscous coefficient; compare its loop
-    with ``washsim3d mr-loop --params`` of ``suspension.damper_mr_set``). A machine whose
+    with ``washsim3d mr-loop --mr-model`` of ``suspension.damper_mr_set``). A machine whose
     dampers sit on rubber bushes (``suspension.damper_bush_stiffness`` > 0) is stroked through
     them: ``energy_j`` is the chain's loop (F against the chain's stroke x), and for viscous and
     friction ``energy_expected_j`` the series law's (:func:`dampers.bushed_friction_loop_energy`),
