@@ -10,7 +10,7 @@ import json
 import pytest
 
 from washsim3d import cli
-from washsim3d.cli_parser import GROUPS, build_parser
+from washsim3d.cli_parser import GROUPS, build_parser, machine
 from washsim3d.inputs.main_job import MAIN_SCENARIO, main_machine
 
 
@@ -73,9 +73,18 @@ def test_version(capsys):
 
 def test_the_default_machine_is_the_main_jobs():
     assert f'params = "{main_machine()}"' in MAIN_SCENARIO.read_text()
-    for name in ("spin", "modes", "sdof", "params", "rig foot", "rig damper", "estimate-unbalance"):
-        args = build_parser().parse_args(name.split())
-        assert args.params == main_machine(), name
+    commands = (
+        "spin",
+        "modes",
+        "sdof",
+        "params",
+        "rig foot",
+        "rig damper",
+        "estimate-unbalance",
+        "compare-controllers",
+    )
+    for name in commands:
+        assert machine(build_parser().parse_args(name.split())).name == main_machine(), name
 
 
 def test_a_name_outside_a_closed_set_is_one_line_with_a_suggestion(capsys):
