@@ -109,6 +109,9 @@ def _dispatch(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             print("washsim3d: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
+        except BrokenPipeError:  # the reader went away (washsim3d params | head): not a crash
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+            return 0
         except Exception as err:  # a bug or the system (a full disk): one line, the rest in a file
             print(f"washsim3d: error: {_crash(args, err)}", file=sys.stderr)
             return EXIT_CRASH
