@@ -195,6 +195,9 @@ GROUPS = {
 """The top help's command list, by topic (each command in one group; a test keeps them all)."""
 
 
+SET_HELP = "override a machine parameter, e.g. floor.friction=0.3 (repeatable; see washsim3d params)"
+
+
 def _parents() -> dict[str, argparse.ArgumentParser]:
     """The flags several commands share, each defined once (argparse parent parsers)."""
     json_ = argparse.ArgumentParser(add_help=False)
@@ -213,7 +216,7 @@ def _parents() -> dict[str, argparse.ArgumentParser]:
             "--set",
             action="append",
             metavar="PATH=VALUE",
-            help="override a machine parameter, e.g. floor.friction=0.3 (repeatable; see washsim3d params)",
+            help=SET_HELP,
         )
         return parent
 
@@ -239,12 +242,7 @@ def _machine_or_scenario(p: argparse.ArgumentParser, program: str = "") -> None:
         help=f"machine parameter set (%(choices)s){', on ' + program if program else ''}, instead of a"
         f" SCENARIO (default: the main job's machine, {main_machine()})",
     )
-    p.add_argument(
-        "--set",
-        action="append",
-        metavar="PATH=VALUE",
-        help="override a machine parameter, e.g. cabinet.width=0.65 (repeatable)",
-    )
+    p.add_argument("--set", action="append", metavar="PATH=VALUE", help=SET_HELP)
 
 
 def _input_file(p: argparse.ArgumentParser, dest: str, metavar: str, text: str) -> None:
@@ -326,7 +324,7 @@ def build_parser() -> argparse.ArgumentParser:
         "workers",
         "json",
     )
-    p.add_argument("sweep", metavar="SWEEP", help="sweep TOML file, e.g. experiments/walk_sweep.toml")
+    p.add_argument("sweep", metavar="SWEEP", help="sweep TOML file, e.g. experiments/walk_map_sweep.toml")
     p.add_argument("--out", help="directory (default: runs/<sweep name>)")
 
     p = command(
@@ -410,7 +408,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = command(
         "view",
         "open a run's recording in the Rerun viewer",
-        "The viewer needs a display. Without one, open DIR/recording.rrd with `rerun` on a machine"
+        "The viewer needs a display. Without one, open RUN_DIR/recording.rrd with rerun on a machine"
         " that has one, or read the run with washsim3d export and washsim3d figures.",
         "json",
     )

@@ -427,7 +427,7 @@ def cmd_view(args: argparse.Namespace) -> None:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise _NoViewer(
             f"view needs a display (neither DISPLAY nor WAYLAND_DISPLAY is set); headless, the run is"
-            f" {recording}: copy it and open it with `rerun {recording.name}` on a machine with a display,"
+            f" {recording}: copy it and open it with rerun {recording.name} on a machine with a display,"
             " or read the run with washsim3d export / washsim3d figures (washsim3d run --out DIR writes"
             " DIR/recording.rrd)"
         )

@@ -45,12 +45,12 @@ def test_the_walk_finds_every_command_and_rig():
 def test_every_command_has_a_description_and_every_option_a_help(name):
     parser = COMMANDS[name]
     assert parser.description and len(parser.description) > 40, name
-    assert "``" not in parser.description and ":func:" not in parser.description, parser.description
+    assert "`" not in parser.description and ":func:" not in parser.description, parser.description
     for action in parser._actions:
         if action.help == argparse.SUPPRESS or isinstance(action, argparse._SubParsersAction):
             continue
         assert action.help, (name, action.option_strings or action.dest)
-        assert "``" not in action.help, (name, action.help)
+        assert "`" not in action.help and ":func:" not in action.help, (name, action.help)
     parser.format_help()  # every %(default)s / %(choices)s in the help formats
 
 
@@ -61,7 +61,7 @@ def test_every_command_is_in_one_group_of_the_top_help():
     text = build_parser().format_help()
     for group in GROUPS:
         assert f"{group}:" in text
-    assert "``" not in text
+    assert "`" not in text
 
 
 def test_version(capsys):
