@@ -56,7 +56,7 @@ _PAIR = ((31, 119, 180), (255, 127, 14))
 
 TUB_DISPLACEMENT = PlotGroup("plots/tub_displacement", "Tub displacement", "mm", ("x", "y", "z"), _RGB)
 DRUM_SPEED = PlotGroup(
-    "plots/drum_speed", "Drum speed", "rpm", ("speed", "reference"), ((31, 119, 180), (120, 120, 120))
+    "plots/drum_speed", "Drum and program speed", "rpm", ("drum", "program"), ((31, 119, 180), (255, 127, 14))
 )
 DAMPER_FORCE = PlotGroup("plots/damper_force", "Damper force", "N", ("left", "right"), _PAIR)
 MR_VOLTS = PlotGroup("plots/mr_volts", "MR filtered voltage", "V", ("left", "right"), _PAIR)
