@@ -350,7 +350,7 @@ def run_walk_figure(t: Any, summary: dict[str, Any], path: Path) -> Path:
     tub_ax.legend(loc="upper left")
     speed_ax.plot(time, np.abs(t["drum_speed_rpm"]), lw=0.8, label="drum (measured)")
     if "reference_rpm" in t.signals:
-        speed_ax.plot(time, np.abs(t["reference_rpm"]), lw=0.8, ls="--", color="0.4", label="program")
+        speed_ax.plot(time, np.abs(t["reference_rpm"]), lw=1.0, ls="--", color="C1", label="program")
     speed_ax.set_ylabel("speed [rpm]")
     speed_ax.set_xlabel("time [s]")
     speed_ax.legend(loc="upper left")
