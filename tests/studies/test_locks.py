@@ -270,7 +270,7 @@ def test_an_unexpected_error_exits_1_with_one_line_and_a_crash_log(tmp_path, cap
 
     monkeypatch.setattr(sdof, "amplitude", broken)
     monkeypatch.chdir(tmp_path)
-    code, stderr = _main(capsys, "sdof")
+    code, stderr = _main(capsys, "sdof", "--params", "thesis_2002")  # the viscous closed form's path
     assert code == cli.EXIT_CRASH
     line = _one_line(stderr)
     (log,) = tmp_path.glob("crash-*.log")
