@@ -120,9 +120,7 @@ def cmd_spin(args: argparse.Namespace) -> None:
     row = steady.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
     label = machine_label(params, args)
     if args.scenario is not None:
-        label = label.replace(
-            params.name, f"{params.name} as {args.scenario} runs it (its load and floor)", 1
-        )
+        label += f" (from {args.scenario}: its machine, load, floor and physics step)"
     _emit(args, row, steady.table(row, params=params), machine=label)
 
 

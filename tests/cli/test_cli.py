@@ -134,3 +134,15 @@ def test_issue_3_commands_refuse_bad_input(args, names_in_message):
     line = out.stderr.strip().splitlines()[-1]
     for text in names_in_message:
         assert text in line
+
+
+def test_spin_on_the_main_job_walks_under_a_millimetre_once_settled():
+    # the main job's machine as it runs (0.2 kg m, mu = 0.3, 0.25 ms): the start's kick moves the
+    # cabinet ~1.5 mm, then the spin holds it (the rated 0.7 kg m of the bare parameter set walks)
+    from washsim3d.inputs.main_job import MAIN_SCENARIO
+
+    out = run_cli("spin", str(MAIN_SCENARIO), "--speed-rpm", "1000", "--settle-s", "2", "--json")
+    assert out.returncode == 0, out.stderr
+    row = json.loads(out.stdout)
+    assert row["machine"].startswith("thesis_2002_designed+walk_nominal (from ")
+    assert row["cabinet_walk_m"] < 1e-3 < row["start_walk_m"]
