@@ -51,7 +51,7 @@ DRUM_SHELL = "drum_shell"
 WALLS = ("cabinet_back", "cabinet_front", "cabinet_left", "cabinet_right", "cabinet_top", "cabinet_base")
 """The cabinet's panels the tub can strike (box geoms; the front panel holds the door)."""
 
-# Bumpers: sphere pads on slide-joint children of the tub, each facing one wall
+# Bumpers: sphere pads on bodies welded to the tub, each facing one wall
 # (washsim3d.machine.geometry.bumper_layout places them). Order: the MJCF's, so their joints are
 # consecutive in qpos and qvel.
 BUMPERS = (

@@ -245,7 +245,7 @@ def damper_loop(
     extension); the law's own ``friction_n`` (F_c) and ``damping_ns_per_m`` (c) and, for
     viscous, friction and bingham, ``energy_expected_j`` = 4 F_c X + pi c omega X^2 (mr: None,
     the Spencer model has no single Coulomb level or viscous coefficient; compare its loop
-    with ``washsim3d mr-loop --params`` of ``suspension.damper_mr_set``). A machine whose
+    with ``washsim3d mr-loop --mr-model`` of ``suspension.damper_mr_set``). A machine whose
     dampers sit on rubber bushes (``suspension.damper_bush_stiffness`` > 0) is stroked through
     them: ``energy_j`` is the chain's loop (F against the chain's stroke x), and for viscous and
     friction ``energy_expected_j`` the series law's (:func:`dampers.bushed_friction_loop_energy`),
@@ -254,7 +254,7 @@ def damper_loop(
     """
     params = params or thesis_2002()
     if kind not in DAMPER_KINDS:
-        raise InputError("--kind", kind, "one of " + ", ".join(DAMPER_KINDS))
+        raise InputError("--damper", kind, "one of " + ", ".join(DAMPER_KINDS))
     if not (DAMPER_FREQ_HZ[0] <= freq_hz <= DAMPER_FREQ_HZ[1]):
         low, high = DAMPER_FREQ_HZ
         raise InputError("--freq-hz", freq_hz, f"a frequency from {low:g} to {high:g} Hz")
@@ -538,6 +538,14 @@ def _unfollowed(measured: float, expected: float | None) -> list[str]:
     ]
 
 
+def _no_closed_form(result: dict[str, Any]) -> str:
+    """Why a damper loop has no expected energy beside it (so it does not read as a gap)."""
+    if result.get("bush_series_stiffness_n_per_m") is not None and (result.get("free_stroke_m") or 0) > 0:
+        free_mm = result["free_stroke_m"] * 1e3
+        return f"   (no closed form for rubber bushes and a {free_mm:g} mm free stroke in series)"
+    return ""
+
+
 def table(result: dict[str, Any]) -> list[str]:
     """Plain-text lines of a rig's result."""
     if "energy_j" in result:
@@ -546,7 +554,11 @@ def table(result: dict[str, Any]) -> list[str]:
             f"damper {result['kind']}: x = {result['amplitude_m']:g} m sin(2 pi {result['freq_hz']:g} t)"
             f" at {result['volts']:g} V (step {result['timestep_s'] * 1e3:.3g} ms)",
             f"energy/cycle [J]     {result['energy_j']:8.4f}"
-            + (f"   4 F_c X + pi c w X^2 = {_energy(expected)}" if expected is not None else ""),
+            + (
+                f"   4 F_c X + pi c w X^2 = {_energy(expected)}"
+                if expected is not None
+                else _no_closed_form(result)
+            ),
             *_unfollowed(result["energy_j"], expected),
             f"F_max / F_min [N]    {result['f_max_n']:8.2f} / {result['f_min_n']:.2f}",
             (
