@@ -510,17 +510,17 @@ def build_parser() -> argparse.ArgumentParser:
         "hold the drum at one speed: the steady tub amplitude and the cabinet's walk",
         "The drum starts at the speed from rest; after --settle-s the tub's amplitude is measured"
         " over whole revolutions beside the SDOF twin's, and the cabinet's walk is reported after"
-        " the settle, with the start transient (the kick of starting at full speed) apart. The"
-        " parameter set carries its own load (thesis_2002*: the rated 0.7 kg m) and floor; a"
-        " SCENARIO gives its machine with its [load] and [floor] instead (the main job's:"
-        " experiments/walk_nominal.toml).",
+        " the settle, with the start transient (the kick of starting at full speed) apart. With"
+        " neither a SCENARIO nor --params it spins the main job (experiments/walk_nominal.toml:"
+        " its machine, load, floor and step); a SCENARIO gives its own; --params a bare"
+        " parameter set, which carries its own load (thesis_2002*: the rated 0.7 kg m) and floor.",
         "json",
     )
     p.add_argument(
         "scenario",
         nargs="?",
         metavar="SCENARIO",
-        help="scenario file whose machine, load and floor spin (default: --params)",
+        help="scenario file whose machine, load, floor and step spin (default: the main job's)",
     )
     _machine_or_scenario(p)
     p.add_argument("--speed-rpm", type=real, default=180.0, help="drum speed, rpm")

@@ -107,6 +107,10 @@ def cmd_spin(args: argparse.Namespace) -> None:
     from washsim3d.studies import steady
 
     steady.check_spin(speed_rpm=args.speed_rpm, settle_s=args.settle_s)
+    if args.scenario is None and args.params is None:  # the main job as it runs (load, floor, step)
+        from washsim3d.inputs.main_job import MAIN_SCENARIO
+
+        args.scenario = str(MAIN_SCENARIO)
     if args.scenario is not None:  # the scenario's machine with its load and floor
         from washsim3d.cli_parser import set_changes
         from washsim3d.inputs.scenario import load_scenario
