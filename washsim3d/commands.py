@@ -107,8 +107,9 @@ def cmd_spin(args: argparse.Namespace) -> None:
     from washsim3d.studies import steady
 
     steady.check_spin(speed_rpm=args.speed_rpm, settle_s=args.settle_s)
-    if args.scenario is None and args.params is None:  # the main job as it runs (load, floor, step)
-        from washsim3d.inputs.main_job import MAIN_SCENARIO
+    main_job = args.scenario is None and args.params is None
+    if main_job:  # the main job as it runs (its load, floor and step)
+        from washsim3d.inputs.main_job import MAIN_SCENARIO, main_machine
 
         args.scenario = str(MAIN_SCENARIO)
     if args.scenario is not None:  # the scenario's machine with its load and floor
@@ -123,7 +124,9 @@ def cmd_spin(args: argparse.Namespace) -> None:
         params = machine(args)
     row = steady.spin(params, speed_rpm=args.speed_rpm, settle_s=args.settle_s)
     label = machine_label(params, args)
-    if args.scenario is not None:
+    if main_job:
+        label = f"{main_machine()} (the main job, experiments/walk_nominal.toml: its load, floor and step)"
+    elif args.scenario is not None:
         label += f" (from {args.scenario}: its machine, load, floor and physics step)"
     _emit(args, row, steady.table(row, params=params), machine=label)
 

@@ -104,7 +104,7 @@ def test_spin_reports_amplitude_and_walk():
     assert "cabinet_walk_m" in row and "cabinet_yaw_rad" in row
     # the walk after the settle, the start transient apart (tests/studies/test_spin_settle.py)
     assert {"start_walk_m", "start_yaw_rad"} <= set(row) and row["settle_s"] == 1.0
-    assert row["machine"] == "thesis_2002_designed"
+    assert row["machine"].startswith("thesis_2002_designed (the main job")  # its load and floor
 
 
 def test_mr_loop_json_and_files(tmp_path):
