@@ -7,8 +7,8 @@ mass, centre and inertia those of the tub without bumpers. Called by
 :mod:`washsim3d.machine.model`.
 
 Why a contact law and not a sprung pad: until issue 23 each pad rode on its own slide joint
-(a joint spring and damper over a stiff contact), 25 DOFs that cost about 40 % of a step
-(measured: 52 against 37 us a step on the designed machine, same motion). A contact in
+(a joint spring and damper over a stiff contact), 25 of the machine's 46 DOFs (measured:
+the bare step 35 against 25 us from the same state of a held-out case, CPU time). A contact in
 MuJoCo's direct solref format (-stiffness, -damping) at a near-zero impedance d is that
 same spring and damper without the DOF: the solver's force is then
 f = -(stiffness r + damping r') / diagApprox (1 - d) to within d, diagApprox the contact's
@@ -30,7 +30,7 @@ from washsim3d.machine.params import MachineParams
 PAD_IMPEDANCE = 0.001
 """solimp d of the pads' contacts: small, so the solver's force is the direct-format law
 (k r + c r') to within d (0.1 %) whatever the contact's true effective mass; its friction
-rows share it (a stiff solreffriction keeps them near Coulomb)."""
+rows share it (their time constant: :func:`pad_friction_timeconst`)."""
 
 
 def _apply_bumpers(spec: mujoco.MjSpec, params: MachineParams) -> None:
