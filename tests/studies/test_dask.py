@@ -187,6 +187,8 @@ def test_sweep_cli_on_a_scheduler_and_two_worker_processes(mini_sweep, local_tab
     assert (out / "results.csv").read_text() == local_table
 
 
+# slow (issue 23 wave: the suite at 14.5 min on 2 cores): run with pytest -m slow
+@pytest.mark.slow
 def test_a_worker_killed_mid_sweep_is_survived(mini_sweep, local_table, tmp_path):
     # SIGKILL one worker (nanny and worker: a lost node) while it runs a run and after a run
     # has finished: its run is redone on the other worker, nothing finished is redone or
@@ -229,6 +231,8 @@ def test_a_worker_killed_mid_sweep_is_survived(mini_sweep, local_table, tmp_path
         assert not child.is_running() or child.status() == psutil.STATUS_ZOMBIE
 
 
+# slow (issue 23 wave: the suite at 14.5 min on 2 cores): run with pytest -m slow
+@pytest.mark.slow
 def test_a_worker_with_two_threads_runs_one_simulation_per_process(mini_sweep, local_table, tmp_path):
     # `dask worker` as usually started: several threads run tasks at once. Each run has a
     # process of its own (MuJoCo's callback is process-global), so the numbers are the same.

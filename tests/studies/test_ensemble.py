@@ -387,6 +387,8 @@ def test_every_kind_is_a_valid_controller_on_an_ensemble():
     assert len(scheduled.changes["controller.speeds_rpm"]) == len(scheduled.changes["controller.volts"]) > 1
 
 
+# slow (issue 23 wave: the suite at 14.5 min on 2 cores): run with pytest -m slow
+@pytest.mark.slow
 def test_design_batch_runs_trials_together(tmp_path):
     text = (
         TINY_DESIGN.read_text()
