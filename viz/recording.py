@@ -14,6 +14,7 @@ import math
 import re
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -316,13 +317,15 @@ def write_recording(
     max_rate_hz: float = 30.0,
     scalar_rate_hz: float = 100.0,
     force_scale_m_per_n: float = FORCE_SCALE_M_PER_N,
+    supervisor: dict[str, Any] | None = None,
 ) -> Path:
     """Write the trajectory as a Rerun .rrd file at ``path`` (with the default blueprint); returns it.
 
     ``params`` are the run's machine (each foot's floor mu for the sliding margin F_rsf); the 3D scene
     is logged at most ``max_rate_hz`` [Hz], the plots at most ``scalar_rate_hz`` [Hz]; foot
-    forces are drawn as arrows ``force_scale_m_per_n`` [m/N] long. A live recording
-    (:mod:`viz.live`) logs the same rows with the same functions, part by part.
+    forces are drawn as arrows ``force_scale_m_per_n`` [m/N] long; ``supervisor``: the spin
+    supervisor's decision (summary.json's), its attempts put in the event log. A live
+    recording (:mod:`viz.live`) logs the same rows with the same functions, part by part.
     """
     _check_trajectory(trajectory)
     app_id = sanitize_application_id(application_id)
@@ -344,6 +347,7 @@ def write_recording(
             force_scale=force_scale_m_per_n,
         )
         log_after_run(rec, trajectory, params, scalar_rate_hz=scalar_rate_hz, force_scale=force_scale_m_per_n)
+        log_supervisor(rec, supervisor)
     finally:
         rec.flush()
         rec.disconnect()
@@ -588,6 +592,27 @@ def _log_strikes(
         )
         rec.set_time(bp.TIMELINE, duration=strike["time_s"] + max(strike["duration_s"], 0.05))
         rec.log(bp.STRIKES, rr.Clear(recursive=False))
+
+
+def log_supervisor(rec: rr.RecordingStream, decision: dict[str, Any] | None) -> None:
+    """Each of the spin supervisor's estimates (and what it did on it) as a line of the event
+    log at its time; nothing for a run without a supervisor."""
+    for attempt in (decision or {}).get("attempts", []):
+        action = {
+            "redistribute": "redistribute",
+            "refuse": "spin refused",
+            "spin": f"spin at {decision['spin_rpm']:.0f} rpm",
+        }[attempt["action"]]
+        rec.set_time(bp.TIMELINE, duration=attempt["time_s"])
+        rec.log(
+            bp.EVENT_LOG,
+            rr.TextLog(
+                f"t = {attempt['time_s']:.2f} s: supervisor: ripple {attempt['ripple_std_rpm']:.2f} rpm, "
+                f"unbalance {attempt['estimated_unbalance_kg_m']:.3f} kg m, cap "
+                f"{attempt['spin_cap_rpm']:.0f} rpm: {action}",
+                level=rr.TextLogLevel.INFO if attempt["action"] == "spin" else rr.TextLogLevel.WARN,
+            ),
+        )
 
 
 def _log_events(rec: rr.RecordingStream, trajectory: Trajectory, params: MachineParams) -> None:

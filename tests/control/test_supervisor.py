@@ -16,7 +16,7 @@ from washsim3d.machine.drive import MotorParams
 from washsim3d.machine.parameter_sets import thesis_2002_friction
 from washsim3d.quantities import override
 from washsim3d.sim.simulation import Simulation
-from washsim3d.sim.supervisor import SpinSupervision
+from washsim3d.sim.supervisor import ATTEMPT_ROWS, SpinSupervision, program_table, used_rows
 from washsim3d.studies import ripple
 
 NOMINAL = override(thesis_2002_friction(), {"floor.friction": 0.3, "physics.timestep": 0.00025})
@@ -229,3 +229,93 @@ def test_scenario_validation_of_the_spin_supervisor():
     no_plateau = Program(name="p", segments=(Segment(kind="hold", speed_rpm=400.0, duration_s=2.0),))
     with pytest.raises(InputError, match="plateau_rpm"):
         Simulation(NOMINAL, program=no_plateau, controller=SpinSupervisor())
+
+
+REDISTRIBUTING = {
+    **GAINS,
+    **CALIBRATION,
+    "ramp_rpm_per_s": 40.0,
+    "redistribute_attempts": 2.0,
+    "redistribute_s": 1.0,
+    "distribution_ramp_rpm_per_s": 14.0,
+}
+
+
+def _fed_until_decided(sup: SpinSupervision, ripples: list[float]) -> dict:
+    """Samples every 10 ms about 80 rpm, the k-th estimate's window a sine whose eq. 3.13
+    deviation is ``ripples[k]``, until the supervisor decides."""
+    t = 0.0
+    while sup.decision() is None and t < 200.0:
+        ripple_rpm = ripples[min(len(sup.attempts), len(ripples) - 1)]
+        sup.on_sample(t, 80.0 + ripple_rpm * math.sqrt(2.0) * math.sin(2 * math.pi * 1.5 * t))
+        t = round(t + 0.01, 10)
+    return sup.decision()
+
+
+def test_an_over_cap_estimate_redistributes_and_estimates_again():
+    # Issue 24: over the cap (0.3 kg m -> 200 rpm < the program's 400), the supervisor leaves
+    # the plateau at 6 s for a redistribution, rows inserted exactly: down 80 -> 52 rpm at
+    # 40 rpm/s (0.7 s), 1 s at 52 rpm (below the 70 rpm sticking speed), back up at 14 rpm/s
+    # (2 s), a new 80 rpm plateau of settle + measure (3 s); the rest of the program moves
+    # 6.7 s later, less the 2 s of plateau not run. The second estimate reads under the cap
+    # (0.03 kg m -> 910 rpm > 400): it spins at the program's 400 rpm. Arithmetic by hand;
+    # the estimates are exact to round-off only where a window holds whole periods.
+    table = program_table(SpinSupervisor(**REDISTRIBUTING), SHORT.table)
+    assert table.shape[0] == 5 + 2 * ATTEMPT_ROWS and np.all(table[5:, 2] == 0.0)  # spare rows
+    sup = SpinSupervision(SpinSupervisor(**REDISTRIBUTING), table)
+    d = _fed_until_decided(sup, [10.0, 1.0])
+    assert [a["action"] for a in d["attempts"]] == ["redistribute", "spin"] and d["redistributions"] == 1
+    assert d["attempts"][0]["time_s"] == pytest.approx(6.0) and d["attempts"][0][
+        "spin_cap_rpm"
+    ] == pytest.approx(200.0)
+    assert d["attempts"][1]["estimated_unbalance_kg_m"] == pytest.approx(0.03, rel=0.02)
+    assert d["spin_rpm"] == 400.0 and not d["spin_refused"]
+    kinds = table[:, 1].tolist()
+    assert kinds[:6] == [2.0, 1.0, 2.0, 1.0, 2.0, 1.0]  # ramp, plateau (cut), down, tumble, up, plateau
+    np.testing.assert_allclose(table[1:6, 2], [3.0, 0.7, 1.0, 2.0, 3.0])  # the new plateau cut when decided
+    np.testing.assert_allclose(table[2:6, 0], [6.0, 6.7, 7.7, 9.7])
+    assert table[3, 3] == 52.0 and table[4, 4] == 80.0 and table[5, 3] == 80.0
+    assert sup.added_s == pytest.approx(6.7 + 1e-6 - 2.0)
+    assert d["time_s"] == pytest.approx(9.7 + 3.0, abs=0.011)  # the second window's end
+    used = used_rows(table)
+    assert used.shape[0] == 9 and np.all(table[9:, 0] == pytest.approx(used[-1, 0] + used[-1, 2]))
+    assert used[:, 0] + used[:, 2] == pytest.approx(np.append(used[1:, 0], used[-1, 0] + used[-1, 2]))
+
+
+def test_attempts_run_out_and_the_last_estimate_caps_the_spin():
+    # always over the cap: two redistributions, then the third estimate caps the spin at 200 rpm;
+    # the first adds 6.7 s less the 2 s of plateau left, the second the whole 6.7 s (its
+    # plateau is just the estimate's settle and window)
+    table = program_table(SpinSupervisor(**REDISTRIBUTING), SHORT.table)
+    sup = SpinSupervision(SpinSupervisor(**REDISTRIBUTING), table)
+    d = _fed_until_decided(sup, [10.0])
+    assert [a["action"] for a in d["attempts"]] == ["redistribute", "redistribute", "spin"]
+    assert d["spin_rpm"] == pytest.approx(200.0, rel=0.02) and d["time_added_s"] == pytest.approx(
+        4.7 + 6.7, abs=1e-5
+    )
+    assert np.count_nonzero(table[:, 2] > 0) == table.shape[0]  # every spare row used
+
+
+def test_a_redistributing_run_grows_and_the_point_load_stays_where_it_is():
+    # The run loop steps on by the time the supervisor added (the program's end moved), and
+    # the inserted tumble is in the drive's reference. The point unbalance is glued to the
+    # drum: redistributing it changes nothing, so both estimates read the same 0.7 kg m,
+    # within 0.05 kg m: this test's short windows (1 s settle, 2 s of samples, against the
+    # calibration's 1.5 + 2.25 s) read 0.682 and 0.715 kg m (measured); the spin is capped.
+    params = override(NOMINAL, {"load.unbalance_mass": 0.7 / 0.2})
+    gains = {
+        **GAINS,
+        "redistribute_attempts": 1.0,
+        "redistribute_s": 1.0,
+        "distribution_ramp_rpm_per_s": 14.0,
+    }
+    sim = Simulation(params, program=SHORT, controller=SpinSupervisor(**gains), sample_dt=0.01)
+    trajectory = sim.run()
+    d = sim.supervisor.decision()
+    assert [a["action"] for a in d["attempts"]] == ["redistribute", "spin"]
+    assert [a["estimated_unbalance_kg_m"] for a in d["attempts"]] == pytest.approx([0.7, 0.7], abs=0.05)
+    assert d["spin_rpm"] == 200.0
+    assert trajectory["time"][-1] == pytest.approx(SHORT.duration_s + d["time_added_s"], abs=0.011)
+    tumble = (trajectory["time"] > 7.0 + 0.005) & (trajectory["time"] < 8.0 - 0.005)  # 6 s + 1 s down
+    assert np.all(trajectory["reference_rpm"][tumble] == 52.0)
+    assert sim.program_as_run.duration_s == pytest.approx(SHORT.duration_s + d["time_added_s"])

@@ -62,6 +62,20 @@ the spin refused (braked from the plateau: 0.5 mm at 0.4, 5.3 mm at 0.7) from 0.
 between 0.2 and 0.25 kg m and nothing above 1400 rpm was measured."""
 
 
+MAX_ATTEMPTS = 10
+"""The most redistribution attempts a supervisor may make."""
+REDISTRIBUTE_RPM = 52.0
+"""rpm: the drum speed the laundry is tumbled at to redistribute it (the default program's
+wash tumble, below the 70 rpm at which it sticks)."""
+REDISTRIBUTE_S = 5.0
+"""s: how long it tumbles there before the distribution ramp."""
+DISTRIBUTION_RAMP_RPM_PER_S = 5.0
+"""rpm/s: the distribution ramp from the tumble back to the distribution speed (52 -> 80 rpm
+in 5.6 s): slowly through the speed at which the laundry sticks, so where it sticks is
+spread."""
+_OURS_REDISTRIBUTE = "washsim3d's choice (not measured on a machine)"
+
+
 def _rpm(default: float, source: str) -> float:
     return quantity(default, unit="rpm", source=source, gt=0.0, le=MAX_SPEED_RPM)
 
@@ -104,7 +118,14 @@ class SpinSupervisor(Controller):
     ``brake``: 1 turns a final coast after the spin (or, refused, the plateau's end) into a
     ramp to rest at
     ``ramp_rpm_per_s`` (the drive brakes: a coast from the spin passes the resonance slowly
-    and walks; the program ends early, the motor off after it), 0 keeps it. Units: rpm, s, kg m.
+    and walks; the program ends early, the motor off after it), 0 keeps it.
+    ``redistribute_attempts``: while an estimate caps the spin below the program's top speed,
+    up to this many times the drum drops to ``redistribute_rpm`` (below the sticking speed:
+    the laundry falls and tumbles) for ``redistribute_s``, climbs back to
+    ``distribution_rpm`` at ``distribution_ramp_rpm_per_s`` (where it sticks again, spread
+    anew) and estimates again on a new plateau; the program after it moves later (the run
+    grows by the attempts' time). Then it spins at the speed the last estimate allows.
+    Units: rpm, s, kg m.
     """
 
     plateau_rpm: float = _rpm(100.0, "the program's distribution plateau")
@@ -114,6 +135,29 @@ class SpinSupervisor(Controller):
     measure_s: float = quantity(MEASURE_S, unit="s", source="three revolutions at 80 rpm (MEASURE_S)", gt=0.0)
     cut_plateau: float = quantity(1.0, unit="1", source="0 keeps the plateau, 1 cuts it", ge=0.0, le=1.0)
     brake: float = quantity(1.0, unit="1", source="0 coasts, 1 brakes to rest", ge=0.0, le=1.0)
+    redistribute_attempts: float = quantity(
+        0.0,
+        unit="1",
+        source="0: cap or refuse only; a production washer tries to redistribute a few times (issue 24)",
+        ge=0.0,
+        le=MAX_ATTEMPTS,
+    )
+    redistribute_rpm: float = quantity(
+        REDISTRIBUTE_RPM,
+        unit="rpm",
+        source="below the 70 rpm at which the laundry sticks (thesis section 3.2): the wash tumble's 52 rpm",
+        gt=0.0,
+        le=MAX_SPEED_RPM,
+    )
+    redistribute_s: float = quantity(
+        REDISTRIBUTE_S, unit="s", source=_OURS_REDISTRIBUTE + " (about 4 revolutions at 52 rpm)", gt=0.0
+    )
+    distribution_ramp_rpm_per_s: float = quantity(
+        DISTRIBUTION_RAMP_RPM_PER_S,
+        unit="rpm/s",
+        source=_OURS_REDISTRIBUTE + " (slowly through the sticking speed, as a distribution ramp is)",
+        gt=0.0,
+    )
     calibration_std_rpm: list[float] = _table(CALIBRATION_STD_RPM, "rpm", "the measured ripple")
     calibration_unbalance_kg_m: list[float] = _table(CALIBRATION_UNBALANCE_KG_M, "kg m", "the calibration")
     unbalance_kg_m: list[float] = _table(CAP_UNBALANCE_KG_M, "kg m", "the caps' knots (CAP_SPIN_RPM)")
@@ -143,6 +187,19 @@ class SpinSupervisor(Controller):
             )
         if self.brake not in (0, 1):
             raise InputError("spin_supervisor.brake", self.brake, "0 (coast) or 1 (brake to rest)")
+        if self.redistribute_attempts != int(self.redistribute_attempts):
+            raise InputError(
+                "spin_supervisor.redistribute_attempts",
+                self.redistribute_attempts,
+                f"a whole number of attempts from 0 to {MAX_ATTEMPTS}",
+            )
+        if not self.redistribute_rpm < LAUNDRY_STICKS_RPM:
+            raise InputError(
+                "spin_supervisor.redistribute_rpm",
+                self.redistribute_rpm,
+                f"a speed below {LAUNDRY_STICKS_RPM:g} rpm (the laundry must fall from the wall to be "
+                "redistributed)",
+            )
         std, mu = (
             np.asarray(self.calibration_std_rpm, float),
             np.asarray(self.calibration_unbalance_kg_m, float),

@@ -46,7 +46,7 @@ from washsim3d.sim.element_step import (
     Slot,
     State,
 )
-from washsim3d.sim.supervisor import Supervisor, supervisor_for
+from washsim3d.sim.supervisor import Supervisor, program_table, supervisor_for, used_rows
 from washsim3d.sim.watchdog import Watchdog
 from washsim3d.trajectory import SIGNAL_UNITS, Trajectory
 
@@ -221,7 +221,7 @@ class Simulation:
         )
         self.supervisor: Supervisor | None = None
         if program is not None:  # a supervisor rewrites the run's own copy of the table
-            self.tables.set_program(self.program.table.copy())
+            self.tables.set_program(program_table(controller, self.program.table))
             every_s = self.sample_every * self.model.opt.timestep
             self.supervisor = supervisor_for(controller, self.tables.program, sample_dt=every_s)
         if law is not None:
@@ -253,7 +253,7 @@ class Simulation:
         """The program the drive followed (a supervisor may have rewritten it), None: held speed."""
         if self.program is None:
             return None
-        return program_from_table(self.program.name, self.tables.program)
+        return program_from_table(self.program.name, used_rows(self.tables.program))
 
     @property
     def volts(self) -> float:
@@ -416,6 +416,9 @@ class Simulation:
         health_every = max(1, int(round(0.1 / (every * m.opt.timestep))))  # samples: ~0.1 s
         n_samples = steps // every + 1  # a sample every sample_dt, from t = 0
         recorder = _Recorder(self, n_samples)
+        # a run of the whole program follows it when a supervisor makes it longer
+        follows = self.program is not None and abs(duration_s - self.program.duration_s) < 1e-9
+        planned, added = steps, 0.0
         mujoco.mj_forward(m, d)  # before installing: a callback call advances element states
         mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext now, whether or not a sensor asked for it
         self.tables.start_force_tracking()
@@ -431,6 +434,10 @@ class Simulation:
                     watchdog.on_sample()
                     if self.supervisor is not None:
                         self.supervisor.on_sample(d.time, self.washer.drum_speed() / RPM)
+                        if follows and self.supervisor.added_s != added:
+                            added = self.supervisor.added_s
+                            steps = planned + int(round(added / m.opt.timestep))
+                            recorder.reserve(steps // every + 1)
                     if recorder.count % health_every == 0 or done == steps:
                         watchdog.check()
                         self.tables.check_clock()
@@ -475,6 +482,15 @@ class _Recorder:
         self.count += 1
         if self._pending == len(self.frames.time):
             self._flush()
+
+    def reserve(self, n_samples: int) -> None:
+        """Room for ``n_samples`` in all (a supervisor made the run longer)."""
+        if n_samples > self.n and self.signals is not None:
+            for name, values in self.signals.items():
+                grown = np.empty((n_samples, *values.shape[1:]), values.dtype)
+                grown[: self.count - self._pending] = values[: self.count - self._pending]
+                self.signals[name] = grown
+        self.n = max(self.n, n_samples)
 
     def _flush(self) -> None:
         k = self._pending

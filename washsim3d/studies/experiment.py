@@ -308,6 +308,7 @@ def recording_writer(scenario: Scenario, sim: Simulation, trajectory: Trajectory
         sim.model,
         application_id=f"washsim3d_{scenario.name}",
         params=scenario.params,
+        supervisor=None if getattr(sim, "supervisor", None) is None else sim.supervisor.decision(),
     )
 
 
