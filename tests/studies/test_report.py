@@ -103,6 +103,11 @@ def test_an_evaluations_page_has_each_controllers_statistics(tmp_path):
         assert f"| {stats['controller']} | 2 | {walks} |" in page
     # the paired comparison against passive, as evaluate printed it
     assert "\n".join(paired.table(paired.paired(result["cases"], "passive"))) in page
+    [entry] = paired.paired(result["cases"], "passive")  # and as a table: difference [interval] (verdict)
+    low, high = (v * 1e3 for v in entry["walk_p90_diff_ci_m"])
+    verdict = entry["verdict"]["walk_p90_diff_m"]
+    cell = f"{entry['walk_p90_diff_m'] * 1e3:+.1f} [{low:+.1f}, {high:+.1f}] ({verdict})"
+    assert f"| mr_constant | 2 | {cell} |" in page
     assert (out / evaluate.BASE_FILE).read_text().strip() in page
 
 

@@ -285,6 +285,38 @@ def sweep_report(sweep_dir: Path, out: Path) -> list[str]:
 # --- an evaluation ----------------------------------------------------------------------------
 
 
+_PAIRED_LABELS = {
+    "walk_p90_diff_m": "walk p90 [mm]",
+    "walk_median_diff_m": "walk median [mm]",
+    "peak_amplitude_p90_diff_m": "amplitude p90 [mm]",
+    "strikes_mean_diff": "strikes per case",
+    "spin_f_ver_p90_diff_n": "spin F_ver p90 [N]",
+}
+"""The paired table's columns: washsim3d.analysis.paired.PAIRED_METRICS, with units."""
+
+
+def _paired_row(result: dict[str, Any]) -> list[str]:
+    """A controller's paired differences: each as difference [interval] (verdict)."""
+    cells = [str(result["controller"]), str(result["paired_cases"])]
+    for key in _PAIRED_LABELS:
+        scale, digits = (1e3, 1) if key.endswith("_m") else (1.0, 1)
+        value, ci = result.get(key), result.get(key.replace("_diff", "_diff_ci"))
+        if value is None or ci is None:
+            cells.append("-")
+            continue
+        cells.append(
+            f"{value * scale:+.{digits}f} [{ci[0] * scale:+.{digits}f}, {ci[1] * scale:+.{digits}f}]"
+            f" ({result['verdict'][key]})"
+        )
+    fraction, sign, wil = result["improved_fraction"], result["sign_test_p"], result["wilcoxon_p"]
+    cells += [
+        "-" if fraction is None else f"{fraction:.0%}",
+        "-" if sign is None else f"{sign:.3g}",
+        "-" if wil is None else f"{wil:.3g}",
+    ]
+    return cells
+
+
 def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
     """The page of an evaluation directory: each controller's statistics over the cases."""
     from washsim3d.studies import evaluate
@@ -342,13 +374,31 @@ def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
 
         # the directory does not record evaluate's --reference: passive (its default) when it ran
         reference = "passive" if "passive" in labels else labels[0]
+        results = paired.paired(rows, reference)
         lines += [
             "## Paired comparison",
             "",
             f"Each controller against `{reference}` on the cases both finished"
-            " (`washsim3d.analysis.paired`), as `washsim3d evaluate` prints it:",
+            " (`washsim3d.analysis.paired`): the difference controller − reference of each"
+            f" statistic, its {paired.PAIRED_CONFIDENCE:.0%} bootstrap interval (the cases resampled"
+            " jointly) and its verdict; lower is better.",
             "",
-            *_code("\n".join(paired.table(paired.paired(rows, reference))), "text"),
+            *_table(
+                [
+                    "controller",
+                    "cases",
+                    *(f"{label} (verdict)" for label in _PAIRED_LABELS.values()),
+                    "walks less in",
+                    "sign test p",
+                    "Wilcoxon p",
+                ],
+                [_paired_row(r) for r in results],
+                right=set(range(1, 10)),
+            ),
+            "",
+            "As `washsim3d evaluate` prints it:",
+            "",
+            *_code("\n".join(paired.table(results)), "text"),
             "",
         ]
     title = f"{eval_dir.name}: {len(rows)} runs"
