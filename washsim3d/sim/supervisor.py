@@ -228,6 +228,7 @@ class SpinSupervision:
         distribution ramp back, and a new plateau long enough for the next estimate; the
         rest of the program moves later by their length, less what was left of the plateau."""
         g, p, i = self.gains, self.program, self.plateau
+        # down at the supervisor's ramp rate (1 s where it keeps the program's ramps: 0)
         down = (
             abs(g.distribution_rpm - g.redistribute_rpm) / g.ramp_rpm_per_s if g.ramp_rpm_per_s > 0 else 1.0
         )
