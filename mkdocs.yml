@@ -62,6 +62,8 @@ nav:
       - Results (regenerated): results/index.md
       - "Main job: walk_nominal": results/walk_nominal/index.md
       - "Sweep: walk_unbalance": results/walk_unbalance/index.md
+      - "Evaluation: held_out_n128": results/held_out_n128/index.md
+      - "Sweep: laundry_distribution": results/laundry_distribution/index.md
   - Studies (dated):
       - SDOF validation: topics/validation.md
       - Walk: topics/walk.md
