@@ -39,6 +39,9 @@ SIGNAL_UNITS = {
     "suspension_force_n": "N",
     "body_pos_m": "m",
     "body_quat_wxyz": "1",
+    "lump_pos_m": "m",
+    "unbalance_kg_m": "kg m",
+    "unbalance_axial_m": "m",
     "bumper_force_n": "N",
     "bumper_impulse_ns": "N s",
     "bumper_deflection_m": "m",
@@ -55,7 +58,10 @@ SIGNAL_UNITS = {
 dampers (names.DAMPERS) or feet (names.FEET). ``suspension_force_n`` is the force of the
 springs, dampers and bellows on the cabinet (world frame; -M g at rest); ``foot_pos_m``
 (n, 4, 3) the world position of each foot sphere's centre; ``body_pos_m`` and
-``body_quat_wxyz`` are the world poses of names.POSE_BODIES. Bumpers (n, names.BUMPERS),
+``body_quat_wxyz`` are the world poses of names.POSE_BODIES; ``lump_pos_m`` (n, lumps, 3) the
+world positions of a laundry load's lumps (n, 0, 3 for a point load); ``unbalance_kg_m`` (n,)
+the unbalance m_u about the drum axis measured from the lumps or the point mass, and
+``unbalance_axial_m`` (n,) its axial position in the drum frame (towards the door). Bumpers (n, names.BUMPERS),
 each over the interval that ends at the sample: ``bumper_force_n`` the pad's peak force on
 the tub, ``bumper_impulse_ns`` its impulse, ``bumper_deflection_m`` its deepest
 compression; ``wall_clearance_m`` (n, names.WALLS) the tub's outline to each wall's inner

@@ -293,7 +293,7 @@ def sdof_comparison(
     (the dampers' Coulomb level counted), the same numbers ``washsim3d sdof --params`` gives.
     ``sdof_peak_amplitude_m`` is the twin's largest steady amplitude along the run's speeds
     (at ``sdof_peak_amplitude_rpm``): its resonance amplitude where the run passes it."""
-    p = params.to_sdof()
+    p = params.to_sdof(unbalance=spin_unbalance(trajectory, params))
     speed = np.abs(trajectory["drum_speed_rpm"])
     margin = sliding_margin(trajectory, params)
     twin = sdof.steady_state(speed * RPM, p)
@@ -328,6 +328,50 @@ def sdof_comparison(
         "sdof_peak_amplitude_rpm": float(speed[peak]) if peak is not None else None,
         "f_rsf_by_speed": rows,
     }
+
+
+TOP_SPEED_SHARE = 0.95
+"""Samples at or above this share of a run's top speed are its spin (spin_unbalance)."""
+
+
+def spin_unbalance(trajectory: Trajectory, params: MachineParams) -> float | None:
+    """The unbalance the SDOF twin of a run takes, kg m: a point load's m_u (None: the
+    parameters'), a laundry load's as measured in its spin (the median of ``unbalance_kg_m``
+    over the samples at >= TOP_SPEED_SHARE of the run's top speed: where the load lies once
+    it stays on the wall, which is what the spin shakes the machine with)."""
+    if not params.load.laundry or "unbalance_kg_m" not in trajectory.signals:
+        return None
+    speed = np.abs(trajectory["drum_speed_rpm"])
+    if not len(speed):
+        return 0.0
+    top = speed >= TOP_SPEED_SHARE * speed.max()
+    return float(np.median(trajectory["unbalance_kg_m"][top]))
+
+
+def unbalance_metrics(
+    trajectory: Trajectory, params: MachineParams, decision: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """The measured unbalance (Washer.unbalance, every sample): at the end, in the spin
+    (spin_unbalance; a point load's constant m_u), its largest, and with a supervisor's
+    ``decision`` the measured value at the moment of its estimate (``measured_at_estimate``),
+    beside ``estimated_unbalance_kg_m``, so an estimator is judged against what the drum
+    carried then."""
+    if "unbalance_kg_m" not in trajectory.signals or not len(trajectory["time"]):
+        return {}
+    u, axial, time = trajectory["unbalance_kg_m"], trajectory["unbalance_axial_m"], trajectory["time"]
+    spin = spin_unbalance(trajectory, params)
+    out: dict[str, Any] = {
+        "load_model": params.load.model,
+        "unbalance_end_kg_m": float(u[-1]),
+        "unbalance_end_axial_m": float(axial[-1]),
+        "unbalance_spin_kg_m": float(u[-1]) if spin is None else spin,
+        "unbalance_max_kg_m": float(u.max()),
+    }
+    if decision is not None and decision.get("time_s") is not None:
+        k = int(np.clip(np.searchsorted(time, decision["time_s"]), 0, len(time) - 1))
+        out["unbalance_at_estimate_kg_m"] = float(u[k])
+        out["unbalance_at_estimate_axial_m"] = float(axial[k])
+    return {"unbalance": out}
 
 
 def explain(summary: dict[str, Any]) -> str:

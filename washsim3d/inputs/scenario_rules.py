@@ -98,7 +98,7 @@ def check_rules(
     if drum.radius >= params.tub.radius:
         fail(_param_key(data, "drum.radius"), drum.radius, f"< tub.radius = {params.tub.radius:g} m")
     # --- the drive
-    bearing = drum.bearing_damping + drum.bearing_damping_per_kg * load.balanced_mass
+    bearing = drum.bearing_damping + drum.bearing_damping_per_kg * load.bearing_mass
     if bearing <= 0:
         limit = (
             -drum.bearing_damping / drum.bearing_damping_per_kg if drum.bearing_damping_per_kg < 0 else None
@@ -133,6 +133,13 @@ def _check_drive(
     data: ScenarioFile, params: MachineParams, program: Program, replaced: set[int], fail: Any
 ) -> None:
     reach = DriveReach.of(params)
+    if params.load.laundry and reach.lift_torque >= reach.torque_max:
+        fail(
+            "load.laundry_dry_kg",
+            params.load.laundry_dry_mass,
+            f"a load the motor can lift wet, all on one side: m g r < K_T i_max = {reach.torque_max:g} N m, "
+            f"here {reach.lift_torque:.3g} N m ({params.load.wet_mass:.3g} kg wet)",
+        )
     if reach.lift_torque >= reach.torque_max:
         fail(
             "load.unbalance_kg",

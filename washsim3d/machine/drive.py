@@ -136,9 +136,18 @@ class DriveReach:
     def of(cls, params: MachineParams, motor: MotorParams | None = None) -> DriveReach:
         motor = motor or MotorParams()
         d, load = params.drum, params.load
+        bearing = d.bearing_damping + d.bearing_damping_per_kg * load.bearing_mass
+        if load.laundry:  # the worst the lumps can do: the whole wet load on one side of the wall
+            radius = d.radius - load.lump_radius
+            return cls(
+                torque_max=motor.torque_constant * motor.current_limit,
+                bearing=bearing,
+                inertia=d.axial_inertia + load.wet_mass * radius**2,
+                lift_torque=load.wet_mass * params.physics.gravity * radius,
+            )
         return cls(
             torque_max=motor.torque_constant * motor.current_limit,
-            bearing=d.bearing_damping + d.bearing_damping_per_kg * load.balanced_mass,
+            bearing=bearing,
             inertia=d.axial_inertia
             + laundry_inertia_per_kg(params) * load.balanced_mass
             + load.unbalance_mass * load.unbalance_radius**2,

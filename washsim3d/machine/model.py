@@ -26,6 +26,7 @@ from washsim3d.machine import geometry, names
 from washsim3d.machine.bumpers import _apply_bumpers, _set_bumper_laws, _take_pads_from_tub
 from washsim3d.machine.feet import _apply_feet, _cabinet_less_pads, _level_feet, _set_foot_springs
 from washsim3d.machine.geometry import box_shell_inertia
+from washsim3d.machine.laundry import apply_laundry, lump_bodies
 from washsim3d.machine.params import MachineParams
 
 TUB_DOFS = ("x", "y", "z", "rot")
@@ -392,20 +393,21 @@ def _apply_values(spec: mujoco.MjSpec, params: MachineParams) -> None:
     drum_body = spec.body(names.DRUM)
     drum_body.mass = d.mass
     drum_body.inertia = [d.axial_inertia, d.transverse_inertia, d.transverse_inertia]
-    bearing = d.bearing_damping + d.bearing_damping_per_kg * load.balanced_mass
+    bearing = d.bearing_damping + d.bearing_damping_per_kg * load.bearing_mass
     if bearing < 0:
         raise InputError(
-            "load.balanced_mass", load.balanced_mass, "a load whose fitted bearing damping B >= 0"
+            "load.balanced_mass", load.bearing_mass, "a load whose fitted bearing damping B >= 0"
         )
     spec.joint(names.DRUM_SPIN).damping = [bearing, 0.0, 0.0]
     laundry = spec.geom(names.LAUNDRY_SHELL)
     laundry.size = [load.laundry_radius, 0, 0]
     half = params.laundry_half_length
     laundry.fromto = [-half, 0, 0, half, 0, 0]
-    laundry.mass = load.balanced_mass
+    # a laundry load's lumps replace the shell and the point mass (their bodies stay, massless)
+    laundry.mass = 0.0 if load.laundry else load.balanced_mass
     unbalance = spec.body(names.UNBALANCE)
     unbalance.pos = [load.unbalance_x, 0.0, -load.unbalance_radius]
-    unbalance.mass = load.unbalance_mass
+    unbalance.mass = 0.0 if load.laundry else load.unbalance_mass
 
     for name, anchor in suspension_anchors(params).items():
         cab_site, tub_site = names.element_sites(name)
@@ -491,12 +493,16 @@ def spring_preloads(params: MachineParams, suspended_com_x: float) -> tuple[floa
 
 
 def _suspended_com_x(model: mujoco.MjModel) -> float:
-    """x of the suspended mass's centre, tub frame, with every joint at zero."""
+    """x of the suspended mass's centre, tub frame, with every joint at zero (the laundry's
+    lumps, bodies of the world that the drum carries, counted at their start places)."""
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
     tub = model.body(names.TUB).id
-    return float(data.subtree_com[tub][0] - data.xpos[tub][0])
+    lumps = lump_bodies(model)
+    mass = np.array([model.body_subtreemass[tub], *model.body_mass[lumps]])
+    x = np.array([data.subtree_com[tub][0], *data.xpos[lumps][:, 0]])
+    return float(mass @ x / mass.sum() - data.xpos[tub][0])
 
 
 def _settle_cabinet(model: mujoco.MjModel) -> np.ndarray:
@@ -506,7 +512,8 @@ def _settle_cabinet(model: mujoco.MjModel) -> np.ndarray:
     feet's penetration is found here; the tub's own equilibrium is exact by construction.
     """
     qpos = model.qpos0.copy()
-    if not names.has_joint(model, names.CABINET_FREE):
+    lumps = [model.joint(model.body_jntadr[b]).qposadr[0] for b in lump_bodies(model)]
+    if not names.has_joint(model, names.CABINET_FREE) and not lumps:
         return qpos
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
@@ -521,6 +528,10 @@ def _settle_cabinet(model: mujoco.MjModel) -> np.ndarray:
         mujoco.mj_step(model, data)
         data.qpos[hold_q] = model.qpos0[hold_q]
         data.qvel[hold_v] = 0.0
+    for adr in lumps:  # the laundry's heap settled on the drum's floor
+        qpos[adr : adr + 7] = data.qpos[adr : adr + 7]
+    if not names.has_joint(model, names.CABINET_FREE):
+        return qpos
     cab = model.joint(names.CABINET_FREE).qposadr[0]
     qpos[cab : cab + 7] = data.qpos[cab : cab + 7]  # sinks and tilts a few um on its feet
     for foot in names.FEET:  # and each foot's rubber is compressed under its load
@@ -535,6 +546,8 @@ def build_spec(params: MachineParams, *, constraints: Constraints = FULL) -> muj
     no keyframe)."""
     spec = mujoco.MjSpec.from_file(str(names.SCENE_XML))
     _apply_values(spec, params)
+    if params.load.laundry:
+        apply_laundry(spec, params)
     _add_optional_elements(spec, params)
     _add_damper_mounts(spec, params)
     _apply_constraints(spec, constraints)

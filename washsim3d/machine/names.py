@@ -100,6 +100,39 @@ def bumper_stop_force(bumper: str) -> str:
 
 LAUNDRY_SHELL = "laundry_shell"
 
+# The laundry model (load.model = "laundry", washsim3d.machine.laundry): lumps, each a free
+# body of the world, and the drum's collision geoms (none of them in the MJCF file).
+DRUM_BACK = "drum_back"
+DRUM_DOOR = "drum_door"
+
+
+def lump(index: int) -> str:
+    """The body of laundry lump ``index`` (a child of the world on a free joint)."""
+    return f"laundry_lump_{index}"
+
+
+def lump_joint(index: int) -> str:
+    return f"laundry_lump_{index}_free"
+
+
+def lump_geom(index: int) -> str:
+    return f"laundry_lump_{index}_sphere"
+
+
+def is_lump(body: str) -> bool:
+    """Whether ``body`` is a laundry lump's."""
+    return body.startswith("laundry_lump_")
+
+
+def drum_wall(index: int) -> str:
+    """Box ``index`` of the drum's collision wall (a polygon around its radius)."""
+    return f"drum_wall_{index}"
+
+
+def drum_lifter(index: int) -> str:
+    return f"drum_lifter_{index}"
+
+
 # Tendons (force elements) and their anchor sites: (cabinet side, tub side)
 SPRINGS = ("spring_front_left", "spring_front_right", "spring_rear_left", "spring_rear_right")
 DAMPERS = ("damper_left", "damper_right")

@@ -237,9 +237,25 @@ class DrumParams(Checked):
     servo_gain: float = quantity(
         1.0e4, unit="N m s/rad", source=_OURS + " (speed hold: ripple < 1e-4 relative)", ge=0
     )
+    lifter_count: int = quantity(
+        3,
+        unit="1",
+        source="lifters (paddles) on the drum's inner wall, evenly spaced: production drums have three"
+        " (issue 24); built only with load.model = 'laundry'",
+        ge=0,
+        le=12,
+    )
+    lifter_height: float = quantity(
+        0.04,
+        unit="m",
+        source=_OURS + " (radial height of each lifter; production lifters stand 3-6 cm off the wall)",
+        gt=0,
+        le=0.12,
+    )
 
 
 UNBALANCE_POSITIONS = ("front", "middle", "rear")
+LOAD_MODELS = ("point", "laundry")
 DAMPER_KINDS = ("viscous", "friction", "mr", "bingham")
 MR_SETS = ("washer_mr", "spencer_1997")
 SPRING_MOUNTS = ("top", "bottom")
@@ -247,7 +263,24 @@ SPRING_MOUNTS = ("top", "bottom")
 
 @dataclass(frozen=True, kw_only=True)
 class LoadParams(Checked):
-    """Laundry: a balanced shell on the drum wall and a point unbalance."""
+    """Laundry, one of two models (``model``).
+
+    ``"point"``: a balanced shell on the drum wall and a point unbalance glued to it at every
+    speed (the SDOF comparisons and every result before issue 24). ``"laundry"``: the wet
+    load (``laundry_dry_mass`` with ``water_content``) as ``lump_count`` soft spheres free in
+    the drum, which has lifters (DrumParams.lifter_*): they tumble below Froude 1 and stay on
+    the wall above it, and the unbalance is measured from them (Washer.unbalance); the
+    balanced shell and the point mass are then not built (the ``balanced_mass`` and
+    ``unbalance_*`` fields are unused). docs/topics/laundry.md.
+    """
+
+    model: str = quantity(
+        "point",
+        unit="",
+        source="point: a balanced shell and a point unbalance; laundry: lumps in a drum with lifters"
+        " (issue 24; docs/topics/laundry.md)",
+        choices=LOAD_MODELS,
+    )
 
     balanced_mass: float = quantity(4.5, unit="kg", source=_OURS + " (M = 61 kg split)", ge=0)
     laundry_radius: float = quantity(0.22, unit="m", source=_OURS, gt=0)
@@ -264,6 +297,106 @@ class LoadParams(Checked):
         " 0.2 m' (the design load of washsim3d check; the load above is what the run spins)",
         ge=0,
     )
+
+    laundry_dry_mass: float = quantity(
+        3.5,
+        unit="kg",
+        source=_OURS + " (dry load; a 7 kg front loader's half load, household loads 1-8 kg dry)",
+        gt=0,
+        le=12,
+    )
+    water_content: float = quantity(
+        1.0,
+        unit="kg/kg",
+        source="water held per kg of dry cloth: about 1.5-2.5 soaked, 0.5-1 after a drain and"
+        " distribution, 0.4-0.7 after a 1000-1400 rpm spin (cotton; " + _OURS + ")",
+        ge=0,
+        le=4,
+    )
+    lump_count: int = quantity(
+        12,
+        unit="1",
+        source=_OURS + " (a load's garments bunch into a handful to a few dozen lumps)",
+        ge=1,
+        le=64,
+    )
+    lump_radius: float = quantity(
+        0.05,
+        unit="m",
+        source=_OURS + " (a bunched towel or shirt, wet: 0.5 kg in a 5 cm sphere is a bulk density of"
+        " 950 kg/m^3; plausible 0.03-0.08 m)",
+        gt=0.005,
+        le=0.12,
+    )
+    cloth_drum_friction: float = quantity(
+        0.5,
+        unit="1",
+        source=_OURS + " (wet cotton on perforated stainless steel and on the lifters; plausible 0.3-0.7)",
+        ge=0,
+        le=2,
+    )
+    cloth_cloth_friction: float = quantity(
+        0.7,
+        unit="1",
+        source=_OURS + " (wet cotton on cotton; plausible 0.5-1.0)",
+        ge=0,
+        le=2,
+    )
+    lump_timeconst: float = quantity(
+        0.005,
+        unit="s",
+        source=_OURS + " (contact solref time constant of a lump, soft as bunched wet cloth: 1-2 mm"
+        " of compression under its own weight; >= 2 physics steps, MuJoCo's stability rule)",
+        gt=0,
+        le=0.1,
+    )
+    lump_dampratio: float = quantity(
+        1.0,
+        unit="1",
+        source=_OURS + " (contact solref damping ratio: wet cloth hardly bounces, critically damped)",
+        gt=0,
+        le=5,
+    )
+    lump_seed: int = quantity(
+        0,
+        unit="1",
+        source="the seed of the lumps' starting places (a heap on the drum's floor, jittered)",
+        ge=0,
+        le=2**31 - 1,
+    )
+
+    @property
+    def laundry(self) -> bool:
+        """Whether the load is lumps (``model = "laundry"``)."""
+        return self.model == "laundry"
+
+    @property
+    def wet_mass(self) -> float:
+        """The laundry model's wet load: dry mass x (1 + water content), kg."""
+        return self.laundry_dry_mass * (1.0 + self.water_content)
+
+    @property
+    def lump_mass(self) -> float:
+        """Mass of one lump, kg (the wet load shared equally)."""
+        return self.wet_mass / self.lump_count
+
+    @property
+    def carried_mass(self) -> float:
+        """The load the drum carries, kg: balanced + unbalance (point), the wet load (laundry)."""
+        return self.wet_mass if self.laundry else self.balanced_mass + self.unbalance_mass
+
+    @property
+    def bearing_mass(self) -> float:
+        """The laundry mass in the bearing-damping fit B = B0 + B1 m (DrumParams), kg: the
+        balanced shell's (point), the wet load's (laundry)."""
+        return self.wet_mass if self.laundry else self.balanced_mass
+
+    def without_unbalance(self) -> LoadParams:
+        """The baseline's load (same program, no unbalance): the point mass removed; a laundry
+        load becomes a balanced shell of its wet mass (the same mass, spread evenly)."""
+        if self.laundry:
+            return dataclasses.replace(self, model="point", balanced_mass=self.wet_mass, unbalance_mass=0.0)
+        return dataclasses.replace(self, unbalance_mass=0.0)
 
     @property
     def unbalance_moment(self) -> float:
@@ -676,8 +809,7 @@ class MachineParams:
             + self.tub.counterweight_front_mass
             + self.tub.counterweight_top_mass
             + self.drum.mass
-            + self.load.balanced_mass
-            + self.load.unbalance_mass
+            + self.load.carried_mass
         )
 
     @property
@@ -699,13 +831,18 @@ class MachineParams:
         s = self.suspension
         return s.vertical_stiffness + s.spring_geometric_vertical_stiffness(weight)
 
-    def to_sdof(self) -> SdofParams:
-        """The SDOF reduction of this parameter set (thesis eq. 2.2): M, k_eq, c_eq, m_u."""
+    def to_sdof(self, *, unbalance: float | None = None) -> SdofParams:
+        """The SDOF reduction of this parameter set (thesis eq. 2.2): M, k_eq, c_eq, m_u.
+
+        ``unbalance`` (kg m): m_u measured on a run (a laundry load's, Washer.unbalance);
+        None: the point unbalance's (0 for a laundry load, whose unbalance is an outcome)."""
+        if unbalance is None:
+            unbalance = 0.0 if self.load.laundry else self.load.unbalance_moment
         return SdofParams(
             mass=self.suspended_mass,
             stiffness=self.vertical_stiffness,
             damping=self.suspension.vertical_damping,
-            unbalance=self.load.unbalance_moment,
+            unbalance=unbalance,
             machine_mass=self.machine_mass,
             friction=self.floor.friction,
             gravity=self.physics.gravity if self.physics.gravity > 0 else 9.81,

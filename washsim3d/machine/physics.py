@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from washsim3d.machine import geometry, names
+from washsim3d.machine.laundry import lump_bodies, unbalance_of_points
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
@@ -42,6 +43,7 @@ class Frames:
     site_xpos: np.ndarray
     xpos: np.ndarray  # (n, pose bodies, 3)
     xquat: np.ndarray  # (n, pose bodies, 4)
+    lump_xpos: np.ndarray  # (n, lumps, 3): the laundry's lumps (none for a point load)
     tendon_friction: np.ndarray
     tendon_damping: np.ndarray
 
@@ -82,6 +84,10 @@ class Washer:
                 (self._tendon[tendon], model.site(cab).id, model.site(tub).id, actuator)
             )
         self.pose_bodies = [model.body(b).id for b in names.POSE_BODIES]
+        # what the unbalance is measured from: the laundry's lumps, else the point mass
+        self.lumps = lump_bodies(model)
+        self._unbalance_bodies = self.lumps or [model.body(names.UNBALANCE).id]
+        self._unbalance_masses = model.body_mass[self._unbalance_bodies].copy()
         # each foot sphere: its pad body's place on the cabinet (plus the geom's offset on it)
         # and, along the cabinet's z, its slide (the rubber's compression; -1: joint removed)
         self._foot_offsets = np.array(
@@ -203,6 +209,7 @@ class Washer:
             **raw,
             xpos=np.empty((n, poses, 3)),
             xquat=np.empty((n, poses, 4)),
+            lump_xpos=np.empty((n, len(self.lumps), 3)),
             tendon_friction=np.zeros((n, nt)),
             tendon_damping=np.empty((n, nt)),
         )
@@ -220,6 +227,7 @@ class Washer:
         frames.site_xpos[k] = d.site_xpos
         frames.xpos[k] = d.xpos[self.pose_bodies]
         frames.xquat[k] = d.xquat[self.pose_bodies]
+        frames.lump_xpos[k] = d.xpos[self.lumps]
         frames.tendon_damping[k] = m.tendon_damping
         if m.tendon_frictionloss.any():  # (a Bingham damper sets it as it goes)
             friction = frames.tendon_friction[k]
@@ -295,6 +303,21 @@ class Washer:
         if frames is not None:
             return frames.xpos, frames.xquat
         return self.data.xpos[self.pose_bodies].copy(), self.data.xquat[self.pose_bodies].copy()
+
+    def unbalance(self, frames: Frames | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The unbalance about the drum axis, measured from the masses the drum carries:
+        (m_u (samples,) kg m, its axial position (samples,) m, drum frame, towards the door).
+
+        The one place a run's unbalance comes from (its signals ``unbalance_kg_m`` and
+        ``unbalance_axial_m``): a laundry load's lumps as they lie (laundry.unbalance_of_points),
+        a point load's mass (the same sum over one point: m r and its x, constant)."""
+        f = self.frame() if frames is None else frames
+        drum = names.POSE_BODIES.index(names.DRUM)
+        if self.lumps:
+            points = f.lump_xpos
+        else:
+            points = f.xpos[:, [names.POSE_BODIES.index(names.UNBALANCE)]]
+        return unbalance_of_points(self._unbalance_masses, points, f.xpos[:, drum], f.xquat[:, drum])
 
     def tub_slide_addresses(self) -> list[int]:
         """qpos addresses of the tub's x, y, z slides (-1 where the model lacks one)."""

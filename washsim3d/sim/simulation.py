@@ -344,6 +344,7 @@ class Simulation:
         else:
             reference = np.full(len(frames.time), self.hold_rpm, dtype=float)
         pos, quat = w.body_poses(frames)
+        unbalance, unbalance_axial = w.unbalance(frames)
         accel = m.sensor(names.TUB_ACCEL).adr[0]
         signals = {
             "time": frames.time,
@@ -369,6 +370,9 @@ class Simulation:
             "suspension_force_n": w.suspension_force_on_cabinet(frames),
             "body_pos_m": pos,
             "body_quat_wxyz": quat,
+            "lump_pos_m": frames.lump_xpos,
+            "unbalance_kg_m": unbalance,
+            "unbalance_axial_m": unbalance_axial,
             "bumper_force_n": peak,
             "bumper_impulse_ns": impulse,
             "bumper_deflection_m": deflection,

@@ -83,7 +83,7 @@ def make_simulation(scenario: Scenario, *, unbalance: bool = True) -> Simulation
     """
     params = scenario.params
     if not unbalance:
-        params = replace(params, load=replace(params.load, unbalance_mass=0.0))
+        params = replace(params, load=params.load.without_unbalance())
     kind, controller = scenario.kind, scenario.controller()
     return Simulation(
         params,
@@ -130,6 +130,7 @@ def summarise(
     summary["walk_by_segment"] = sections.by_segment(trajectory, as_run, strike_times=strike_times)
     supervisor = getattr(sim, "supervisor", None)
     summary["supervisor"] = None if supervisor is None else supervisor.decision()
+    summary.update(sections.unbalance_metrics(trajectory, params, summary["supervisor"]))
     # ranked by net walk (how far the segment carried the machine); by path (how much it slid
     # back and forth) beside it, as the two can differ (a ramp's stick-slip, a plateau's drift)
     summary["walked_most_in"] = max(summary["walk_by_segment"], key=lambda r: r["walk_m"], default=None)

@@ -1,0 +1,227 @@
+"""The laundry load as lumps in a drum with lifters (``load.model = "laundry"``, issue 24).
+
+The wet load is ``load.lump_count`` soft spheres, each a free body (MuJoCo allows a free
+joint only on a child of the world, so the lumps live in the world frame, not under the
+drum). The drum gets what they collide with, massless geoms on its body: a wall of
+:data:`WALL_SEGMENTS` boxes whose inner faces are a polygon around ``drum.radius``, a back
+wall and the door, and ``drum.lifter_count`` lifters. Sphere-box collisions are analytic
+(REFERENCES.md). Contacts are chosen by bits, not pairs: lumps collide with lumps and with
+the drum's geoms, nothing else of the machine (not the cabinet, feet or floor). The drum's
+geoms have the higher priority, so a cloth-drum contact takes their friction and softness,
+a cloth-cloth one the lumps'.
+
+The unbalance is measured from the lumps (or the point mass) at every sample by
+:func:`unbalance_of_points`; :class:`washsim3d.machine.physics.Washer` applies it to a run.
+Called by :func:`washsim3d.machine.model.build_model` only for a laundry load, so a point
+load's model is unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from washsim3d.errors import InputError
+from washsim3d.machine import names
+from washsim3d.machine.geometry import quat_rotate
+from washsim3d.machine.params import MachineParams
+
+LUMP_BIT = 2
+"""Contact bit of the laundry: lumps have contype = conaffinity = 2 (they meet each other),
+the drum's geoms contype 2 and conaffinity 0 (they meet lumps, never each other); the feet
+and the floor use bit 1, every other geom of the machine none."""
+
+WALL_SEGMENTS = 32
+"""Boxes in the drum's collision wall: the polygon's inner faces lie at drum.radius, its
+corners 0.5 % further out (r / cos(pi / 32)), 1.2 mm at r = 0.24 m: a lump rolls over a
+corner with a radial jolt of that size, small beside its radius."""
+
+WALL_THICKNESS = 0.01
+"""Half-thickness of each wall box, m (thick enough that a lump pressed by 2000 m/s^2 at a
+1400 rpm spin does not pass through it: its contact depth is well under a millimetre)."""
+
+LIFTER_HALF_WIDTH = 0.012
+"""Half of a lifter's tangential width, m (a 24 mm rib; production lifters are 2-5 cm wide at
+the base, tapering)."""
+
+DRUM_CONTACT_PRIORITY = 1
+"""The drum's geoms win against a lump's (MuJoCo's geom priority): their friction (cloth on
+drum) and solref apply to the pair."""
+
+
+def lump_centre_radius(params: MachineParams) -> float:
+    """Radius of a lump's centre pressed to the wall (the middle of a wall face), m."""
+    return params.drum.radius - params.load.lump_radius
+
+
+def lifter_angles(params: MachineParams) -> np.ndarray:
+    """Each lifter's angle in the drum frame (from +y towards +z), rad: evenly spaced, none at
+    the bottom at home (the heap lies between two of them)."""
+    n = params.drum.lifter_count
+    return -math.pi / 2 + math.pi / max(n, 1) + 2 * math.pi * np.arange(n) / max(n, 1)
+
+
+def check_laundry(params: MachineParams) -> None:
+    """Raise :class:`InputError` for a laundry load that does not fit its drum."""
+    load, drum = params.load, params.drum
+    if drum.lifter_height >= drum.radius - 0.01:
+        raise InputError("drum.lifter_height", drum.lifter_height, f"< {drum.radius - 0.01:g} m (the drum's radius)")
+    if 2 * load.lump_radius >= min(drum.radius, 2 * drum.half_length):
+        raise InputError(
+            "load.lump_radius",
+            load.lump_radius,
+            f"< {min(drum.radius, 2 * drum.half_length) / 2:g} m (a lump that fits in the drum)",
+        )
+    timeconst = 2.0 * params.physics.timestep
+    if load.lump_timeconst < timeconst:
+        raise InputError(
+            "load.lump_timeconst",
+            load.lump_timeconst,
+            f">= 2 x physics.timestep = {timeconst:g} s (MuJoCo's stability rule)",
+        )
+
+
+def start_positions(params: MachineParams) -> np.ndarray:
+    """The lumps' centres at the start (lump_count, 3), drum frame, m: a heap on the drum's
+    floor, the lowest places of a cubic lattice of spacing 2.1 r that keep clear of the wall
+    and the lifters, each jittered by up to 0.05 r (``load.lump_seed``). The build settles it
+    under gravity (:func:`washsim3d.machine.model.build_model`: the home keyframe)."""
+    load, drum = params.load, params.drum
+    r, n = load.lump_radius, load.lump_count
+    spacing, reach = 2.1 * r, drum.radius - 1.05 * r
+    xs = np.arange(-drum.half_length + 1.05 * r, drum.half_length - 1.05 * r + 1e-12, spacing)
+    if xs.size == 0:
+        xs = np.zeros(1)
+    xs = xs - xs.mean()
+    ys = np.arange(-reach, reach + 1e-12, spacing)
+    ys = ys - ys.mean()
+    zs = -reach + spacing * np.arange(int(2 * reach / spacing) + 1)
+    points = np.array([(x, y, z) for z in zs for y in ys for x in xs if math.hypot(y, z) <= reach])
+    angles = lifter_angles(params)
+    clear = np.ones(len(points), dtype=bool)
+    inner = drum.radius - drum.lifter_height
+    for a in angles:  # the distance from each point to the lifter's radial segment (y, z)
+        u = np.array([math.cos(a), math.sin(a)])
+        along = np.clip(points[:, 1:] @ u, inner, drum.radius)
+        gap = np.linalg.norm(points[:, 1:] - along[:, None] * u, axis=1)
+        clear &= gap > 1.05 * r + LIFTER_HALF_WIDTH
+    points = points[clear]
+    if len(points) < n:
+        raise InputError(
+            "load.lump_count",
+            n,
+            f"at most {len(points)} lumps of radius {r:g} m in this drum (or a smaller load.lump_radius)",
+        )
+    rng = np.random.default_rng(load.lump_seed)
+    # lowest first; ties (one lattice layer) in the seed's order
+    order = np.lexsort((rng.permutation(len(points)), np.round(points[:, 2], 9)))
+    chosen = points[order[:n]]
+    return chosen + rng.uniform(-0.05 * r, 0.05 * r, size=chosen.shape)
+
+
+def apply_laundry(spec: mujoco.MjSpec, params: MachineParams) -> None:
+    """Add the drum's collision geoms and the lumps to ``spec`` (a laundry load only)."""
+    check_laundry(params)
+    load, drum = params.load, params.drum
+    solref = [load.lump_timeconst, load.lump_dampratio]
+    contact = {
+        "contype": LUMP_BIT,
+        "conaffinity": 0,
+        "condim": 3,
+        "priority": DRUM_CONTACT_PRIORITY,
+        "friction": [load.cloth_drum_friction, 0.005, 0.0001],
+        "solref": solref,
+        "mass": 0.0,
+        "group": 3,
+    }
+    body = spec.body(names.DRUM)
+    radius, half, t = drum.radius, drum.half_length, WALL_THICKNESS
+    chord = radius * math.tan(math.pi / WALL_SEGMENTS) + t  # overlapping corners: no gaps
+    for k in range(WALL_SEGMENTS):
+        a = 2 * math.pi * k / WALL_SEGMENTS
+        body.add_geom(
+            name=names.drum_wall(k),
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[half + t, t, chord],
+            pos=[0.0, (radius + t) * math.cos(a), (radius + t) * math.sin(a)],
+            quat=[math.cos(a / 2), math.sin(a / 2), 0.0, 0.0],  # local y radial, z tangential
+            rgba=[0.7, 0.7, 0.75, 0.2],
+            **contact,
+        )
+    for name, x in ((names.DRUM_BACK, -half - t), (names.DRUM_DOOR, half + t)):
+        body.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[t, radius + t, radius + t],
+            pos=[x, 0.0, 0.0],
+            rgba=[0.7, 0.7, 0.75, 0.2],
+            **contact,
+        )
+    h = drum.lifter_height
+    for k, a in enumerate(lifter_angles(params)):
+        body.add_geom(
+            name=names.drum_lifter(k),
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[half, h / 2, LIFTER_HALF_WIDTH],
+            pos=[0.0, (radius - h / 2) * math.cos(a), (radius - h / 2) * math.sin(a)],
+            quat=[math.cos(a / 2), math.sin(a / 2), 0.0, 0.0],
+            rgba=[0.55, 0.55, 0.6, 1.0],
+            **{**contact, "group": 2},
+        )
+    origin = np.array([params.tub.center_x, 0.0, params.tub.center_z])  # the drum axis at home
+    r, m = load.lump_radius, load.lump_mass
+    inertia = 0.4 * m * r * r  # a solid sphere
+    for i, p in enumerate(start_positions(params)):
+        lump = spec.worldbody.add_body(name=names.lump(i), pos=origin + p)
+        lump.add_freejoint(name=names.lump_joint(i))
+        lump.add_geom(
+            name=names.lump_geom(i),
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[r, 0, 0],
+            mass=m,
+            contype=LUMP_BIT,
+            conaffinity=LUMP_BIT,
+            condim=3,
+            friction=[load.cloth_cloth_friction, 0.005, 0.0001],
+            solref=solref,
+            rgba=[0.25, 0.45, 0.85, 1.0],
+            group=2,
+        )
+        lump.explicitinertial = True
+        lump.mass = m
+        lump.inertia = [inertia, inertia, inertia]
+
+
+def lump_bodies(model: mujoco.MjModel) -> list[int]:
+    """Body ids of the model's lumps, in order (none for a point load)."""
+    out = []
+    while (b := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, names.lump(len(out)))) >= 0:
+        out.append(b)
+    return out
+
+
+def unbalance_of_points(
+    masses: np.ndarray, points: np.ndarray, drum_pos: np.ndarray, drum_quat: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The unbalance of point masses about the drum axis: (moment (..., ) kg m, axial position
+    (..., ) m).
+
+    ``masses`` (k,) kg; ``points`` (..., k, 3) world positions, m; ``drum_pos`` (..., 3) and
+    ``drum_quat`` (..., 4, w first): the drum body's world pose (its x axis the drum axis).
+    The static unbalance is U = sum m_i rho_i (rho_i: each point's offset from the axis,
+    perpendicular to it), the moment |U|; its axial position is that of the resultant,
+    x_U = sum m_i x_i (rho_i . U) / |U|^2 (a point mass's own x; 0 where U = 0). Positions
+    are in the drum frame: x from the drum's centre towards the door.
+    """
+    conj = np.asarray(drum_quat, dtype=float) * np.array([1.0, -1.0, -1.0, -1.0])
+    offset = np.asarray(points, dtype=float) - np.asarray(drum_pos, dtype=float)[..., None, :]
+    local = quat_rotate(conj[..., None, :], offset)  # drum frame
+    m = np.asarray(masses, dtype=float)
+    rho = local[..., 1:]
+    u = (m[:, None] * rho).sum(axis=-2)
+    moment = np.linalg.norm(u, axis=-1)
+    along = (m * local[..., 0] * (rho * u[..., None, :]).sum(axis=-1)).sum(axis=-1)
+    axial = np.divide(along, moment**2, out=np.zeros_like(moment), where=moment > 1e-12)
+    return moment, axial
