@@ -61,7 +61,8 @@ springs, dampers and bellows on the cabinet (world frame; -M g at rest); ``foot_
 ``body_quat_wxyz`` are the world poses of names.POSE_BODIES; ``lump_pos_m`` (n, lumps, 3) the
 world positions of a laundry load's lumps (n, 0, 3 for a point load); ``unbalance_kg_m`` (n,)
 the unbalance m_u about the drum axis measured from the lumps or the point mass, and
-``unbalance_axial_m`` (n,) its axial position in the drum frame (towards the door). Bumpers (n, names.BUMPERS),
+``unbalance_axial_m`` (n,) its axial position in the drum frame (towards the door).
+Bumpers (n, names.BUMPERS),
 each over the interval that ends at the sample: ``bumper_force_n`` the pad's peak force on
 the tub, ``bumper_impulse_ns`` its impulse, ``bumper_deflection_m`` its deepest
 compression; ``wall_clearance_m`` (n, names.WALLS) the tub's outline to each wall's inner

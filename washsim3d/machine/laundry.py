@@ -67,7 +67,9 @@ def check_laundry(params: MachineParams) -> None:
     """Raise :class:`InputError` for a laundry load that does not fit its drum."""
     load, drum = params.load, params.drum
     if drum.lifter_height >= drum.radius - 0.01:
-        raise InputError("drum.lifter_height", drum.lifter_height, f"< {drum.radius - 0.01:g} m (the drum's radius)")
+        raise InputError(
+            "drum.lifter_height", drum.lifter_height, f"< {drum.radius - 0.01:g} m (the drum's radius)"
+        )
     if 2 * load.lump_radius >= min(drum.radius, 2 * drum.half_length):
         raise InputError(
             "load.lump_radius",
