@@ -139,7 +139,8 @@ def describe_type(annotation: Any, metadata: list[Any]) -> tuple[str, str, str, 
         return f"list of {item[0]}", item[1], allowed, item[3]
     meta = _declared(metadata)
     if meta is not None:
-        kind = "string" if meta.get("choices") is not None else "number"
+        whole = any(isinstance(m, Declared) and m.whole for m in metadata)
+        kind = "string" if meta.get("choices") is not None else "whole number" if whole else "number"
         return kind, unit_text(meta), _range(meta), meta.get("source", "")
     if origin is Literal:
         return "string", "", allowed_text({"choices": typing.get_args(bare)}), ""

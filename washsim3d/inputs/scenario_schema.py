@@ -65,6 +65,7 @@ class Declared:
     meta: Callable[[], dict[str, Any]]
     le: float | None = None
     exclude: tuple[str, ...] = ()
+    whole: bool = False
 
     def read(self) -> dict[str, Any]:
         """The metadata now, with ``le`` narrowing the upper bound and ``exclude`` dropping choices."""
@@ -77,12 +78,17 @@ class Declared:
 
 
 def value_type(
-    meta: Callable[[], dict[str, Any]], *, le: float | None = None, exclude: tuple[str, ...] = ()
+    meta: Callable[[], dict[str, Any]],
+    *,
+    le: float | None = None,
+    exclude: tuple[str, ...] = (),
+    whole: bool = False,
 ) -> Any:
     """A field whose type and range are ``meta()``'s, a quantity's metadata read each time a
-    value is validated: a float (TOML integers accepted) or one of its choices, the range in
-    every error. ``le`` narrows the upper bound, ``exclude`` drops choices."""
-    declared = Declared(meta, le, exclude)
+    value is validated: a float (TOML integers accepted), a whole number (``whole``: a count)
+    or one of its choices, the range in every error. ``le`` narrows the upper bound,
+    ``exclude`` drops choices."""
+    declared = Declared(meta, le, exclude, whole)
 
     def check(value: Any) -> Any:
         m = declared.read()
@@ -90,11 +96,13 @@ def value_type(
             if isinstance(value, str) and value in m["choices"]:
                 return value
             raise ValueError(allowed_text(m))
+        if whole and (isinstance(value, bool) or not isinstance(value, int)):
+            raise ValueError(allowed_text(m, what="whole number"))
         try:  # the floor is the machine's own rule, checked where the parameter is set
             check_value("", value, {**m, "floor": None, "items": False, "length": None})
         except InputError as err:
-            raise ValueError(err.allowed) from None
-        return float(value)
+            raise ValueError(allowed_text(m, what="whole number") if whole else err.allowed) from None
+        return int(value) if whole else float(value)
 
     return Annotated[Any, BeforeValidator(check), declared]
 
@@ -120,8 +128,10 @@ def parameter_type(path: str, *, le: float | None = None, exclude: tuple[str, ..
     """The value type of a scenario key that sets machine parameter ``path`` (its range or
     choices from washsim3d.machine.params' ``quantity`` metadata, the one source): ``le`` narrows
     the upper bound, ``exclude`` drops choices (for a list parameter: the type of an item)."""
-    _parameter_field(path)  # a misspelt path fails at import, not at the first file
-    return value_type(lambda: {**parameter_meta(path), "length": None}, le=le, exclude=exclude)
+    cls, name = _parameter_field(path)  # a misspelt path fails at import, not at the first file
+    default = cls.__dataclass_fields__[name].default  # type: ignore[attr-defined]
+    whole = isinstance(default, int) and not isinstance(default, bool)  # a count
+    return value_type(lambda: {**parameter_meta(path), "length": None}, le=le, exclude=exclude, whole=whole)
 
 
 def own_type(name: str) -> Any:
@@ -173,6 +183,17 @@ class LoadSection(_Section):
     unbalance_kg: parameter_type("load.unbalance_mass") | None = None
     unbalance_radius_m: parameter_type("load.unbalance_radius") | None = None
     unbalance_position: parameter_type("load.unbalance_position") | None = None
+    model: parameter_type("load.model") | None = None
+    """the load: ``"point"`` (a balanced shell and a point unbalance) or ``"laundry"`` (lumps in a
+    drum with lifters, whose unbalance is measured; docs: The laundry load)"""
+    laundry_dry_kg: parameter_type("load.laundry_dry_mass") | None = None
+    """a laundry load's dry mass"""
+    water_content: parameter_type("load.water_content") | None = None
+    """a laundry load's water, kg per kg of dry cloth"""
+    lump_count: parameter_type("load.lump_count") | None = None
+    """how many lumps a laundry load is"""
+    lump_seed: parameter_type("load.lump_seed") | None = None
+    """the seed of the lumps' starting heap"""
 
 
 class FloorSection(_Section):
@@ -316,6 +337,11 @@ SCENARIO_KEYS = {
     "load.unbalance_mass": "load.unbalance_kg",
     "load.unbalance_radius": "load.unbalance_radius_m",
     "load.unbalance_position": "load.unbalance_position",
+    "load.model": "load.model",
+    "load.laundry_dry_mass": "load.laundry_dry_kg",
+    "load.water_content": "load.water_content",
+    "load.lump_count": "load.lump_count",
+    "load.lump_seed": "load.lump_seed",
     "floor.friction": "floor.mu",
     "floor.friction_per_foot": "floor.foot_mu",
     "cabinet.foot_height_offsets": "floor.foot_height_offsets_m",
