@@ -63,6 +63,13 @@ def lifter_angles(params: MachineParams) -> np.ndarray:
     return -math.pi / 2 + math.pi / max(n, 1) + 2 * math.pi * np.arange(n) / max(n, 1)
 
 
+def lifter_face_tilt(params: MachineParams) -> float:
+    """The angle (rad) between a lifter's line and the centre of a lump it carries on the wall:
+    each plate's face is parallel to that lump's radial line (apply_laundry)."""
+    centre = lump_centre_radius(params)
+    return math.asin(min(1.0, params.load.lump_radius / centre)) + math.asin(LIFTER_HALF_WIDTH / centre)
+
+
 def check_laundry(params: MachineParams) -> None:
     """Raise :class:`InputError` for a laundry load that does not fit its drum."""
     load, drum = params.load, params.drum
@@ -87,28 +94,34 @@ def check_laundry(params: MachineParams) -> None:
 
 def start_positions(params: MachineParams) -> np.ndarray:
     """The lumps' centres at the start (lump_count, 3), drum frame, m: a heap on the drum's
-    floor, the lowest places of a cubic lattice of spacing 2.1 r that keep clear of the wall
-    and the lifters, each jittered by up to 0.05 r (``load.lump_seed``). The build settles it
-    under gravity (:func:`washsim3d.machine.model.build_model`: the home keyframe)."""
+    floor, the lowest of a set of places 2.05 r apart (rings about the axis, each ring's first
+    place in the middle of a pocket between two lifters, layers 2.05 r apart along it) that
+    keep clear of the wall and the lifters, each jittered by up to 0.05 r
+    (``load.lump_seed``). The build settles the heap under gravity
+    (:func:`washsim3d.machine.model.build_model`: the home keyframe)."""
     load, drum = params.load, params.drum
     r, n = load.lump_radius, load.lump_count
-    spacing, reach = 2.1 * r, drum.radius - 1.05 * r
+    spacing, reach = 2.05 * r, drum.radius - 1.02 * r
     xs = np.arange(-drum.half_length + 1.05 * r, drum.half_length - 1.05 * r + 1e-12, spacing)
-    if xs.size == 0:
-        xs = np.zeros(1)
-    xs = xs - xs.mean()
-    ys = np.arange(-reach, reach + 1e-12, spacing)
-    ys = ys - ys.mean()
-    zs = -reach + spacing * np.arange(int(2 * reach / spacing) + 1)
-    points = np.array([(x, y, z) for z in zs for y in ys for x in xs if math.hypot(y, z) <= reach])
+    xs = xs - xs.mean() if xs.size else np.zeros(1)
     angles = lifter_angles(params)
+    offset = angles[0] + math.pi / len(angles) if len(angles) else -math.pi / 2
+    places, rho = [], reach
+    while rho >= spacing / 2:  # rings inwards; each place a chord of >= spacing from the next
+        count = int(math.pi / math.asin(min(1.0, spacing / (2 * rho))))
+        places += [(rho, offset + 2 * math.pi * j / count) for j in range(count)]
+        rho -= spacing
+    if rho + spacing >= spacing:  # the axis, where the innermost ring leaves room for it
+        places.append((0.0, 0.0))
+    yz = np.array([(p * math.cos(a), p * math.sin(a)) for p, a in places])
+    points = np.array([(x, y, z) for y, z in yz for x in xs])
     clear = np.ones(len(points), dtype=bool)
     inner = drum.radius - drum.lifter_height
     for a in angles:  # the distance from each point to the lifter's radial segment (y, z)
         u = np.array([math.cos(a), math.sin(a)])
         along = np.clip(points[:, 1:] @ u, inner, drum.radius)
         gap = np.linalg.norm(points[:, 1:] - along[:, None] * u, axis=1)
-        clear &= gap > 1.05 * r + LIFTER_HALF_WIDTH
+        clear &= gap > r + LIFTER_HALF_WIDTH / 2  # touching at most: the settle parts them
     points = points[clear]
     if len(points) < n:
         raise InputError(
@@ -117,7 +130,7 @@ def start_positions(params: MachineParams) -> np.ndarray:
             f"at most {len(points)} lumps of radius {r:g} m in this drum (or a smaller load.lump_radius)",
         )
     rng = np.random.default_rng(load.lump_seed)
-    # lowest first; ties (one lattice layer) in the seed's order
+    # lowest first; ties (one level) in the seed's order
     order = np.lexsort((rng.permutation(len(points)), np.round(points[:, 2], 9)))
     chosen = points[order[:n]]
     return chosen + rng.uniform(-0.05 * r, 0.05 * r, size=chosen.shape)
@@ -161,17 +174,31 @@ def apply_laundry(spec: mujoco.MjSpec, params: MachineParams) -> None:
             rgba=[0.7, 0.7, 0.75, 0.2],
             **contact,
         )
-    h = drum.lifter_height
+    h, r_l = drum.lifter_height, load.lump_radius
+    # Each lifter is two plates, one per turning direction, each face tilted so that it is
+    # parallel to the radial line through the centre of a lump resting on the wall against it:
+    # the face pushes such a lump tangentially, as a lifter carrying a lump does (its radial
+    # push would hold the lump on the wall past cos phi = Fr). At the lump's centre the faces
+    # stand LIFTER_HALF_WIDTH either side of the lifter's line and the plates (each half that
+    # thick) meet on it; tilted both ways they cross there (an X, so that neither plate stands
+    # proud of the other's face: 6 mm apart at the wall for the default lump, no slot a lump
+    # enters).
+    plate, tilt = LIFTER_HALF_WIDTH / 2, lifter_face_tilt(params)
     for k, a in enumerate(lifter_angles(params)):
-        body.add_geom(
-            name=names.drum_lifter(k),
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[half, h / 2, LIFTER_HALF_WIDTH],
-            pos=[0.0, (radius - h / 2) * math.cos(a), (radius - h / 2) * math.sin(a)],
-            quat=[math.cos(a / 2), math.sin(a / 2), 0.0, 0.0],
-            rgba=[0.55, 0.55, 0.6, 1.0],
-            **{**contact, "group": 2},
-        )
+        for face, side in (("fore", 1.0), ("aft", -1.0)):
+            b_ = a + side * tilt  # the radial line of the lump this face carries
+            radial = np.array([math.cos(b_), math.sin(b_)])
+            tangent = np.array([-math.sin(b_), math.cos(b_)])
+            yz = (radius - h / 2) * radial - side * (r_l + plate) * tangent
+            body.add_geom(
+                name=names.drum_lifter(k, face),
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[half, h / 2, plate],
+                pos=[0.0, yz[0], yz[1]],
+                quat=[math.cos(b_ / 2), math.sin(b_ / 2), 0.0, 0.0],
+                rgba=[0.55, 0.55, 0.6, 1.0],
+                **{**contact, "group": 2},
+            )
     origin = np.array([params.tub.center_x, 0.0, params.tub.center_z])  # the drum axis at home
     r, m = load.lump_radius, load.lump_mass
     inertia = 0.4 * m * r * r  # a solid sphere
@@ -191,8 +218,10 @@ def apply_laundry(spec: mujoco.MjSpec, params: MachineParams) -> None:
             rgba=[0.25, 0.45, 0.85, 1.0],
             group=2,
         )
-        lump.explicitinertial = True
+        lump.explicitinertial = True  # its centre at the body's origin (the spec's ipos is not)
         lump.mass = m
+        lump.ipos = [0.0, 0.0, 0.0]
+        lump.iquat = [1.0, 0.0, 0.0, 0.0]
         lump.inertia = [inertia, inertia, inertia]
 
 

@@ -129,8 +129,10 @@ def drum_wall(index: int) -> str:
     return f"drum_wall_{index}"
 
 
-def drum_lifter(index: int) -> str:
-    return f"drum_lifter_{index}"
+def drum_lifter(index: int, face: str) -> str:
+    """One of lifter ``index``'s two plates (``face`` "fore" or "aft": the face that carries
+    the lumps when the drum turns forwards or backwards)."""
+    return f"drum_lifter_{index}_{face}"
 
 
 # Tendons (force elements) and their anchor sites: (cabinet side, tub side)
