@@ -23,6 +23,8 @@ SPRINGS = f"{SUSPENSION}/springs"
 DAMPERS = f"{SUSPENSION}/dampers"
 BELLOWS = f"{SUSPENSION}/bellows"
 FOOT_FORCES = "world/foot_forces"
+LAUNDRY = "world/laundry"
+"""The laundry's lumps (load.model = "laundry"): spheres at their world positions."""
 FLOOR_TRACE = "world/floor_trace"
 FLOOR_TRACE_ORIGIN = f"{FLOOR_TRACE}/origin"
 FLOOR_TRACE_DOOR = f"{FLOOR_TRACE}/door"
@@ -92,6 +94,11 @@ CLEARANCE = PlotGroup(
     ((214, 39, 40), (44, 160, 44), (31, 119, 180), (255, 127, 14), (148, 103, 189), (140, 86, 75)),
 )
 
+UNBALANCE = PlotGroup("plots/load/unbalance", "Unbalance m_u (measured)", "kg m", ("m_u",), ((214, 39, 40),))
+UNBALANCE_AXIAL = PlotGroup(
+    "plots/load/unbalance_axial", "Unbalance axial position (+: door)", "mm", ("x",), ((31, 119, 180),)
+)
+
 PLOT_GROUPS = (
     TUB_DISPLACEMENT,
     DRUM_SPEED,
@@ -106,6 +113,8 @@ PLOT_GROUPS = (
     FOOT_SLIP,
     LIFT_OFF,
     FORCE_RATIO,
+    UNBALANCE,
+    UNBALANCE_AXIAL,
 )
 """Every plot, in layout order (two columns, read down then across)."""
 
@@ -127,6 +136,7 @@ TABS = (
     ("Tub", (TUB_DISPLACEMENT, CLEARANCE, DAMPER_FORCE, MR_VOLTS)),
     ("Forces", (TRANSMITTED_FORCE, SLIDING_MARGIN, FORCE_RATIO)),
     ("Feet", (FOOT_NORMAL, FOOT_SLIP, LIFT_OFF)),
+    ("Load", (UNBALANCE, UNBALANCE_AXIAL, DRUM_SPEED)),
 )
 """The plots by topic, one tab each (the first, the walk, open): three a tab (four with MR
 dampers), so that each reads at 1600 x 1000 (its legend whole, ticks on its axes)."""

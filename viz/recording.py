@@ -265,6 +265,8 @@ def _log_geometry(rec: rr.RecordingStream, model: mujoco.MjModel) -> None:
         kind = int(model.geom_type[g])
         if kind == mujoco.mjtGeom.mjGEOM_PLANE:
             continue  # the floor slab stands in for planes
+        if _laundry_only_in_time(model, g):
+            continue
         index, pos, quat = pose_frame(
             model,
             int(model.geom_bodyid[g]),
@@ -304,6 +306,22 @@ def _log_geometry(rec: rr.RecordingStream, model: mujoco.MjModel) -> None:
         else:
             continue  # meshes and height fields are not drawn
         rec.log(f"{parent}/{name}", shape, static=True, strict=True)
+
+
+def _laundry_only_in_time(model: mujoco.MjModel, geom: int) -> bool:
+    """A laundry geom the static scene leaves out: a lump (drawn in time, bp.LAUNDRY) or one of
+    the drum's collision boxes (its wall, back and door: the drum's shell shows the drum)."""
+    name = model.geom(geom).name
+    body = model.body(int(model.geom_bodyid[geom])).name
+    return names.is_lump(body) or name.startswith("drum_wall_") or name in (names.DRUM_BACK, names.DRUM_DOOR)
+
+
+def _lump_geoms(model: mujoco.MjModel) -> list[int]:
+    """The lumps' sphere geoms, in order (none for a point load)."""
+    out = []
+    while (g := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.lump_geom(len(out)))) >= 0:
+        out.append(g)
+    return out
 
 
 def write_recording(
@@ -359,6 +377,18 @@ def log_static(rec: rr.RecordingStream, model: mujoco.MjModel) -> None:
     """What does not change in time: the axes, the geometry and every temporal entity's style."""
     rec.log(bp.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True, strict=True)
     _log_geometry(rec, model)
+    lumps = _lump_geoms(model)
+    if lumps:  # their radii and colours once; their centres in time (_log_scene)
+        rec.log(
+            bp.LAUNDRY,
+            rr.Ellipsoids3D.from_fields(
+                half_sizes=[[model.geom_size[g][0]] * 3 for g in lumps],
+                colors=[_rgba(model.geom_rgba[g]) for g in lumps],
+                fill_mode="solid",
+            ),
+            static=True,
+            strict=True,
+        )
     for path, (elements, color, radius) in _SUSPENSION_STYLE.items():
         rec.log(
             path,
@@ -479,6 +509,17 @@ def _log_scene(
             strict=True,
         )
 
+    lumps = np.asarray(trajectory.signals.get("lump_pos_m", np.zeros((len(time), 0, 3))), dtype=float)
+    if lumps.shape[1]:  # the laundry's lumps, each a free body of the world
+        rec.send_columns(
+            bp.LAUNDRY,
+            indexes=times,
+            columns=rr.Ellipsoids3D.columns(centers=lumps[idx].reshape(-1, 3).astype(np.float32)).partition(
+                [lumps.shape[1]] * k
+            ),
+            strict=True,
+        )
+
     feet = [model.geom(f) for f in names.FEET]
     radius = np.array([model.geom_size[foot.id][0] for foot in feet])
     contacts = np.asarray(trajectory["foot_pos_m"], dtype=float)[idx].copy()
@@ -515,7 +556,7 @@ def plot_values(
     def signal(name: str) -> np.ndarray:
         return np.asarray(trajectory[name])[start:]
 
-    return {
+    values = {
         bp.TUB_DISPLACEMENT.path: signal("tub_displacement_m") * 1e3,
         bp.DRUM_SPEED.path: np.column_stack([signal("drum_speed_rpm"), signal("reference_rpm")]),
         bp.DAMPER_FORCE.path: signal("damper_force_n"),
@@ -529,6 +570,10 @@ def plot_values(
         bp.FOOT_SLIP.path: derived["foot_slip"] * 1e3,
         bp.LIFT_OFF.path: np.column_stack([derived["lift_off_class"], derived["chatter"]]),
     }
+    if "unbalance_kg_m" in trajectory.signals:  # (a trajectory saved before issue 24 lacks it)
+        values[bp.UNBALANCE.path] = signal("unbalance_kg_m")[:, None]
+        values[bp.UNBALANCE_AXIAL.path] = signal("unbalance_axial_m")[:, None] * 1e3
+    return values
 
 
 def _log_plots(

@@ -46,6 +46,9 @@ LIFTER_HALF_WIDTH = 0.012
 """Half of a lifter's tangential width, m (a 24 mm rib; production lifters are 2-5 cm wide at
 the base, tapering)."""
 
+LUMP_RGBA = [0.95, 0.8, 0.35, 1.0]
+"""A towel's yellow: the lumps stand out against the drum's grey and the tub's blue."""
+
 DRUM_CONTACT_PRIORITY = 1
 """The drum's geoms win against a lump's (MuJoCo's geom priority): their friction (cloth on
 drum) and solref apply to the pair."""
@@ -140,6 +143,10 @@ def apply_laundry(spec: mujoco.MjSpec, params: MachineParams) -> None:
     """Add the drum's collision geoms and the lumps to ``spec`` (a laundry load only)."""
     check_laundry(params)
     load, drum = params.load, params.drum
+    # the lumps stand for the balanced shell and the point mass: their bodies stay (massless,
+    # model._apply_values), their geoms go, so neither the view nor a contact sees them
+    spec.delete(spec.geom(names.LAUNDRY_SHELL))
+    spec.delete(spec.geom(names.UNBALANCE_GEOM))
     solref = [load.lump_timeconst, load.lump_dampratio]
     contact = {
         "contype": LUMP_BIT,
@@ -215,7 +222,7 @@ def apply_laundry(spec: mujoco.MjSpec, params: MachineParams) -> None:
             condim=3,
             friction=[load.cloth_cloth_friction, 0.005, 0.0001],
             solref=solref,
-            rgba=[0.25, 0.45, 0.85, 1.0],
+            rgba=LUMP_RGBA,
             group=2,
         )
         lump.explicitinertial = True  # its centre at the body's origin (the spec's ipos is not)

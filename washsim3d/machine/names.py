@@ -99,6 +99,7 @@ def bumper_stop_force(bumper: str) -> str:
 
 
 LAUNDRY_SHELL = "laundry_shell"
+UNBALANCE_GEOM = "unbalance_mass"
 
 # The laundry model (load.model = "laundry", washsim3d.machine.laundry): lumps, each a free
 # body of the world, and the drum's collision geoms (none of them in the MJCF file).
