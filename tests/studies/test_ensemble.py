@@ -85,6 +85,36 @@ def test_committed_ensembles_share_ranges_with_other_seeds():
         assert getattr(training.data, key) == getattr(held_out.data, key)
 
 
+LOAD_DRAWS = "laundry_dry_kg = [1.0, 6.0]\nwater_content = [0.5, 1.0]\nlump_count = [8, 16]"
+
+
+def test_an_ensemble_of_loads_draws_loads_not_unbalances(tmp_path):
+    # Issue 24 item 5: with laundry draws each case is a laundry load (its unbalance an
+    # outcome): dry mass, water and lump count uniform over the file's ranges (the count a
+    # whole number, both ends included), its own lump seed, from default_rng([seed, case])
+    # in that order, then the floor; no unbalance is drawn.
+    path = _tiny_with(tmp_path, "unbalance_kg_m = [0.1, 0.7]\nunbalance_axial_m = [-0.12, 0.12]", LOAD_DRAWS)
+    ensemble = load_ensemble(path, cases=40)
+    counts = set()
+    for case in ensemble.cases:
+        d, ch = case.drawn, case.changes
+        assert ch["load.model"] == "laundry" and "load.unbalance_kg" not in ch and "unbalance_kg_m" not in d
+        assert 1.0 <= d["laundry_dry_kg"] <= 6.0 and 0.5 <= d["water_content"] <= 1.0
+        assert isinstance(d["lump_count"], int) and 8 <= d["lump_count"] <= 16
+        counts.add(d["lump_count"])
+        rng = np.random.default_rng([ensemble.seed, case.index])
+        assert d["laundry_dry_kg"] == pytest.approx(rng.uniform(1.0, 6.0), rel=1e-5)
+        load = ensemble.scenario(case).params.load
+        assert load.laundry and load.lump_count == d["lump_count"] and load.lump_seed == d["lump_seed"]
+    assert len({c.drawn["lump_seed"] for c in ensemble.cases}) == 40
+    assert {8, 16} <= counts  # both ends included (the seed is fixed, so this cannot flake)
+    again = load_ensemble(path, cases=40)
+    assert [c.changes for c in again.cases] == [c.changes for c in ensemble.cases]
+    with pytest.raises(InputError) as err:
+        load_ensemble(_tiny_with(tmp_path, "unbalance_kg_m = [0.1, 0.7]", "lump_count = [8.5, 12]"))
+    assert err.value.field == "draw.lump_count"
+
+
 def _tiny_with(tmp_path: Path, old: str, new: str) -> Path:
     """The tiny ensemble with one line changed, its paths absolute."""
     text = TINY.read_text()

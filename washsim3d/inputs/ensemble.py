@@ -18,6 +18,12 @@ floor_mu = [0.3, 0.5]
 "run.baseline" = false
 ```
 
+An ensemble of laundry loads (issue 24) draws loads, not unbalances: with any of
+``laundry_dry_kg``, ``water_content`` or ``lump_count`` in [draw], each case is a
+``load.model = "laundry"`` load with those drawn (the others the base scenario's) and its own
+``lump_seed``; its unbalance is what the program's distribution makes of it (evaluate's
+``unbalance_spin_kg_m``, beside its walk). Then the floor and the spread, as below.
+
 Case ``i`` is drawn from its own generator, ``numpy.random.default_rng([seed, i])``, in a
 fixed order (unbalance, axial position, floor, then the spread in file order), so a case
 does not depend on how many cases are asked for: ``--cases 8`` is the first 8 of 32, and
@@ -113,6 +119,26 @@ class DrawSection(BaseModel):
     """the unbalance's axial position from the drum's middle (front positive), drawn uniformly"""
     floor_mu: _pair(None, None, "", parameter="floor.friction") = (0.3, 0.5)
     """the floor's friction, drawn uniformly"""
+    laundry_dry_kg: _pair(None, None, "", parameter="load.laundry_dry_mass") | None = None
+    """a laundry load's dry mass, drawn uniformly: with it (or ``water_content`` or
+    ``lump_count``) the cases are loads of lumps (``load.model = "laundry"``), each with its
+    own lump seed, and the unbalance is what their distribution makes (no unbalance drawn)"""
+    water_content: _pair(None, None, "", parameter="load.water_content") | None = None
+    """a laundry load's water per kg of dry cloth, drawn uniformly"""
+    lump_count: _pair(None, None, "", parameter="load.lump_count") | None = None
+    """a laundry load's number of lumps, a whole number drawn uniformly from [low, high]"""
+
+    @field_validator("lump_count")
+    @classmethod
+    def _whole(cls, value: tuple[float, float] | None) -> tuple[float, float] | None:
+        if value is not None and any(v != int(v) for v in value):
+            raise ValueError("[low, high]: whole numbers of lumps")
+        return value
+
+    @property
+    def loads(self) -> bool:
+        """Whether the cases draw laundry loads rather than unbalances."""
+        return any(v is not None for v in (self.laundry_dry_kg, self.water_content, self.lump_count))
 
 
 def _spread_value(value: Any) -> float:
@@ -200,21 +226,43 @@ def draw_cases(data: EnsembleFile, base: Scenario, *, seed: int, count: int) -> 
     cases = []
     for index in range(count):
         rng = np.random.default_rng([seed, index])
-        moment = _sig(rng.uniform(*data.draw.unbalance_kg_m))
-        axial = _sig(rng.uniform(*data.draw.unbalance_axial_m))
-        mu = _sig(rng.uniform(*data.draw.floor_mu))
-        factors = {path: _sig(1.0 + rng.uniform(-h, h)) for path, h in data.spread.items()}
         changes: dict[str, Any] = dict(data.set)
-        changes["load.unbalance_kg"] = _sig(moment / radius)
-        changes["load.unbalance_position"] = "front" if axial > 0 else "rear" if axial < 0 else "middle"
-        changes["machine.set.load.unbalance_axial_offset"] = abs(axial)
+        if data.draw.loads:  # the load's own draws; its unbalance is an outcome
+            drawn: dict[str, float] = _draw_load(rng, data.draw, base)
+            changes.update({f"load.{key}": value for key, value in drawn.items()})
+            changes["load.model"] = "laundry"
+            mu = _sig(rng.uniform(*data.draw.floor_mu))
+        else:  # the order of the draws of every ensemble before issue 24: the same cases
+            moment = _sig(rng.uniform(*data.draw.unbalance_kg_m))
+            axial = _sig(rng.uniform(*data.draw.unbalance_axial_m))
+            mu = _sig(rng.uniform(*data.draw.floor_mu))
+            changes["load.unbalance_kg"] = _sig(moment / radius)
+            changes["load.unbalance_position"] = "front" if axial > 0 else "rear" if axial < 0 else "middle"
+            changes["machine.set.load.unbalance_axial_offset"] = abs(axial)
+            drawn = {"unbalance_kg_m": moment, "unbalance_axial_m": axial}
+        factors = {path: _sig(1.0 + rng.uniform(-h, h)) for path, h in data.spread.items()}
         changes["floor.mu"] = mu
         for path, factor in factors.items():
             changes[f"machine.set.{path}"] = _sig(nominal[path] * factor)
-        drawn = {"unbalance_kg_m": moment, "unbalance_axial_m": axial, "floor_mu": mu}
+        drawn["floor_mu"] = mu
         drawn.update({f"spread.{path}": factor for path, factor in factors.items()})
         cases.append(Case(index=index, changes=changes, drawn=drawn))
     return tuple(cases)
+
+
+def _draw_load(rng: np.random.Generator, draw: DrawSection, base: Scenario) -> dict[str, float]:
+    """A laundry case's load (scenario [load] keys): dry mass, water, lump count (each drawn
+    where the file gives a range, else the base scenario's), and its own lump seed."""
+    load = base.params.load
+    dry = _sig(rng.uniform(*draw.laundry_dry_kg)) if draw.laundry_dry_kg else load.laundry_dry_mass
+    water = _sig(rng.uniform(*draw.water_content)) if draw.water_content else load.water_content
+    if draw.lump_count:
+        low, high = math.ceil(draw.lump_count[0]), math.floor(draw.lump_count[1])
+        lumps = int(rng.integers(low, high + 1))
+    else:
+        lumps = load.lump_count
+    seed = int(rng.integers(0, 2**31 - 1))
+    return {"laundry_dry_kg": dry, "water_content": water, "lump_count": lumps, "lump_seed": seed}
 
 
 def _nominal(base: Scenario, path: str) -> float:

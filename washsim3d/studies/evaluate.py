@@ -335,6 +335,10 @@ def case_rows(ensemble: Ensemble, entries: list[ControllerEntry], out: Path) -> 
                 check_metrics(summary, out / run_id / "summary.json")
             row.update({k: summary.get(k) if status == "ok" else None for k in METRICS})
             row["spin_rpm"] = _spin_rpm(summary) if status == "ok" else None
+            # the unbalance the case spun with: a point load's m_u, a laundry load's as its
+            # distribution left it (measured in the spin)
+            measured = (summary.get("unbalance") or {}) if status == "ok" else {}
+            row["unbalance_spin_kg_m"] = measured.get("unbalance_spin_kg_m")
             rows.append(row)
     return rows
 
