@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from washsim3d.analysis import sections
 from washsim3d.control.supervision import DISTRIBUTION_RPM, SpinSupervisor
 from washsim3d.errors import InputError
 from washsim3d.inputs.programs import Program, Segment
@@ -319,3 +320,7 @@ def test_a_redistributing_run_grows_and_the_point_load_stays_where_it_is():
     tumble = (trajectory["time"] > 7.0 + 0.005) & (trajectory["time"] < 8.0 - 0.005)  # 6 s + 1 s down
     assert np.all(trajectory["reference_rpm"][tumble] == 52.0)
     assert sim.program_as_run.duration_s == pytest.approx(SHORT.duration_s + d["time_added_s"])
+    # every estimate beside the unbalance measured then: a point mass's m_u, 3.5 kg x 0.2 m
+    estimates = sections.unbalance_metrics(trajectory, params, d)["unbalance"]["estimates"]
+    assert [e["action"] for e in estimates] == ["redistribute", "spin"]
+    assert [e["measured_kg_m"] for e in estimates] == pytest.approx([0.7, 0.7], rel=1e-9)

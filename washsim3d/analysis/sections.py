@@ -371,6 +371,19 @@ def unbalance_metrics(
         k = int(np.clip(np.searchsorted(time, decision["time_s"]), 0, len(time) - 1))
         out["unbalance_at_estimate_kg_m"] = float(u[k])
         out["unbalance_at_estimate_axial_m"] = float(axial[k])
+        # a redistributing supervisor's every estimate, beside what the drum carried then
+        out["estimates"] = []
+        for attempt in decision.get("attempts", []):
+            k = int(np.clip(np.searchsorted(time, attempt["time_s"]), 0, len(time) - 1))
+            out["estimates"].append(
+                {
+                    "time_s": attempt["time_s"],
+                    "action": attempt["action"],
+                    "estimated_kg_m": attempt["estimated_unbalance_kg_m"],
+                    "measured_kg_m": float(u[k]),
+                    "measured_axial_m": float(axial[k]),
+                }
+            )
     return {"unbalance": out}
 
 
