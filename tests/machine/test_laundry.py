@@ -66,7 +66,7 @@ def test_lump_leaves_the_wall_where_its_normal_force_vanishes(one_lump, froude):
     # Reference: a lump carried round at w on radius r presses on the wall with
     # N = m (w^2 r - g cos phi) (phi from the top), which vanishes at cos phi = Fr = w^2 r / g
     # (REFERENCES.md, rotating drum regimes). Tolerance 2 deg: the soft contact (time constant
-    # 5 ms) lets go over about one time constant, w tau = 0.6-1.1 deg at these speeds, and the
+    # 2 ms) lets go over about one time constant, w tau = 0.3-0.5 deg at these speeds, and the
     # polygonal wall moves the lump's radius by up to 0.5 % (laundry.WALL_SEGMENTS), 0.3 deg of
     # arccos at Fr = 0.7; the first step with no wall force is taken, w dt < 0.02 deg.
     model, params = one_lump
@@ -102,10 +102,12 @@ def test_lump_leaves_the_wall_where_its_normal_force_vanishes(one_lump, froude):
 # --- the regimes: on the wall from Fr = 1, tumbling below -----------------------------------------
 POCKETS = 6
 """Lifters in the regime test: each pocket between two of them holds one lump of radius
-POCKET_LUMP_RADIUS, from one lifter's face to the next one's with 1.7 mm to spare, so the
+POCKET_LUMP_RADIUS, from one lifter's face to the next one's with 0.1 mm to spare, so the
 lifters carry every lump round with the drum (a lump on its own: no neighbour props it up as
-an arch does)."""
-POCKET_LUMP_RADIUS = 0.0725
+an arch does). With more play a lump crosses it past the top, where gravity turns from
+pressing it on its lifter to pressing it on the next, and the knock on that face lifts it off
+the wall for a millisecond (0.4 mm of play: 5 of 1850 looks at Fr = 1.05)."""
+POCKET_LUMP_RADIUS = 0.0729
 
 
 @pytest.fixture(scope="module")
@@ -128,7 +130,7 @@ EVERY = 4
 """The regime test looks at every 4th step (1 ms: w dt = 0.4 deg at Fr = 1, inside its 2 deg)."""
 SETTLE_S = 0.05
 """Laid on the wall at its radius, a lump first sinks into its soft contact: the regime test
-looks from 10 contact time constants on."""
+looks from 25 contact time constants on."""
 
 
 def off_the_wall(model: mujoco.MjModel, params: MachineParams, froude: float) -> list[float]:
@@ -169,11 +171,11 @@ def off_the_wall(model: mujoco.MjModel, params: MachineParams, froude: float) ->
 
 
 def test_each_lump_fits_its_pocket(pockets):
-    # the regime test's lumps start clear of the next lifter's face, with at most 2 mm to spare
+    # the regime test's lumps start clear of the next lifter's face, with at most 0.2 mm to spare
     _, params = pockets
     r = laundry.lump_centre_radius(params)
     spare = (2 * math.pi / POCKETS - 2 * laundry.lifter_face_tilt(params)) * r
-    assert 0.0 < spare < 0.002, spare
+    assert 0.0 < spare < 0.0002, spare
 
 
 def test_a_load_stays_on_the_wall_from_froude_one_and_leaves_it_below(pockets):

@@ -29,9 +29,13 @@ from washsim3d.machine.geometry import quat_rotate
 from washsim3d.machine.params import MachineParams
 
 LUMP_BIT = 2
-"""Contact bit of the laundry: lumps have contype = conaffinity = 2 (they meet each other),
-the drum's geoms contype 2 and conaffinity 0 (they meet lumps, never each other); the feet
-and the floor use bit 1, every other geom of the machine none."""
+"""Contact bit of the laundry: lumps have contype 2 (and conaffinity 2 | HELD_BIT: they meet
+each other), the drum's geoms contype 2 and conaffinity 0 (they meet lumps, never each
+other); the feet and the floor use bit 1, every other geom of the machine none."""
+
+HELD_BIT = 4
+"""A held lump's contype (conaffinity 0): it meets the free lumps (conaffinity 2 | 4), not the
+drum it is welded to, nor another held lump (sim.laundry_hold)."""
 
 WALL_SEGMENTS = 32
 """Boxes in the drum's collision wall: the polygon's inner faces lie at drum.radius, its
@@ -45,6 +49,10 @@ WALL_THICKNESS = 0.01
 LIFTER_HALF_WIDTH = 0.012
 """Half of a lifter's tangential width, m (a 24 mm rib; production lifters are 2-5 cm wide at
 the base, tapering)."""
+
+HOLD_TIMECONST_STEPS = 2.0
+"""A held lump's weld to the drum: solref time constant in physics steps (MuJoCo's stiffest
+stable setting, as the stuck friction elements' in model.STUCK_TIMECONST_STEPS)."""
 
 LUMP_RGBA = [0.95, 0.8, 0.35, 1.0]
 """A towel's yellow: the lumps stand out against the drum's grey and the tub's blue."""
@@ -218,12 +226,22 @@ def apply_laundry(spec: mujoco.MjSpec, params: MachineParams) -> None:
             size=[r, 0, 0],
             mass=m,
             contype=LUMP_BIT,
-            conaffinity=LUMP_BIT,
+            conaffinity=LUMP_BIT | HELD_BIT,
             condim=3,
             friction=[load.cloth_cloth_friction, 0.005, 0.0001],
             solref=solref,
             rgba=LUMP_RGBA,
             group=2,
+        )
+        # the hold (issue 24 item 3): a weld to the drum, off until a lump has stayed on the wall
+        spec.add_equality(
+            name=names.lump_hold(i),
+            type=mujoco.mjtEq.mjEQ_WELD,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            name1=names.lump(i),
+            name2=names.DRUM,
+            active=False,
+            solref=[HOLD_TIMECONST_STEPS * params.physics.timestep, 1.0],
         )
         lump.explicitinertial = True  # its centre at the body's origin (the spec's ipos is not)
         lump.mass = m

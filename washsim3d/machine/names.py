@@ -120,6 +120,11 @@ def lump_geom(index: int) -> str:
     return f"laundry_lump_{index}_sphere"
 
 
+def lump_hold(index: int) -> str:
+    """The weld equality that holds lump ``index`` to the drum (off unless held)."""
+    return f"laundry_lump_{index}_hold"
+
+
 def is_lump(body: str) -> bool:
     """Whether ``body`` is a laundry lump's."""
     return body.startswith("laundry_lump_")

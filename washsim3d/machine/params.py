@@ -343,10 +343,11 @@ class LoadParams(Checked):
         le=2,
     )
     lump_timeconst: float = quantity(
-        0.005,
+        0.002,
         unit="s",
-        source=_OURS + " (contact solref time constant of a lump, soft as bunched wet cloth: 1-2 mm"
-        " of compression under its own weight; >= 2 physics steps, MuJoCo's stability rule)",
+        source=_OURS + " (contact solref time constant of a lump: a wet cloth cake on the wall gives"
+        " about 2 mm at 600 rpm, 6 mm at 1000 rpm (measured, docs/topics/laundry.md); >= 2 physics"
+        " steps, MuJoCo's stability rule)",
         gt=0,
         le=0.1,
     )
@@ -356,6 +357,22 @@ class LoadParams(Checked):
         source=_OURS + " (contact solref damping ratio: wet cloth hardly bounces, critically damped)",
         gt=0,
         le=5,
+    )
+    lump_hold_froude: float = quantity(
+        4.0,
+        unit="1",
+        source="Froude number w^2 r / g at a lump's radius above which it may be held to the drum"
+        " (issue 24 item 3: Fr >> 1, 137 rpm at 0.19 m; 0: never held; docs/topics/laundry.md)",
+        ge=0,
+        le=1000,
+    )
+    lump_hold_after_s: float = quantity(
+        1.0,
+        unit="s",
+        source=_OURS + " (how long a lump must have stayed put on the drum at >= lump_hold_froude"
+        " before it is held: the load has settled on the wall)",
+        gt=0,
+        le=60,
     )
     lump_seed: int = quantity(
         0,

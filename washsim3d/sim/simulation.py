@@ -46,6 +46,7 @@ from washsim3d.sim.element_step import (
     Slot,
     State,
 )
+from washsim3d.sim.laundry_hold import LaundryHold
 from washsim3d.sim.supervisor import Supervisor, supervisor_for
 from washsim3d.sim.watchdog import Watchdog
 from washsim3d.trajectory import SIGNAL_UNITS, Trajectory
@@ -228,6 +229,11 @@ class Simulation:
             self.tables.set_law(*law, every=ctrl_every)
         elif controller is not None:  # its law exists only in Python: the binding calls it
             self.tables.set_law(EXTERNAL_LAW, np.zeros(0), every=ctrl_every)
+        # a laundry load's lumps held to the drum in the spin (issue 24 item 3), None: none
+        self.laundry_hold: LaundryHold | None = None
+        if params.load.laundry and params.load.lump_hold_froude > 0:
+            every_s = self.sample_every * self.model.opt.timestep
+            self.laundry_hold = LaundryHold(self.model, self.washer.data, params, sample_dt=every_s)
         self._callback = None
         if self.compiled:
             callback.native_callback()  # compiled now (once per process), not as the run starts
@@ -435,6 +441,8 @@ class Simulation:
                     watchdog.on_sample()
                     if self.supervisor is not None:
                         self.supervisor.on_sample(d.time, self.washer.drum_speed() / RPM)
+                    if self.laundry_hold is not None and chunk == every:
+                        self.laundry_hold.on_sample()
                     if recorder.count % health_every == 0 or done == steps:
                         watchdog.check()
                         self.tables.check_clock()

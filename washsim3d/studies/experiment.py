@@ -131,6 +131,9 @@ def summarise(
     supervisor = getattr(sim, "supervisor", None)
     summary["supervisor"] = None if supervisor is None else supervisor.decision()
     summary.update(sections.unbalance_metrics(trajectory, params, summary["supervisor"]))
+    hold = getattr(sim, "laundry_hold", None)
+    if hold is not None and "unbalance" in summary:
+        summary["unbalance"]["laundry_hold"] = hold.summary()
     # ranked by net walk (how far the segment carried the machine); by path (how much it slid
     # back and forth) beside it, as the two can differ (a ramp's stick-slip, a plateau's drift)
     summary["walked_most_in"] = max(summary["walk_by_segment"], key=lambda r: r["walk_m"], default=None)
