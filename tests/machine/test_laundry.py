@@ -19,6 +19,7 @@ from washsim3d.machine.model import Constraints, build_model
 from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.machine.params import LoadParams, MachineParams
 from washsim3d.quantities import override
+from washsim3d.sim.laundry_hold import LaundryHold
 
 STEP = 0.00025  # the walk's physics step (docs/topics/physics-step.md)
 DRUM_ONLY = Constraints(cabinet_fixed=True, tub_dofs=())
@@ -306,3 +307,34 @@ def test_without_unbalance_keeps_the_mass():
     base = load.without_unbalance()
     assert base.model == "point" and base.unbalance_mass == 0.0
     assert base.carried_mass == pytest.approx(load.carried_mass, rel=1e-12)
+
+
+# --- the hold (issue 24 item 3) ------------------------------------------------------------------------
+def test_a_lump_that_stayed_put_is_held_where_it_lies_and_let_go_below_froude_one(pockets):
+    # The hold's contract (sim.laundry_hold): a lump put for lump_hold_after_s at Fr >= the hold's
+    # is welded where it lies (it does not jump: its place in the drum's frame moves less than
+    # 0.1 mm, the weld's 2-step constraint against the lump's contacts' millimetre), its contacts
+    # with the drum go, and below Fr = 1 at its radius it is let go, its contacts back.
+    model, params = pockets
+    params = override(params, {"load.lump_hold_froude": 3.0, "load.lump_hold_after_s": 0.1})
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    r = laundry.lump_centre_radius(params)
+    servo, spin = model.actuator(names.DRUM_SERVO).id, model.joint(names.DRUM_SPIN).dofadr[0]
+    data.ctrl[servo] = data.qvel[spin] = omega_for(5.0, r, params.physics.gravity)
+    hold = LaundryHold(model, data, params, sample_dt=40 * STEP)
+    for _ in range(40):  # 0.4 s: the heap flung to the wall, put, then held
+        mujoco.mj_step(model, data, 40)
+        hold.on_sample()
+    assert hold.held.all(), hold.summary()
+    before = hold._local()
+    mujoco.mj_step(model, data, 400)
+    assert np.abs(hold._local() - before).max() < 1e-4
+    assert all(model.geom_contype[g] == laundry.HELD_BIT for g in hold.geoms)
+    data.ctrl[servo] = omega_for(0.5, r, params.physics.gravity)  # the drum slows below sticking
+    for _ in range(100):
+        mujoco.mj_step(model, data, 40)
+        hold.on_sample()
+    assert not hold.held.any() and hold.releases == POCKETS, hold.summary()
+    assert all(model.geom_contype[g] == laundry.LUMP_BIT for g in hold.geoms)
+    assert not data.eq_active[hold.welds].any()
