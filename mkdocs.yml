@@ -57,6 +57,7 @@ nav:
       - The washer model: model.md
       - Force elements and drive: topics/force-elements.md
       - The designed machine: topics/designed-machine.md
+      - The laundry load: topics/laundry.md
       - Thesis errata: thesis_errata.md
   - Results:
       - Results (regenerated): results/index.md

@@ -18,6 +18,7 @@ VALUES = {  # a value each alias may take, unlike its default
     "load.balanced_mass": 2.0,
     "load.unbalance_mass": 1.0,
     "load.unbalance_radius": 0.18,
+    "load.laundry_dry_mass": 3.0,
     "floor.friction": 0.3,
     "floor.friction_per_foot": [0.3, 0.35, 0.4, 0.45],
     "physics.timestep": 0.00025,

@@ -43,8 +43,9 @@ corners 0.5 % further out (r / cos(pi / 32)), 1.2 mm at r = 0.24 m: a lump rolls
 corner with a radial jolt of that size, small beside its radius."""
 
 WALL_THICKNESS = 0.01
-"""Half-thickness of each wall box, m (thick enough that a lump pressed by 2000 m/s^2 at a
-1400 rpm spin does not pass through it: its contact depth is well under a millimetre)."""
+"""Half-thickness of each wall box, m: 20 mm, more than a lump sinks into it at a spin (7.5 mm
+at 1000 rpm, about 15 mm at 1400 rpm with load.lump_timeconst = 2 ms), so its contact stays on
+the box's inner face."""
 
 LIFTER_HALF_WIDTH = 0.012
 """Half of a lifter's tangential width, m (a 24 mm rib; production lifters are 2-5 cm wide at

@@ -345,9 +345,9 @@ class LoadParams(Checked):
     lump_timeconst: float = quantity(
         0.002,
         unit="s",
-        source=_OURS + " (contact solref time constant of a lump: a wet cloth cake on the wall gives"
-        " about 2 mm at 600 rpm, 6 mm at 1000 rpm (measured, docs/topics/laundry.md); >= 2 physics"
-        " steps, MuJoCo's stability rule)",
+        source=_OURS + " (contact solref time constant of a lump: on the wall it gives 3 mm at 600 rpm,"
+        " 7.5 mm at 1000 rpm (measured, docs/topics/laundry.md), a wet cloth cake's squeeze;"
+        " >= 2 physics steps, MuJoCo's stability rule)",
         gt=0,
         le=0.1,
     )

@@ -1,0 +1,169 @@
+"""The numbers of docs/topics/laundry.md (issue 24), each from one subcommand, run from the
+repository root:
+
+    .venv/bin/python docs/topics/laundry_measure.py angles
+    .venv/bin/python docs/topics/laundry_measure.py held-vs-free [SCENARIO]
+    .venv/bin/python docs/topics/laundry_measure.py cost
+    .venv/bin/python docs/topics/laundry_measure.py depth [SCENARIO]
+
+``angles``: where one lump carried by its lifter leaves the wall, against arccos(Fr) (the rig
+of tests/machine/test_laundry.py). ``held-vs-free``: the scenario (default
+experiments/walk_laundry.toml, whose segment times the windows assume) with its lumps held
+(load.lump_hold_froude as set) and free (0): the spin's tub motion, the walk, the unbalance,
+us/step by segment. ``cost``: us/step at its 600 rpm spin from one saved state, lumps free and
+held and the point load of the same mass, alternated. ``depth``: how far the free lumps sink
+into the wall at 31 s (the spin).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from washsim3d.analysis import signals
+from washsim3d.inputs.scenario import load_scenario
+from washsim3d.machine import laundry, names
+from washsim3d.studies.experiment import make_simulation
+
+SCENARIO = "experiments/walk_laundry.toml"
+SPIN, RAMP = (29.0, 32.0), (18.0, 28.0)  # s: walk_laundry's settled spin hold, its ramp up
+
+
+def angles() -> None:
+    sys.path.insert(0, str(Path("tests/machine").resolve()))
+    import test_laundry as rig
+
+    params = rig.laundry_params(
+        {
+            "load.lump_count": 1,
+            "load.lump_radius": 0.03,
+            "load.cloth_drum_friction": 0.0,
+            "drum.lifter_height": 0.05,
+        }
+    )
+    model = rig.build_model(params, constraints=rig.DRUM_ONLY)
+    g = params.physics.gravity
+    for froude in (0.3, 0.5, 0.7, 0.9):
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        w = rig.omega_for(froude, laundry.lump_centre_radius(params), g)
+        data.ctrl[model.actuator(names.DRUM_SERVO).id] = w
+        data.qvel[model.joint(names.DRUM_SPIN).dofadr[0]] = w
+        mujoco.mj_forward(model, data)
+        geom, body = model.geom(names.lump_geom(0)).id, model.body(names.lump(0)).id
+        wall = {model.geom(names.drum_wall(k)).id for k in range(laundry.WALL_SEGMENTS)}
+        axis = data.xpos[model.body(names.DRUM).id].copy()
+        radii, left = [], math.nan
+        for _ in range(int(3.0 / rig.STEP)):
+            mujoco.mj_step(model, data)
+            y, z = data.xpos[body][1] - axis[1], data.xpos[body][2] - axis[2]
+            phi = math.degrees(math.atan2(y, z))
+            on = rig.lump_wall_force(model, data, geom, wall) > 0
+            if 100 < phi < 150 and on:
+                radii.append(math.hypot(y, z))
+            if radii and phi < 100 and not on:
+                left = phi
+                break
+        measured = w * w * float(np.median(radii)) / g
+        expected = math.degrees(math.acos(measured))
+        print(f"Fr {measured:.4f}: left the wall {left:.2f} deg from the top, arccos(Fr) {expected:.2f} deg")
+
+
+def held_vs_free(path: str = SCENARIO) -> None:
+    base = load_scenario(path)
+    out = {}
+    for label, froude in (("held", base.params.load.lump_hold_froude), ("free", 0.0)):
+        scenario = base.with_changes({"machine.set.load.lump_hold_froude": froude})
+        sim = make_simulation(scenario)
+        marks: list[tuple[float, float]] = []
+        start = time.perf_counter()
+        trajectory = sim.run(
+            scenario.duration_s,
+            progress=lambda t, marks=marks, start=start: marks.append((t, time.perf_counter() - start)),
+            progress_every_s=1.0,
+        )
+        mark, step = np.array(marks), sim.model.opt.timestep
+        t = trajectory["time"]
+        spin = (t >= SPIN[0]) & (t <= SPIN[1])
+
+        def cost(a: float, b: float, mark: np.ndarray = mark, step: float = step) -> float:
+            rows = np.flatnonzero((mark[:, 0] > a) & (mark[:, 0] <= b))
+            first, last = rows[0] - 1, rows[-1]
+            return float((mark[last, 1] - mark[first, 1]) / ((mark[last, 0] - mark[first, 0]) / step) * 1e6)
+
+        yz = trajectory["tub_displacement_m"][spin][:, 1:]
+        cabinet = trajectory["cabinet_position_m"][spin][:, :2]
+        out[label] = {
+            "spin_tub_amplitude_mm": float(trajectory["tub_peak_amplitude_m"][spin].max() * 1e3),
+            "spin_tub_yz_rms_mm": float(np.sqrt((yz**2).sum(axis=1).mean()) * 1e3),
+            "walk_mm": float(signals.walk_distance(trajectory) * 1e3),
+            "walk_spin_mm": float(np.hypot(*(cabinet[-1] - cabinet[0])) * 1e3),
+            "unbalance_spin_kg_m": float(np.median(trajectory["unbalance_kg_m"][spin])),
+            "us_per_step": {
+                "tumble": cost(0, 8),
+                "distribution": cost(8, 18),
+                "ramp": cost(*RAMP),
+                "spin": cost(28, 32),
+            },
+            "hold": sim.laundry_hold.summary() if sim.laundry_hold is not None else None,
+        }
+        print(label, json.dumps(out[label]))
+
+
+def cost() -> None:
+    from washsim3d.sim.laundry_hold import LaundryHold
+
+    scenario = load_scenario(SCENARIO).with_changes({"machine.set.load.lump_hold_froude": 0.0})
+    sim = make_simulation(scenario)
+    sim.run(30.0)
+    m, d = sim.model, sim.washer.data
+    saved = (d.qpos.copy(), d.qvel.copy(), d.act.copy(), d.time, sim.tables.state.copy())
+    hold = LaundryHold(m, d, sim.params, sample_dt=0.01)
+    point = scenario.with_changes({"load.model": "point", "load.balanced_kg": 7.0, "load.unbalance_kg": 1.0})
+    psim = make_simulation(point)
+    psim.run(30.0)
+    found: dict[str, list[float]] = {"free": [], "held": [], "point": []}
+    for _ in range(3):
+        for label in ("free", "held"):
+            d.qpos[:], d.qvel[:], d.act[:] = saved[0], saved[1], saved[2]
+            d.time = saved[3]
+            sim.tables.state[:] = saved[4]
+            mujoco.mj_forward(m, d)
+            if label == "held":
+                for i in range(len(hold.lumps)):
+                    hold._hold(i)
+            with sim.stepper():
+                start = time.perf_counter()
+                mujoco.mj_step(m, d, 2000)
+                found[label].append((time.perf_counter() - start) / 2000 * 1e6)
+            for i in np.flatnonzero(hold.held):
+                hold._release(int(i))
+        with psim.stepper():
+            start = time.perf_counter()
+            mujoco.mj_step(psim.model, psim.washer.data, 2000)
+            found["point"].append((time.perf_counter() - start) / 2000 * 1e6)
+    for label, values in found.items():
+        print(label, "us/step", [round(v) for v in values])
+
+
+def depth(path: str = SCENARIO) -> None:
+    from washsim3d.sim.laundry_hold import LaundryHold
+
+    scenario = load_scenario(path).with_changes({"machine.set.load.lump_hold_froude": 0.0})
+    sim = make_simulation(scenario)
+    trajectory = sim.run(31.0)
+    local = LaundryHold(sim.model, sim.washer.data, sim.params, sample_dt=0.01)._local()
+    beyond = np.hypot(local[:, 1], local[:, 2]) - laundry.lump_centre_radius(sim.params)
+    speed = float(trajectory["drum_speed_rpm"][-1])
+    print(f"{speed:.0f} rpm: lump centres beyond R - r by {np.round(beyond * 1e3, 2)} mm")
+
+
+if __name__ == "__main__":
+    command, *rest = sys.argv[1:] or ["angles"]
+    {"angles": angles, "held-vs-free": held_vs_free, "cost": cost, "depth": depth}[command](*rest)
