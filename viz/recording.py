@@ -509,8 +509,8 @@ def _log_scene(
             strict=True,
         )
 
-    lumps = np.asarray(trajectory.signals.get("lump_pos_m", np.zeros((len(time), 0, 3))), dtype=float)
-    if lumps.shape[1]:  # the laundry's lumps, each a free body of the world
+    if _lump_geoms(model):  # the laundry's lumps, each a free body of the world
+        lumps = np.asarray(trajectory["laundry_pos_m"], dtype=float)
         rec.send_columns(
             bp.LAUNDRY,
             indexes=times,

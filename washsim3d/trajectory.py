@@ -39,7 +39,7 @@ SIGNAL_UNITS = {
     "suspension_force_n": "N",
     "body_pos_m": "m",
     "body_quat_wxyz": "1",
-    "lump_pos_m": "m",
+    "laundry_pos_m": "m",
     "unbalance_kg_m": "kg m",
     "unbalance_axial_m": "m",
     "bumper_force_n": "N",
@@ -58,8 +58,9 @@ SIGNAL_UNITS = {
 dampers (names.DAMPERS) or feet (names.FEET). ``suspension_force_n`` is the force of the
 springs, dampers and bellows on the cabinet (world frame; -M g at rest); ``foot_pos_m``
 (n, 4, 3) the world position of each foot sphere's centre; ``body_pos_m`` and
-``body_quat_wxyz`` are the world poses of names.POSE_BODIES; ``lump_pos_m`` (n, lumps, 3) the
-world positions of a laundry load's lumps (n, 0, 3 for a point load); ``unbalance_kg_m`` (n,)
+``body_quat_wxyz`` are the world poses of names.POSE_BODIES; ``laundry_pos_m`` (n, k, 3) the
+world positions of the masses the unbalance is measured from: a laundry load's lumps (k of
+them), a point load's mass (k = 1); ``unbalance_kg_m`` (n,)
 the unbalance m_u about the drum axis measured from the lumps or the point mass, and
 ``unbalance_axial_m`` (n,) its axial position in the drum frame (towards the door).
 Bumpers (n, names.BUMPERS),

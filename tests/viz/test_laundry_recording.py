@@ -34,7 +34,7 @@ def test_the_lumps_are_drawn_where_they_are(laundry_run):
     centres = _values(rows, "Ellipsoids3D:centers", 3)
     idx = decimation_indices(trajectory["time"], 30.0)
     assert centres.shape == (len(idx), 6, 3)
-    np.testing.assert_allclose(centres, trajectory["lump_pos_m"][idx], atol=1e-6)
+    np.testing.assert_allclose(centres, trajectory["laundry_pos_m"][idx], atol=1e-6)
 
 
 def test_the_unbalance_is_plotted_and_the_drums_collision_boxes_are_not_drawn(laundry_run):

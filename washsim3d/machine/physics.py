@@ -43,7 +43,7 @@ class Frames:
     site_xpos: np.ndarray
     xpos: np.ndarray  # (n, pose bodies, 3)
     xquat: np.ndarray  # (n, pose bodies, 4)
-    lump_xpos: np.ndarray  # (n, lumps, 3): the laundry's lumps (none for a point load)
+    laundry_xpos: np.ndarray  # (n, k, 3): the masses the unbalance is measured from (Washer.unbalance)
     tendon_friction: np.ndarray
     tendon_damping: np.ndarray
 
@@ -209,7 +209,7 @@ class Washer:
             **raw,
             xpos=np.empty((n, poses, 3)),
             xquat=np.empty((n, poses, 4)),
-            lump_xpos=np.empty((n, len(self.lumps), 3)),
+            laundry_xpos=np.empty((n, len(self._unbalance_bodies), 3)),
             tendon_friction=np.zeros((n, nt)),
             tendon_damping=np.empty((n, nt)),
         )
@@ -227,7 +227,7 @@ class Washer:
         frames.site_xpos[k] = d.site_xpos
         frames.xpos[k] = d.xpos[self.pose_bodies]
         frames.xquat[k] = d.xquat[self.pose_bodies]
-        frames.lump_xpos[k] = d.xpos[self.lumps]
+        frames.laundry_xpos[k] = d.xpos[self._unbalance_bodies]
         frames.tendon_damping[k] = m.tendon_damping
         if m.tendon_frictionloss.any():  # (a Bingham damper sets it as it goes)
             friction = frames.tendon_friction[k]
@@ -313,11 +313,7 @@ class Washer:
         a point load's mass (the same sum over one point: m r and its x, constant)."""
         f = self.frame() if frames is None else frames
         drum = names.POSE_BODIES.index(names.DRUM)
-        if self.lumps:
-            points = f.lump_xpos
-        else:
-            points = f.xpos[:, [names.POSE_BODIES.index(names.UNBALANCE)]]
-        return unbalance_of_points(self._unbalance_masses, points, f.xpos[:, drum], f.xquat[:, drum])
+        return unbalance_of_points(self._unbalance_masses, f.laundry_xpos, f.xpos[:, drum], f.xquat[:, drum])
 
     def tub_slide_addresses(self) -> list[int]:
         """qpos addresses of the tub's x, y, z slides (-1 where the model lacks one)."""

@@ -376,7 +376,7 @@ class Simulation:
             "suspension_force_n": w.suspension_force_on_cabinet(frames),
             "body_pos_m": pos,
             "body_quat_wxyz": quat,
-            "lump_pos_m": frames.lump_xpos,
+            "laundry_pos_m": frames.laundry_xpos,
             "unbalance_kg_m": unbalance,
             "unbalance_axial_m": unbalance_axial,
             "bumper_force_n": peak,
