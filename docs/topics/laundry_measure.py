@@ -10,8 +10,9 @@ repository root:
 of tests/machine/test_laundry.py). ``held-vs-free``: the scenario (default
 experiments/walk_laundry.toml, whose segment times the windows assume) with its lumps held
 (load.lump_hold_froude as set) and free (0): the spin's tub motion, the walk, the unbalance,
-us/step by segment. ``cost``: us/step at its 600 rpm spin from one saved state, lumps free and
-held and the point load of the same mass, alternated. ``depth``: how far the free lumps sink
+us/step by segment. ``cost``: us/step at its 100 rpm plateau and its 600 rpm spin from saved
+states, the spin's lumps free and held, and the point load of the same mass at the spin,
+alternated 3 x 2000 steps. ``depth``: how far the free lumps sink
 into the wall at 31 s (the spin).
 """
 
@@ -121,21 +122,24 @@ def cost() -> None:
 
     scenario = load_scenario(SCENARIO).with_changes({"machine.set.load.lump_hold_froude": 0.0})
     sim = make_simulation(scenario)
-    sim.run(30.0)
     m, d = sim.model, sim.washer.data
-    saved = (d.qpos.copy(), d.qvel.copy(), d.act.copy(), d.time, sim.tables.state.copy())
+    states = {}
+    for label, until in (("distribution", 16.0), ("spin", 30.0)):  # the 100 rpm plateau, the spin
+        sim.run(until - d.time) if d.time > 0 else sim.run(until)
+        states[label] = (d.qpos.copy(), d.qvel.copy(), d.act.copy(), d.time, sim.tables.state.copy())
     hold = LaundryHold(m, d, sim.params, sample_dt=0.01)
     point = scenario.with_changes({"load.model": "point", "load.balanced_kg": 7.0, "load.unbalance_kg": 1.0})
     psim = make_simulation(point)
     psim.run(30.0)
-    found: dict[str, list[float]] = {"free": [], "held": [], "point": []}
+    found: dict[str, list[float]] = {"distribution": [], "spin free": [], "spin held": [], "spin point": []}
     for _ in range(3):
-        for label in ("free", "held"):
+        for label in ("distribution", "spin free", "spin held"):
+            saved = states[label.split()[0]]
             d.qpos[:], d.qvel[:], d.act[:] = saved[0], saved[1], saved[2]
             d.time = saved[3]
             sim.tables.state[:] = saved[4]
             mujoco.mj_forward(m, d)
-            if label == "held":
+            if label == "spin held":
                 for i in range(len(hold.lumps)):
                     hold._hold(i)
             with sim.stepper():
@@ -147,7 +151,7 @@ def cost() -> None:
         with psim.stepper():
             start = time.perf_counter()
             mujoco.mj_step(psim.model, psim.washer.data, 2000)
-            found["point"].append((time.perf_counter() - start) / 2000 * 1e6)
+            found["spin point"].append((time.perf_counter() - start) / 2000 * 1e6)
     for label, values in found.items():
         print(label, "us/step", [round(v) for v in values])
 
