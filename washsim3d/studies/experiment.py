@@ -317,6 +317,21 @@ def recording_writer(scenario: Scenario, sim: Simulation, trajectory: Trajectory
 
 def table(summary: dict[str, Any], *, scenario: Scenario, out: Path) -> list[str]:
     """The lines ``washsim3d run`` prints for a finished run's summary (mm, mrad, N, rpm, s)."""
+    lines = _table(summary, scenario=scenario, out=out)
+    load = summary.get("unbalance") or {}
+    if load.get("load_model") == "laundry":  # its unbalance is an outcome: say what it came to
+        held = (load.get("laundry_hold") or {}).get("holds", 0)
+        spin, end = load["unbalance_spin_kg_m"], load["unbalance_end_kg_m"]
+        axial = load["unbalance_end_axial_m"] * 1e3
+        lines.insert(
+            5,
+            f"unbalance [kg m]        {spin:9.3f}   measured from the lumps, in the spin;"
+            f" at the end {end:.3f} at x = {axial:.0f} mm ({held} lump holds)",
+        )
+    return lines
+
+
+def _table(summary: dict[str, Any], *, scenario: Scenario, out: Path) -> list[str]:
     mm = 1e3
     return [
         f"{scenario.name}: {scenario.duration_s:g} s program, run directory {out}",
