@@ -20,6 +20,7 @@ from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.machine.params import LoadParams, MachineParams
 from washsim3d.quantities import override
 from washsim3d.sim.laundry_hold import LaundryHold
+from washsim3d.sim.simulation import Simulation
 
 STEP = 0.00025  # the walk's physics step (docs/topics/physics-step.md)
 DRUM_ONLY = Constraints(cabinet_fixed=True, tub_dofs=())
@@ -338,3 +339,18 @@ def test_a_lump_that_stayed_put_is_held_where_it_lies_and_let_go_below_froude_on
     assert not hold.held.any() and hold.releases == POCKETS, hold.summary()
     assert all(model.geom_contype[g] == laundry.LUMP_BIT for g in hold.geoms)
     assert not data.eq_active[hold.welds].any()
+
+
+def test_a_laundry_run_is_deterministic_and_steps_without_mujoco_warnings():
+    # DESIGN.md's invariants for every scene: the same run twice is bit-identical, and MuJoCo
+    # raises no warning (contact buffer, solver, bad qacc) while the lumps tumble
+    params = laundry_params({"load.lump_count": 8})
+    runs = []
+    for _ in range(2):
+        sim = Simulation(params, hold_rpm=40.0)
+        runs.append(sim.run(0.2))
+        assert all(w.number == 0 for w in sim.washer.data.warning), [
+            w.number for w in sim.washer.data.warning
+        ]
+    for name, values in runs[0].signals.items():
+        np.testing.assert_array_equal(values, runs[1][name], err_msg=name)
