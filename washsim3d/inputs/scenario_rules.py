@@ -246,7 +246,9 @@ def _check_controller(data: ScenarioFile, params: MachineParams, fail: Any) -> N
         # absent gains: the class's defaults (the dataclass fields' defaults)
         gain = section.gain if section.gain is not None else info.cls.gain
         tau = section.tau if section.tau is not None else info.cls.tau
-        mass = params.suspended_mass - (params.load.unbalance_mass if data.run.baseline else 0.0)
+        # the baseline's machine, without the unbalance (a laundry baseline keeps its wet mass)
+        lighter = params.load.carried_mass - params.load.without_unbalance().carried_mass
+        mass = params.suspended_mass - (lighter if data.run.baseline else 0.0)
         bound = 2 * tau / (1 + gain / mass)
         if not period < bound:
             fail(

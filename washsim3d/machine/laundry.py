@@ -123,7 +123,7 @@ def start_positions(params: MachineParams) -> np.ndarray:
         count = int(math.pi / math.asin(min(1.0, spacing / (2 * rho))))
         places += [(rho, offset + 2 * math.pi * j / count) for j in range(count)]
         rho -= spacing
-    if rho + spacing >= spacing:  # the axis, where the innermost ring leaves room for it
+    if rho >= 0:  # the axis, where the innermost ring (at rho + spacing) leaves room for it
         places.append((0.0, 0.0))
     yz = np.array([(p * math.cos(a), p * math.sin(a)) for p, a in places])
     points = np.array([(x, y, z) for y, z in yz for x in xs])
