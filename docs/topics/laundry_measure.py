@@ -5,6 +5,7 @@ repository root:
     .venv/bin/python docs/topics/laundry_measure.py held-vs-free [SCENARIO]
     .venv/bin/python docs/topics/laundry_measure.py cost
     .venv/bin/python docs/topics/laundry_measure.py depth [SCENARIO]
+    .venv/bin/python docs/topics/laundry_measure.py seeds [COUNT]
 
 ``angles``: where one lump carried by its lifter leaves the wall, against arccos(Fr) (the rig
 of tests/machine/test_laundry.py). ``held-vs-free``: the scenario (default
@@ -13,7 +14,8 @@ experiments/walk_laundry.toml, whose segment times the windows assume) with its 
 us/step by segment. ``cost``: us/step at its 100 rpm plateau and its 600 rpm spin from saved
 states, the spin's lumps free and held, and the point load of the same mass at the spin,
 alternated 3 x 2000 steps. ``depth``: how far the free lumps sink
-into the wall at 31 s (the spin).
+into the wall at 31 s (the spin). ``seeds``: the unbalance at the spin (29-31 s) for lump_seed
+0 .. COUNT - 1 (default 6).
 """
 
 from __future__ import annotations
@@ -168,6 +170,21 @@ def depth(path: str = SCENARIO) -> None:
     print(f"{speed:.0f} rpm: lump centres beyond R - r by {np.round(beyond * 1e3, 2)} mm")
 
 
+def seeds(count: str = "6") -> None:
+    """The unbalance the distribution leaves for the spin, by starting heap (load.lump_seed)."""
+    base = load_scenario(SCENARIO)
+    for seed in range(int(count)):
+        trajectory = make_simulation(base.with_changes({"load.lump_seed": seed})).run(31.0)
+        spin = (trajectory["time"] >= SPIN[0]) & (trajectory["time"] <= 31.0)
+        moment = float(np.median(trajectory["unbalance_kg_m"][spin]))
+        axial = float(np.median(trajectory["unbalance_axial_m"][spin])) * 1e3
+        amplitude = float(trajectory["tub_peak_amplitude_m"][spin].max()) * 1e3
+        print(
+            f"seed {seed}: m_u {moment:.3f} kg m at x = {axial:.1f} mm, spin tub amplitude {amplitude:.2f} mm"
+        )
+
+
 if __name__ == "__main__":
     command, *rest = sys.argv[1:] or ["angles"]
-    {"angles": angles, "held-vs-free": held_vs_free, "cost": cost, "depth": depth}[command](*rest)
+    commands = {"angles": angles, "held-vs-free": held_vs_free, "cost": cost, "depth": depth, "seeds": seeds}
+    commands[command](*rest)
