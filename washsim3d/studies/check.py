@@ -123,8 +123,10 @@ def rated(params: MachineParams) -> MachineParams:
             "load.unbalance_radius", load.unbalance_radius, "a radius > 0 m (the rated unbalance sits there)"
         )
     mass = load.rated_unbalance / load.unbalance_radius
-    balanced = max(load.balanced_mass + load.unbalance_mass - mass, 0.0)
-    load = dataclasses.replace(load, unbalance_mass=mass, balanced_mass=balanced)
+    balanced = max(load.carried_mass - mass, 0.0)
+    # the rated load is a point unbalance, whatever the scenario's model (a laundry load's
+    # unbalance is an outcome, not a design value)
+    load = dataclasses.replace(load, model="point", unbalance_mass=mass, balanced_mass=balanced)
     return dataclasses.replace(params, load=load)
 
 

@@ -139,7 +139,7 @@ def summarise(
     summary["walked_most_in"] = max(summary["walk_by_segment"], key=lambda r: r["walk_m"], default=None)
     summary["slid_most_in"] = max(summary["walk_by_segment"], key=lambda r: r["path_m"], default=None)
     summary["sdof_vs_3d"] = sections.explain(summary)
-    summary["sdof_params"] = to_dict(params.to_sdof())
+    summary["sdof_params"] = to_dict(params.to_sdof(unbalance=sections.spin_unbalance(trajectory, params)))
     summary["controller"] = controller_record(scenario, sim)
     summary["provenance"] = provenance()
     return summary
