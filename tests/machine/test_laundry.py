@@ -19,6 +19,8 @@ from washsim3d.machine.model import Constraints, build_model
 from washsim3d.machine.parameter_sets import thesis_2002
 from washsim3d.machine.params import LoadParams, MachineParams
 from washsim3d.quantities import override
+from washsim3d.sim.laundry_hold import LaundryHold
+from washsim3d.sim.simulation import Simulation
 
 STEP = 0.00025  # the walk's physics step (docs/topics/physics-step.md)
 DRUM_ONLY = Constraints(cabinet_fixed=True, tub_dofs=())
@@ -66,7 +68,7 @@ def test_lump_leaves_the_wall_where_its_normal_force_vanishes(one_lump, froude):
     # Reference: a lump carried round at w on radius r presses on the wall with
     # N = m (w^2 r - g cos phi) (phi from the top), which vanishes at cos phi = Fr = w^2 r / g
     # (REFERENCES.md, rotating drum regimes). Tolerance 2 deg: the soft contact (time constant
-    # 5 ms) lets go over about one time constant, w tau = 0.6-1.1 deg at these speeds, and the
+    # 2 ms) lets go over about one time constant, w tau = 0.3-0.5 deg at these speeds, and the
     # polygonal wall moves the lump's radius by up to 0.5 % (laundry.WALL_SEGMENTS), 0.3 deg of
     # arccos at Fr = 0.7; the first step with no wall force is taken, w dt < 0.02 deg.
     model, params = one_lump
@@ -102,10 +104,12 @@ def test_lump_leaves_the_wall_where_its_normal_force_vanishes(one_lump, froude):
 # --- the regimes: on the wall from Fr = 1, tumbling below -----------------------------------------
 POCKETS = 6
 """Lifters in the regime test: each pocket between two of them holds one lump of radius
-POCKET_LUMP_RADIUS, from one lifter's face to the next one's with 1.7 mm to spare, so the
+POCKET_LUMP_RADIUS, from one lifter's face to the next one's with 0.1 mm to spare, so the
 lifters carry every lump round with the drum (a lump on its own: no neighbour props it up as
-an arch does)."""
-POCKET_LUMP_RADIUS = 0.0725
+an arch does). With more play a lump crosses it past the top, where gravity turns from
+pressing it on its lifter to pressing it on the next, and the knock on that face lifts it off
+the wall for a millisecond (0.4 mm of play: 5 of 1850 looks at Fr = 1.05)."""
+POCKET_LUMP_RADIUS = 0.0729
 
 
 @pytest.fixture(scope="module")
@@ -128,7 +132,7 @@ EVERY = 4
 """The regime test looks at every 4th step (1 ms: w dt = 0.4 deg at Fr = 1, inside its 2 deg)."""
 SETTLE_S = 0.05
 """Laid on the wall at its radius, a lump first sinks into its soft contact: the regime test
-looks from 10 contact time constants on."""
+looks from 25 contact time constants on."""
 
 
 def off_the_wall(model: mujoco.MjModel, params: MachineParams, froude: float) -> list[float]:
@@ -169,11 +173,11 @@ def off_the_wall(model: mujoco.MjModel, params: MachineParams, froude: float) ->
 
 
 def test_each_lump_fits_its_pocket(pockets):
-    # the regime test's lumps start clear of the next lifter's face, with at most 2 mm to spare
+    # the regime test's lumps start clear of the next lifter's face, with at most 0.2 mm to spare
     _, params = pockets
     r = laundry.lump_centre_radius(params)
     spare = (2 * math.pi / POCKETS - 2 * laundry.lifter_face_tilt(params)) * r
-    assert 0.0 < spare < 0.002, spare
+    assert 0.0 < spare < 0.0002, spare
 
 
 def test_a_load_stays_on_the_wall_from_froude_one_and_leaves_it_below(pockets):
@@ -304,3 +308,49 @@ def test_without_unbalance_keeps_the_mass():
     base = load.without_unbalance()
     assert base.model == "point" and base.unbalance_mass == 0.0
     assert base.carried_mass == pytest.approx(load.carried_mass, rel=1e-12)
+
+
+# --- the hold (issue 24 item 3) ------------------------------------------------------------------------
+def test_a_lump_that_stayed_put_is_held_where_it_lies_and_let_go_below_froude_one(pockets):
+    # The hold's contract (sim.laundry_hold): a lump put for lump_hold_after_s at Fr >= the hold's
+    # is welded where it lies (it does not jump: its place in the drum's frame moves less than
+    # 0.1 mm, the weld's 2-step constraint against the lump's contacts' millimetre), its contacts
+    # with the drum go, and below Fr = 1 at its radius it is let go, its contacts back.
+    model, params = pockets
+    params = override(params, {"load.lump_hold_froude": 3.0, "load.lump_hold_after_s": 0.1})
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    r = laundry.lump_centre_radius(params)
+    servo, spin = model.actuator(names.DRUM_SERVO).id, model.joint(names.DRUM_SPIN).dofadr[0]
+    data.ctrl[servo] = data.qvel[spin] = omega_for(5.0, r, params.physics.gravity)
+    hold = LaundryHold(model, data, params, sample_dt=40 * STEP)
+    for _ in range(40):  # 0.4 s: the heap flung to the wall, put, then held
+        mujoco.mj_step(model, data, 40)
+        hold.on_sample()
+    assert hold.held.all(), hold.summary()
+    before = hold._local()
+    mujoco.mj_step(model, data, 400)
+    assert np.abs(hold._local() - before).max() < 1e-4
+    assert all(model.geom_contype[g] == laundry.HELD_BIT for g in hold.geoms)
+    data.ctrl[servo] = omega_for(0.5, r, params.physics.gravity)  # the drum slows below sticking
+    for _ in range(100):
+        mujoco.mj_step(model, data, 40)
+        hold.on_sample()
+    assert not hold.held.any() and hold.releases == POCKETS, hold.summary()
+    assert all(model.geom_contype[g] == laundry.LUMP_BIT for g in hold.geoms)
+    assert not data.eq_active[hold.welds].any()
+
+
+def test_a_laundry_run_is_deterministic_and_steps_without_mujoco_warnings():
+    # DESIGN.md's invariants for every scene: the same run twice is bit-identical, and MuJoCo
+    # raises no warning (contact buffer, solver, bad qacc) while the lumps tumble
+    params = laundry_params({"load.lump_count": 8})
+    runs = []
+    for _ in range(2):
+        sim = Simulation(params, hold_rpm=40.0)
+        runs.append(sim.run(0.2))
+        assert all(w.number == 0 for w in sim.washer.data.warning), [
+            w.number for w in sim.washer.data.warning
+        ]
+    for name, values in runs[0].signals.items():
+        np.testing.assert_array_equal(values, runs[1][name], err_msg=name)

@@ -29,9 +29,13 @@ from washsim3d.machine.geometry import quat_rotate
 from washsim3d.machine.params import MachineParams
 
 LUMP_BIT = 2
-"""Contact bit of the laundry: lumps have contype = conaffinity = 2 (they meet each other),
-the drum's geoms contype 2 and conaffinity 0 (they meet lumps, never each other); the feet
-and the floor use bit 1, every other geom of the machine none."""
+"""Contact bit of the laundry: lumps have contype 2 (and conaffinity 2 | HELD_BIT: they meet
+each other), the drum's geoms contype 2 and conaffinity 0 (they meet lumps, never each
+other); the feet and the floor use bit 1, every other geom of the machine none."""
+
+HELD_BIT = 4
+"""A held lump's contype (conaffinity 0): it meets the free lumps (conaffinity 2 | 4), not the
+drum it is welded to, nor another held lump (sim.laundry_hold)."""
 
 WALL_SEGMENTS = 32
 """Boxes in the drum's collision wall: the polygon's inner faces lie at drum.radius, its
@@ -39,12 +43,17 @@ corners 0.5 % further out (r / cos(pi / 32)), 1.2 mm at r = 0.24 m: a lump rolls
 corner with a radial jolt of that size, small beside its radius."""
 
 WALL_THICKNESS = 0.01
-"""Half-thickness of each wall box, m (thick enough that a lump pressed by 2000 m/s^2 at a
-1400 rpm spin does not pass through it: its contact depth is well under a millimetre)."""
+"""Half-thickness of each wall box, m: 20 mm, more than a lump sinks into it at a spin (7.5 mm
+at 1000 rpm, about 15 mm at 1400 rpm with load.lump_timeconst = 2 ms), so its contact stays on
+the box's inner face."""
 
 LIFTER_HALF_WIDTH = 0.012
 """Half of a lifter's tangential width, m (a 24 mm rib; production lifters are 2-5 cm wide at
 the base, tapering)."""
+
+HOLD_TIMECONST_STEPS = 2.0
+"""A held lump's weld to the drum: solref time constant in physics steps (MuJoCo's stiffest
+stable setting, as the stuck friction elements' in model.STUCK_TIMECONST_STEPS)."""
 
 LUMP_RGBA = [0.95, 0.8, 0.35, 1.0]
 """A towel's yellow: the lumps stand out against the drum's grey and the tub's blue."""
@@ -114,7 +123,7 @@ def start_positions(params: MachineParams) -> np.ndarray:
         count = int(math.pi / math.asin(min(1.0, spacing / (2 * rho))))
         places += [(rho, offset + 2 * math.pi * j / count) for j in range(count)]
         rho -= spacing
-    if rho + spacing >= spacing:  # the axis, where the innermost ring leaves room for it
+    if rho >= 0:  # the axis, where the innermost ring (at rho + spacing) leaves room for it
         places.append((0.0, 0.0))
     yz = np.array([(p * math.cos(a), p * math.sin(a)) for p, a in places])
     points = np.array([(x, y, z) for y, z in yz for x in xs])
@@ -218,12 +227,22 @@ def apply_laundry(spec: mujoco.MjSpec, params: MachineParams) -> None:
             size=[r, 0, 0],
             mass=m,
             contype=LUMP_BIT,
-            conaffinity=LUMP_BIT,
+            conaffinity=LUMP_BIT | HELD_BIT,
             condim=3,
             friction=[load.cloth_cloth_friction, 0.005, 0.0001],
             solref=solref,
             rgba=LUMP_RGBA,
             group=2,
+        )
+        # the hold (issue 24 item 3): a weld to the drum, off until a lump has stayed on the wall
+        spec.add_equality(
+            name=names.lump_hold(i),
+            type=mujoco.mjtEq.mjEQ_WELD,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            name1=names.lump(i),
+            name2=names.DRUM,
+            active=False,
+            solref=[HOLD_TIMECONST_STEPS * params.physics.timestep, 1.0],
         )
         lump.explicitinertial = True  # its centre at the body's origin (the spec's ipos is not)
         lump.mass = m
