@@ -272,6 +272,22 @@ def sweep_report(sweep_dir: Path, out: Path) -> list[str]:
             figures.append(
                 lambda: walk_unbalance.walk_against_unbalance_figure(sweep_dir, png, base=base_scenario)
             )
+    if "load.lump_seed" in grid:  # laundry loads over their seeds: what the distribution left
+        from washsim3d.viz import unbalance_distribution as dist
+
+        seeds = dist.sweep_rows(sweep_dir)
+        if seeds:
+            lines += [
+                "## The unbalance the distribution left",
+                "",
+                "Measured from the lumps when the spin supervisor estimated it, and its estimate from"
+                " the speed ripple (`washsim3d.viz.unbalance_distribution`):",
+                "",
+                *dist.table(seeds),
+                "",
+            ]
+            png = out / "unbalance_distribution.png"
+            figures.append(lambda: dist.figure(seeds, png, title=f"{name}: {len(seeds)} runs"))
     made, notes = _try_figures(lambda: [f() for f in figures])
     if made or notes:
         lines += _figures(made, out, notes)
