@@ -19,6 +19,11 @@ from typing import Any
 
 import numpy as np
 
+AXIAL_FROM_KG_M = 0.05
+"""kg m: the figure places an unbalance along the drum from this size on (the axial place is
+the first moment over the magnitude, so it runs off as the magnitude goes to 0: 0.02 kg m read
+-890 mm, outside the drum)."""
+
 SEED_KEY = "load.lump_seed"
 """The sweep key whose runs this page summarises."""
 
@@ -129,14 +134,18 @@ def figure(rows: list[dict[str, Any]], out_png: Path, *, title: str) -> Path:
         name = f"{label or 'base load'} ({len(mine)} seeds)"
         bins = np.linspace(0.0, max(0.05, measured.max() * 1.05), 16)
         hist.hist(measured, bins=bins, alpha=0.6, label=name)
-        place.plot(axial, measured, "o", ms=4, label=name)
+        placed = measured >= AXIAL_FROM_KG_M  # a near-zero unbalance has no axial place to speak of
+        place.plot(axial[placed], measured[placed], "o", ms=4, label=name)
         pairs = [(r["measured_kg_m"], r["estimated_kg_m"]) for r in mine if r["estimated_kg_m"] is not None]
         if pairs:
             est.plot(*zip(*pairs, strict=True), "o", ms=4, label=name)
     top = max(max(r["measured_kg_m"] for r in rows), max((r["estimated_kg_m"] or 0.0) for r in rows))
     est.plot([0, top], [0, top], "k--", lw=0.8, label="estimate = measured")
     hist.set(xlabel="unbalance m_u at the estimate [kg m]", ylabel="runs (seeds)")
-    place.set(xlabel="its axial place from the drum's middle [mm] (+: front)", ylabel="m_u [kg m]")
+    place.set(
+        xlabel=f"its axial place from the drum's middle [mm] (+: front; m_u >= {AXIAL_FROM_KG_M:g} kg m)",
+        ylabel="m_u [kg m]",
+    )
     est.set(xlabel="measured from the lumps [kg m]", ylabel="the ripple estimator's [kg m]")
     for ax in (hist, place, est):
         ax.grid(True, alpha=0.3)
