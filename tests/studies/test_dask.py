@@ -162,6 +162,8 @@ def _run_children(worker: subprocess.Popen) -> list[psutil.Process]:
     return found
 
 
+# slow (14 s): test_sweep_cli_on_a_scheduler_and_two_worker_processes runs Dask in the default suite
+@pytest.mark.slow
 def test_dask_scheduler_gives_the_same_table(mini_sweep, local_table, tmp_path):
     # A LocalCluster of worker processes: the same runs, the same numbers as local processes.
     from dask.distributed import LocalCluster

@@ -109,3 +109,14 @@ def test_a_bad_state_is_refused_in_one_line(capsys):
     assert cli.main(["modes", "--state", "sliding"]) == cli.EXIT_INPUT
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--state = 'sliding'" in err[0] and "describing" in err[0]
+
+
+def test_modes_refuse_a_laundry_load_naming_the_field():
+    # the lumps lie loose at rest: there is no equilibrium of theirs to linearise about
+    from washsim3d.errors import InputError
+    from washsim3d.machine.parameter_sets import thesis_2002_designed
+    from washsim3d.quantities import override
+
+    with pytest.raises(InputError) as err:
+        modes(override(thesis_2002_designed(), {"load.model": "laundry"}))
+    assert err.value.field == "load.model" and err.value.value == "laundry"

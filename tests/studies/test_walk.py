@@ -273,6 +273,8 @@ def test_sweep_table_and_resume_only_the_missing_runs(mini_sweep, tmp_path):
     assert [r["walk_m"] for r in again] == [r["walk_m"] for r in rows]
 
 
+# slow (24 s): tests/studies/test_interruption.py kills sweeps at random moments in the default suite
+@pytest.mark.slow
 def test_killed_sweep_resumes(mini_sweep, tmp_path):
     # SIGKILL the sweep as soon as its first run has finished; finished runs stay whole
     # and the next invocation completes the rest.

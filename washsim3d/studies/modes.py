@@ -176,6 +176,13 @@ def modes(
     gasket) linearised as above."""
     if state not in STATES:
         raise InputError("--state", state, " or ".join(STATES))
+    if params.load.laundry:  # lumps free in the drum have no rest to linearise about
+        raise InputError(
+            "load.model",
+            params.load.model,
+            '"point" (the modes linearise the machine at rest with its load on the drum wall;'
+            " a laundry load's lumps lie loose at rest)",
+        )
     constraints = constraints or Constraints(drum_locked=True)
     if state == "stuck":
         # held friction dampers with a free stroke move freely within it: the small-stroke state
