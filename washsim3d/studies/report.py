@@ -341,6 +341,8 @@ def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
     rows: list[dict[str, Any]] = [
         {k: (None if v == "" else v) for k, v in r.items()} for r in _csv_rows(eval_dir / evaluate.CASES_FILE)
     ]
+    for r in rows:  # the case index as evaluate has it: the pairs in its order (10 after 9, not 1)
+        r["case"] = int(r["case"])
     stats = evaluate.statistics(rows)
     base_file = eval_dir / evaluate.BASE_FILE
     base = read_toml(base_file, what="scenario") if base_file.exists() else {}
