@@ -37,7 +37,13 @@ def walk_amplitude_figure(stats: list[dict[str, Any]], out_png: Path, *, title: 
     if positive and max(positive) / min(positive) > 30 and len(positive) == len(walks):
         ax.set_yscale("log")
     ax.margins(x=0.2, y=0.1)  # room for the labels
+    ax.set_xlabel("p90 peak tub amplitude over the cases [mm]")
+    ax.set_ylabel("p90 walk over the cases [mm]")
+    ax.set_title(title)
+    fig.canvas.draw()  # the layout first, then hold it: the labels' boxes are where they are drawn
+    fig.set_layout_engine("none")
     renderer = fig.canvas.get_renderer()
+    frame = ax.get_window_extent(renderer)  # a label stays inside the axes
     boxes: list[Any] = []
     # where a label may go, in order: right above, right below, left above, left below, then further out
     spots = [(5, 4, "left"), (5, -10, "left"), (-5, 4, "right"), (-5, -10, "right")]
@@ -52,14 +58,16 @@ def walk_amplitude_figure(stats: list[dict[str, Any]], out_png: Path, *, title: 
         for dx, dy, ha in spots:  # the first spot whose box overlaps no label placed before
             text = ax.annotate(label, (x, y), xytext=(dx, dy), textcoords="offset points", fontsize=8, ha=ha)
             box = text.get_window_extent(renderer)
-            if not any(box.overlaps(b) for b in boxes):
+            inside = frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 and box.y1 <= frame.y1
+            if inside and not any(box.overlaps(b) for b in boxes):
                 break
             text.remove()
+        else:  # no free spot: overlapping beats a point without its name
+            dx, dy, ha = spots[0]
+            text = ax.annotate(label, (x, y), xytext=(dx, dy), textcoords="offset points", fontsize=8, ha=ha)
+            box = text.get_window_extent(renderer)
         boxes.append(box)
-    ax.set_xlabel("p90 peak tub amplitude over the cases [mm]")
-    ax.set_ylabel("p90 walk over the cases [mm]")
     ax.grid(True, alpha=0.3)
-    ax.set_title(title)
     fig.savefig(out_png, dpi=110)
     plt.close(fig)
     return out_png
