@@ -46,6 +46,7 @@ from washsim3d.sim.element_step import (
     Slot,
     State,
 )
+from washsim3d.sim.laundry_hold import LaundryHold
 from washsim3d.sim.supervisor import Supervisor, program_table, supervisor_for, used_rows
 from washsim3d.sim.watchdog import Watchdog
 from washsim3d.trajectory import SIGNAL_UNITS, Trajectory
@@ -228,6 +229,11 @@ class Simulation:
             self.tables.set_law(*law, every=ctrl_every)
         elif controller is not None:  # its law exists only in Python: the binding calls it
             self.tables.set_law(EXTERNAL_LAW, np.zeros(0), every=ctrl_every)
+        # a laundry load's lumps held to the drum in the spin (issue 24 item 3), None: none
+        self.laundry_hold: LaundryHold | None = None
+        if params.load.laundry and params.load.lump_hold_froude > 0:
+            every_s = self.sample_every * self.model.opt.timestep
+            self.laundry_hold = LaundryHold(self.model, self.washer.data, params, sample_dt=every_s)
         self._callback = None
         if self.compiled:
             callback.native_callback()  # compiled now (once per process), not as the run starts
@@ -344,6 +350,7 @@ class Simulation:
         else:
             reference = np.full(len(frames.time), self.hold_rpm, dtype=float)
         pos, quat = w.body_poses(frames)
+        unbalance, unbalance_axial = w.unbalance(frames)
         accel = m.sensor(names.TUB_ACCEL).adr[0]
         signals = {
             "time": frames.time,
@@ -369,6 +376,9 @@ class Simulation:
             "suspension_force_n": w.suspension_force_on_cabinet(frames),
             "body_pos_m": pos,
             "body_quat_wxyz": quat,
+            "laundry_pos_m": frames.laundry_xpos,
+            "unbalance_kg_m": unbalance,
+            "unbalance_axial_m": unbalance_axial,
             "bumper_force_n": peak,
             "bumper_impulse_ns": impulse,
             "bumper_deflection_m": deflection,
@@ -438,6 +448,8 @@ class Simulation:
                             added = self.supervisor.added_s
                             steps = planned + int(round(added / m.opt.timestep))
                             recorder.reserve(steps // every + 1)
+                    if self.laundry_hold is not None and chunk == every:
+                        self.laundry_hold.on_sample()
                     if recorder.count % health_every == 0 or done == steps:
                         watchdog.check()
                         self.tables.check_clock()

@@ -83,7 +83,7 @@ def make_simulation(scenario: Scenario, *, unbalance: bool = True) -> Simulation
     """
     params = scenario.params
     if not unbalance:
-        params = replace(params, load=replace(params.load, unbalance_mass=0.0))
+        params = replace(params, load=params.load.without_unbalance())
     kind, controller = scenario.kind, scenario.controller()
     return Simulation(
         params,
@@ -130,12 +130,16 @@ def summarise(
     summary["walk_by_segment"] = sections.by_segment(trajectory, as_run, strike_times=strike_times)
     supervisor = getattr(sim, "supervisor", None)
     summary["supervisor"] = None if supervisor is None else supervisor.decision()
+    summary.update(sections.unbalance_metrics(trajectory, params, summary["supervisor"]))
+    hold = getattr(sim, "laundry_hold", None)
+    if hold is not None and "unbalance" in summary:
+        summary["unbalance"]["laundry_hold"] = hold.summary()
     # ranked by net walk (how far the segment carried the machine); by path (how much it slid
     # back and forth) beside it, as the two can differ (a ramp's stick-slip, a plateau's drift)
     summary["walked_most_in"] = max(summary["walk_by_segment"], key=lambda r: r["walk_m"], default=None)
     summary["slid_most_in"] = max(summary["walk_by_segment"], key=lambda r: r["path_m"], default=None)
     summary["sdof_vs_3d"] = sections.explain(summary)
-    summary["sdof_params"] = to_dict(params.to_sdof())
+    summary["sdof_params"] = to_dict(params.to_sdof(unbalance=sections.spin_unbalance(trajectory, params)))
     summary["controller"] = controller_record(scenario, sim)
     summary["provenance"] = provenance()
     return summary
@@ -314,6 +318,21 @@ def recording_writer(scenario: Scenario, sim: Simulation, trajectory: Trajectory
 
 def table(summary: dict[str, Any], *, scenario: Scenario, out: Path) -> list[str]:
     """The lines ``washsim3d run`` prints for a finished run's summary (mm, mrad, N, rpm, s)."""
+    lines = _table(summary, scenario=scenario, out=out)
+    load = summary.get("unbalance") or {}
+    if load.get("load_model") == "laundry":  # its unbalance is an outcome: say what it came to
+        held = (load.get("laundry_hold") or {}).get("holds", 0)
+        spin, end = load["unbalance_spin_kg_m"], load["unbalance_end_kg_m"]
+        axial = load["unbalance_end_axial_m"] * 1e3
+        lines.insert(
+            5,
+            f"unbalance [kg m]        {spin:9.3f}   measured from the lumps, in the spin;"
+            f" at the end {end:.3f} at x = {axial:.0f} mm ({held} lump holds)",
+        )
+    return lines
+
+
+def _table(summary: dict[str, Any], *, scenario: Scenario, out: Path) -> list[str]:
     mm = 1e3
     return [
         f"{scenario.name}: {scenario.duration_s:g} s program, run directory {out}",

@@ -272,6 +272,22 @@ def sweep_report(sweep_dir: Path, out: Path) -> list[str]:
             figures.append(
                 lambda: walk_unbalance.walk_against_unbalance_figure(sweep_dir, png, base=base_scenario)
             )
+    if "load.lump_seed" in grid:  # laundry loads over their seeds: what the distribution left
+        from washsim3d.viz import unbalance_distribution as dist
+
+        seeds = dist.sweep_rows(sweep_dir)
+        if seeds:
+            lines += [
+                "## The unbalance the distribution left",
+                "",
+                "Measured from the lumps when the spin supervisor estimated it, and its estimate from"
+                " the speed ripple (`washsim3d.viz.unbalance_distribution`):",
+                "",
+                *dist.table(seeds),
+                "",
+            ]
+            png = out / "unbalance_distribution.png"
+            figures.append(lambda: dist.figure(seeds, png, title=f"{name}: {len(seeds)} runs"))
     made, notes = _try_figures(lambda: [f() for f in figures])
     if made or notes:
         lines += _figures(made, out, notes)
@@ -325,6 +341,8 @@ def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
     rows: list[dict[str, Any]] = [
         {k: (None if v == "" else v) for k, v in r.items()} for r in _csv_rows(eval_dir / evaluate.CASES_FILE)
     ]
+    for r in rows:  # the case index as evaluate has it: the pairs in its order (10 after 9, not 1)
+        r["case"] = int(r["case"])
     stats = evaluate.statistics(rows)
     base_file = eval_dir / evaluate.BASE_FILE
     base = read_toml(base_file, what="scenario") if base_file.exists() else {}
