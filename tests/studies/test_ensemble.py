@@ -281,6 +281,8 @@ def test_evaluate_end_to_end_on_the_tiny_ensemble(tmp_path):
     assert "[1]" not in again.stderr
 
 
+# slow (34 s): design's refused trials (below) run a design in the default suite
+@pytest.mark.slow
 def test_design_runs_resumes_and_writes_a_runnable_controller(tmp_path):
     from washsim3d.studies import design
 

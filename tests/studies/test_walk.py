@@ -246,6 +246,8 @@ def mini_sweep(tmp_path):
     return path
 
 
+# slow (20 s): test_reliability_resume.py and test_interruption.py resume sweeps in the default suite
+@pytest.mark.slow
 def test_sweep_table_and_resume_only_the_missing_runs(mini_sweep, tmp_path):
     import csv
 
