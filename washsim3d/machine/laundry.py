@@ -62,6 +62,16 @@ DRUM_CONTACT_PRIORITY = 1
 """The drum's geoms win against a lump's (MuJoCo's geom priority): their friction (cloth on
 drum) and solref apply to the pair."""
 
+ROLLING_CONDIM = 6
+"""Contact dimensions of the lumps and the drum: sliding, torsional and rolling friction. A
+sphere with sliding friction alone rolls along the wall between the lifters under gravity at
+any speed (issue 24: at 100 rpm, Fr 2, the 12 lumps rolled 40-80 deg to and fro every turn and
+the measured unbalance swung 0.05-0.6 kg m); a wet lump flattened on the wall does not
+(``load.lump_rolling_friction``)."""
+
+TORSIONAL_FRICTION_M = 0.005
+"""Torsional friction of a lump's contact, m (MuJoCo's default): spin about the normal."""
+
 
 def lump_centre_radius(params: MachineParams) -> float:
     """Radius of a lump's centre pressed to the wall (the middle of a wall face), m."""
@@ -160,9 +170,9 @@ def apply_laundry(spec: mujoco.MjSpec, params: MachineParams) -> None:
     contact = {
         "contype": LUMP_BIT,
         "conaffinity": 0,
-        "condim": 3,
+        "condim": ROLLING_CONDIM,
         "priority": DRUM_CONTACT_PRIORITY,
-        "friction": [load.cloth_drum_friction, 0.005, 0.0001],
+        "friction": [load.cloth_drum_friction, TORSIONAL_FRICTION_M, load.lump_rolling_friction],
         "solref": solref,
         "mass": 0.0,
         "group": 3,
@@ -228,8 +238,8 @@ def apply_laundry(spec: mujoco.MjSpec, params: MachineParams) -> None:
             mass=m,
             contype=LUMP_BIT,
             conaffinity=LUMP_BIT | HELD_BIT,
-            condim=3,
-            friction=[load.cloth_cloth_friction, 0.005, 0.0001],
+            condim=ROLLING_CONDIM,
+            friction=[load.cloth_cloth_friction, TORSIONAL_FRICTION_M, load.lump_rolling_friction],
             solref=solref,
             rgba=LUMP_RGBA,
             group=2,

@@ -342,6 +342,17 @@ class LoadParams(Checked):
         ge=0,
         le=2,
     )
+    lump_rolling_friction: float = quantity(
+        0.04,
+        unit="m",
+        source=_OURS + " (a wet lump flattens on the wall and does not roll: its rolling resistance"
+        " arm, MuJoCo's rolling friction, is about the half-width of its flattened contact; a sphere"
+        " with less rolls between the lifters at any speed, since rolling needs no sliding friction;"
+        " holding a lump of radius R still on the wall needs R / sqrt(Fr^2 - 1), 0.032 m at 100 rpm;"
+        " plausible 0.02-0.06 m; docs/topics/laundry.md)",
+        ge=0,
+        le=0.2,
+    )
     lump_timeconst: float = quantity(
         0.002,
         unit="s",
