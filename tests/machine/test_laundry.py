@@ -220,6 +220,81 @@ def test_below_froude_one_a_lump_carried_up_falls_across_the_drum(one_lump):
     assert lowest < params.drum.radius / 2, lowest
 
 
+# --- a lump on the wall does not roll (load.lump_rolling_friction) ------------------------------
+ROLL_FROUDE = 2.0
+ROLL_RADIUS = 0.05
+ROLL_SLIDING = 1.5
+"""The rolling test's lump: radius 0.05 m at Fr = 2 on a drum without lifters, with sliding
+friction 1.5, far more than sliding needs (1 / sqrt(Fr^2 - 1) = 0.577), so only rolling can
+move it."""
+
+
+def rolling_threshold() -> float:
+    """The rolling friction (m) that holds the test's lump still on the wall all the way round.
+
+    Still on the wall at angle phi from the top (drum frame), the wall's tangential force is
+    F = m g sin phi and the normal force N = m g (Fr - cos phi); the torque of F about the
+    lump's centre, R F, must be met by the rolling torque. MuJoCo's elliptic cone (computation
+    chapter, "Friction cones") bounds both together: (F / mu)^2 + (R F / mu_r)^2 <= N^2, so
+    F / N <= (1 / mu^2 + R^2 / mu_r^2)^(-1/2); F / N is largest, 1 / sqrt(Fr^2 - 1), at
+    cos phi = 1 / Fr."""
+    need = 1.0 / math.sqrt(ROLL_FROUDE**2 - 1.0)
+    return ROLL_RADIUS / math.sqrt(1.0 / need**2 - 1.0 / ROLL_SLIDING**2)
+
+
+def turned_on_the_wall(rolling: float) -> float:
+    """A lump laid on the wall at the bottom, moving with the drum at Fr = 2: how far it moved
+    round the drum, in the drum's frame, over the next revolution, deg."""
+    params = laundry_params(
+        {
+            "load.lump_count": 1,
+            "load.lump_radius": ROLL_RADIUS,
+            "load.cloth_drum_friction": ROLL_SLIDING,
+            "load.lump_rolling_friction": rolling,
+            "drum.lifter_count": 0,
+        }
+    )
+    model = build_model(params, constraints=DRUM_ONLY)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    r = laundry.lump_centre_radius(params)
+    w = omega_for(ROLL_FROUDE, r, params.physics.gravity)
+    spin = model.joint(names.DRUM_SPIN)
+    data.ctrl[model.actuator(names.DRUM_SERVO).id] = w
+    data.qvel[spin.dofadr[0]] = w
+    mujoco.mj_forward(model, data)
+    axis = data.xpos[model.body(names.DRUM).id].copy()
+    q, v = model.joint(names.lump_joint(0)).qposadr[0], model.joint(names.lump_joint(0)).dofadr[0]
+    data.qpos[q : q + 7] = [axis[0], 0.0, axis[2] - r, 1, 0, 0, 0]  # at the bottom
+    data.qvel[v : v + 6] = [0.0, w * r, 0.0, w, 0.0, 0.0]  # carried with the wall
+    mujoco.mj_forward(model, data)
+    body = model.body(names.lump(0)).id
+
+    def in_drum_frame() -> float:
+        y, z = data.xpos[body][1] - axis[1], data.xpos[body][2] - axis[2]
+        return math.atan2(z, y) - float(data.qpos[spin.qposadr[0]])
+
+    mujoco.mj_step(model, data, int(SETTLE_S / STEP))
+    start = in_drum_frame()
+    mujoco.mj_step(model, data, int(2 * math.pi / w / STEP))
+    return abs(math.degrees(math.remainder(in_drum_frame() - start, 2 * math.pi)))
+
+
+def test_a_lump_on_the_wall_rolls_unless_its_rolling_friction_holds_it():
+    # Reference: rolling_threshold (the static balance in MuJoCo's elliptic friction cone),
+    # 0.031 m here. At 1.4 x it the lump goes round with the drum: within 3 deg over a
+    # revolution (the soft contact's creep under a sustained tangential load, impratio 10);
+    # at 0.65 x it and at 0 it rolls down the rising wall, tens of degrees. Without rolling
+    # friction a ball rolls at any speed (issue 24: the 12 lumps rolled 40-80 deg to and fro
+    # between the lifters at 100 rpm), which a wet lump flattened on the wall does not.
+    threshold = rolling_threshold()
+    assert 0.03 < threshold < 0.032
+    assert turned_on_the_wall(1.4 * threshold) < 3.0
+    assert turned_on_the_wall(0.65 * threshold) > 20.0
+    assert turned_on_the_wall(0.0) > 20.0
+    assert LoadParams().lump_rolling_friction > threshold  # the default holds a lump at Fr 2
+
+
 # --- the unbalance measured from point masses -------------------------------------------------------
 def test_unbalance_of_one_point_is_its_mass_times_radius_and_its_axial_place():
     # exact: U = m rho for one point, at its own x, whatever the drum's pose (round-off)

@@ -239,6 +239,38 @@ def test_statistics_match_a_hand_computation():
     assert b["walk_p90_common_m"] == pytest.approx(0.68)
 
 
+def test_supervision_statistics_match_a_hand_computation():
+    # Issue 24's bar is over the spin a supervisor allowed against the program's top speed:
+    # a supervisor that spun 1000, 0 (refused), 1000 and 600 rpm of a 1000 rpm program spun
+    # 650 rpm on average, 65 % of the top, refusing one; redistributions 0, 2, 1, 1 (mean 1)
+    # adding 0, 26, 13, 13 s (mean 13 s); spin unbalances 0.1-0.4 kg m: median 0.25, p90
+    # 0.3 + 0.7 * 0.1 = 0.37 (numpy's linear percentile, rank 0.9 * 3 = 2.7). A controller
+    # without a supervisor has none of it.
+    rows = []
+    for i, (spin, moves, added, mu) in enumerate(
+        [(1000.0, 0, 0.0, 0.1), (0.0, 2, 26.0, 0.4), (1000.0, 1, 13.0, 0.2), (600.0, 1, 13.0, 0.3)]
+    ):
+        row = _row("sup", i, walk_m=0.001, max_tub_amplitude_m=0.01, strike_count=0)
+        row.update(
+            spin_rpm=spin,
+            program_top_rpm=1000.0,
+            redistributions=moves,
+            time_added_s=added,
+            unbalance_spin_kg_m=mu,
+        )
+        rows.append(row)
+    passive_row = _row("passive", 0, walk_m=0.001, max_tub_amplitude_m=0.01, strike_count=0)
+    rows.append(passive_row | {"spin_rpm": 1000.0})
+    sup, passive = evaluate.statistics(rows)
+    assert sup["spin_top_fraction"] == pytest.approx(0.65) and sup["spins_refused"] == 1
+    assert sup["redistributions_mean"] == pytest.approx(1.0)
+    assert sup["time_added_mean_s"] == pytest.approx(13.0)
+    assert sup["unbalance_spin_median_kg_m"] == pytest.approx(0.25)
+    assert sup["unbalance_spin_p90_kg_m"] == pytest.approx(0.37)
+    assert passive["spin_top_fraction"] is None and passive["spins_refused"] is None
+    assert passive["redistributions_mean"] is None and passive["unbalance_spin_median_kg_m"] is None
+
+
 def test_spin_speed_is_the_supervisors_choice_else_the_plateau():
     # A supervisor's decision names the spin it ran (0: refused); any other run spun at its
     # program's spin plateau (summary spin_rpm).

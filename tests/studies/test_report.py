@@ -109,6 +109,33 @@ def test_an_evaluations_page_has_each_controllers_statistics(tmp_path):
     cell = f"{entry['walk_p90_diff_m'] * 1e3:+.1f} [{low:+.1f}, {high:+.1f}] ({verdict})"
     assert f"| mr_constant | 2 | {cell} |" in page
     assert (out / evaluate.BASE_FILE).read_text().strip() in page
+    assert "## Spin supervision" not in page  # no spin supervisor among these controllers
+
+
+def test_an_evaluations_page_sets_the_supervisors_spin_beside_the_walk_target():
+    # Issue 24's bar, as the page prints it from evaluate.statistics: the spin as a share of
+    # the program's top speed, the refusals, the cases under 5 mm, what redistributing cost
+    # and the unbalance spun with; a controller without a supervisor gets no row.
+    from washsim3d.studies.report import _supervision_table
+
+    base = dict.fromkeys(evaluate.KEYS)
+    sup = base | {
+        "controller": "sup",
+        "cases": 20,
+        "spin_rpm_mean": 950.0,
+        "spin_top_fraction": 0.95,
+        "spins_refused": 1,
+        "walk_below_target_fraction": 1.0,
+        "redistributions_mean": 0.85,
+        "time_added_mean_s": 11.25,
+        "unbalance_spin_median_kg_m": 0.1234,
+        "unbalance_spin_p90_kg_m": 0.25,
+    }
+    lines = _supervision_table([base | {"controller": "passive", "cases": 20}, sup])
+    assert lines[0] == "## Spin supervision"
+    assert "| sup | 20 | 950 | 95% | 1 | 100% | 0.85 | 11.2 | 0.123 / 0.250 |" in lines
+    assert not any(line.startswith("| passive") for line in lines)
+    assert _supervision_table([base | {"controller": "passive", "cases": 20}]) == []
 
 
 def test_a_directory_without_results_is_one_line_and_exit_2(tmp_path, capsys):

@@ -63,6 +63,11 @@ METRICS = (
 beside ``spin_rpm``: the speed the run spun at (a spin supervisor's choice, 0 where it refused
 the spin; else the program's spin plateau)."""
 
+SUPERVISOR_ROW_KEYS = ("program_top_rpm", "redistributions", "time_added_s")
+"""What a case row takes from a spin supervisor's decision (summary.json ``supervisor``; empty
+without one): the program's top speed (what its spin is judged against), the redistributions
+it made and the time they added to the cycle."""
+
 WALK_TARGET_M = 0.005
 """m: the walk a spin supervisor must stay under (issue 16: < 5 mm in >= 95 % of cases)."""
 
@@ -81,6 +86,12 @@ KEYS = (
     "actuator_power_w",
     "spin_rpm_mean",
     "walk_below_target_fraction",
+    "spin_top_fraction",
+    "spins_refused",
+    "redistributions_mean",
+    "time_added_mean_s",
+    "unbalance_spin_median_kg_m",
+    "unbalance_spin_p90_kg_m",
     "common_cases",
     "walk_p90_common_m",
     "peak_amplitude_p90_common_m",
@@ -339,6 +350,10 @@ def case_rows(ensemble: Ensemble, entries: list[ControllerEntry], out: Path) -> 
             # distribution left it (measured in the spin)
             measured = (summary.get("unbalance") or {}) if status == "ok" else {}
             row["unbalance_spin_kg_m"] = measured.get("unbalance_spin_kg_m")
+            # a spin supervisor's program: its top speed, and what redistributing cost
+            supervised = (summary.get("supervisor") or {}) if status == "ok" else {}
+            for key in SUPERVISOR_ROW_KEYS:
+                row[key] = supervised.get(key)
             rows.append(row)
     return rows
 
@@ -384,6 +399,25 @@ def write_cases(rows: list[dict[str, Any]], path: Path) -> Path:
 
 
 # --- statistics -------------------------------------------------------------------------------
+
+
+def _supervision(ok: list[dict[str, Any]]) -> dict[str, Any]:
+    """A spin supervisor's statistics over its finished cases (None without one): its mean
+    spin as a fraction of the program's top speed (issue 24: >= 90 %), the spins it refused,
+    the redistributions and the cycle time they added per case, and the unbalance the cases
+    spun with (a laundry load's, as its distribution left it)."""
+    top, spin = _values(ok, "program_top_rpm"), _values(ok, "spin_rpm")
+    supervised = bool(top) and len(top) == len(spin)
+    redistributions, added = _values(ok, "redistributions"), _values(ok, "time_added_s")
+    unbalance = _values(ok, "unbalance_spin_kg_m")
+    return {
+        "spin_top_fraction": float(np.mean(spin) / np.mean(top)) if supervised and np.mean(top) > 0 else None,
+        "spins_refused": sum(1 for v in spin if v == 0.0) if supervised else None,
+        "redistributions_mean": float(np.mean(redistributions)) if redistributions else None,
+        "time_added_mean_s": float(np.mean(added)) if added else None,
+        "unbalance_spin_median_kg_m": _p(unbalance, 50),
+        "unbalance_spin_p90_kg_m": _p(unbalance, 90),
+    }
 
 
 def _values(rows: list[dict[str, Any]], key: str) -> list[float]:
@@ -452,6 +486,7 @@ def statistics(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "actuator_power_w": float(np.mean(power)) if power else None,
             "spin_rpm_mean": float(np.mean(spin)) if (spin := _values(ok, "spin_rpm")) else None,
             "walk_below_target_fraction": float(np.mean(np.array(walk) < WALK_TARGET_M)) if walk else None,
+            **_supervision(ok),
             "common_cases": len(shared),
             "walk_p90_common_m": _p(_values(shared, "walk_m"), 90),
             "peak_amplitude_p90_common_m": _p(_values(shared, "max_tub_amplitude_m"), 90),

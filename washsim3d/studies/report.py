@@ -333,6 +333,64 @@ def _paired_row(result: dict[str, Any]) -> list[str]:
     return cells
 
 
+def _supervision_table(stats: list[dict[str, Any]]) -> list[str]:
+    """The spin supervisors' table of an evaluation page (none without one): the spin they
+    allowed against the program's top speed beside the walk target, what redistributing cost,
+    and the unbalance the cases spun with."""
+    from washsim3d.studies import evaluate
+
+    supervised = [s for s in stats if s.get("spin_top_fraction") is not None]
+    if not supervised:
+        return []
+    kg = Metric("", "", "kg m", 1.0, 3)
+    sec = Metric("", "", "s", 1.0, 1)
+
+    def share(v: Any) -> str:
+        return "-" if v is None else f"{v:.0%}"
+
+    target = f"{evaluate.WALK_TARGET_M * 1e3:g}"
+    return [
+        "## Spin supervision",
+        "",
+        f"Each supervisor's spin over its finished cases: its mean as a share of the program's top speed,"
+        f" the spins it refused, the cases that walked under {target} mm (issue 24's bar: at least 95 % of"
+        " them at a mean spin of at least 90 % of the top speed), the redistributions and the cycle time"
+        " they added per case, and the unbalance the cases spun with (a laundry load's as its"
+        " distribution left it, measured in the spin).",
+        "",
+        *_table(
+            [
+                "controller",
+                "cases",
+                "spin mean [rpm]",
+                "of the top speed",
+                "refused",
+                f"walk < {target} mm",
+                "redistributions per case",
+                "time added per case [s]",
+                "m_u in the spin median / p90 [kg m]",
+            ],
+            [
+                [
+                    s["controller"],
+                    s["cases"],
+                    f"{s['spin_rpm_mean']:.0f}",
+                    share(s["spin_top_fraction"]),
+                    s["spins_refused"],
+                    share(s["walk_below_target_fraction"]),
+                    "-" if s["redistributions_mean"] is None else f"{s['redistributions_mean']:.2f}",
+                    number(s["time_added_mean_s"], sec),
+                    f"{number(s['unbalance_spin_median_kg_m'], kg)}"
+                    f" / {number(s['unbalance_spin_p90_kg_m'], kg)}",
+                ]
+                for s in supervised
+            ],
+            right=set(range(1, 9)),
+        ),
+        "",
+    ]
+
+
 def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
     """The page of an evaluation directory: each controller's statistics over the cases."""
     from washsim3d.studies import evaluate
@@ -385,6 +443,7 @@ def evaluation_report(eval_dir: Path, out: Path) -> list[str]:
             right=set(range(1, 9)),
         ),
         "",
+        *_supervision_table(stats),
     ]
     labels = list(dict.fromkeys(str(r["controller"]) for r in rows))
     if len(labels) > 1:
