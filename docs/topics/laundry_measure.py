@@ -6,6 +6,7 @@ repository root:
     .venv/bin/python docs/topics/laundry_measure.py cost
     .venv/bin/python docs/topics/laundry_measure.py depth [SCENARIO]
     .venv/bin/python docs/topics/laundry_measure.py seeds [COUNT]
+    .venv/bin/python docs/topics/laundry_measure.py calibrate
 
 ``angles``: where one lump carried by its lifter leaves the wall, against arccos(Fr) (the rig
 of tests/machine/test_laundry.py). ``held-vs-free``: the scenario (default
@@ -15,7 +16,9 @@ us/step by segment. ``cost``: us/step at its 100 rpm plateau and its 600 rpm spi
 states, the spin's lumps free and held, and the point load of the same mass at the spin,
 alternated 3 x 2000 steps. ``depth``: how far the free lumps sink
 into the wall at 31 s (the spin). ``seeds``: the unbalance at the spin (29-31 s) for lump_seed
-0 .. COUNT - 1 (default 6).
+0 .. COUNT - 1 (default 6). ``calibrate``: the ripple the spin supervisor reads at 100 rpm
+on thesis_2002_designed with 8 kg wet (m_u at 0.2 m, the rest a balanced shell), m_u 0 to
+0.8 kg m: the calibration of experiments/controllers/supervisor_designed.toml.
 """
 
 from __future__ import annotations
@@ -184,7 +187,30 @@ def seeds(count: str = "6") -> None:
         )
 
 
+def calibrate() -> None:
+    """The ripple estimator's calibration on the reference machine at its 100 rpm plateau, with
+    the supervisor_designed.toml windows (1.5 s settle, 1.8 s: three turns)."""
+    from washsim3d.machine.parameter_sets import thesis_2002_designed
+    from washsim3d.quantities import override
+    from washsim3d.studies.ripple import measured_ripple
+
+    base = thesis_2002_designed()
+    radius = base.load.unbalance_radius
+    for tenth in range(9):
+        moment = tenth / 10
+        wet = {"load.unbalance_mass": moment / radius, "load.balanced_mass": 8.0 - moment / radius}
+        std = measured_ripple(override(base, wet), speed_rpm=100.0, measure_s=1.8)
+        print(f"m_u {moment:.1f} kg m: ripple {std:.4f} rpm")
+
+
 if __name__ == "__main__":
     command, *rest = sys.argv[1:] or ["angles"]
-    commands = {"angles": angles, "held-vs-free": held_vs_free, "cost": cost, "depth": depth, "seeds": seeds}
+    commands = {
+        "angles": angles,
+        "held-vs-free": held_vs_free,
+        "cost": cost,
+        "depth": depth,
+        "seeds": seeds,
+        "calibrate": calibrate,
+    }
     commands[command](*rest)
