@@ -5,13 +5,16 @@
 #   FRESH=1 docs/results/regenerate.sh   # rerun everything (main job ~2 min, sweep ~7-18 min on 2 cores)
 #   EVALUATE=1 docs/results/regenerate.sh   # and the controllers on 128 held-out cases (512 runs:
 #                                          # about 80 min on 2 cores; finished runs are kept)
-#   LAUNDRY=1 docs/results/regenerate.sh    # and the laundry distribution over 64 seeds (about
-#                                          # 11 min on 2 cores)
+#   LAUNDRY=1 docs/results/regenerate.sh    # and the laundry distribution over 64 seeds, its
+#                                          # dependence (24 runs), and the spin supervisors on
+#                                          # 20 held-out laundry loads (60 runs; about 75 min
+#                                          # on 2 cores in all)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 ws=.venv/bin/washsim3d
 if [ "${FRESH:-0}" = 1 ]; then
-  rm -rf runs/walk_nominal runs/walk_unbalance runs/evaluate_held_out_n128 runs/laundry_distribution
+  rm -rf runs/walk_nominal runs/walk_unbalance runs/evaluate_held_out_n128 runs/laundry_distribution \
+    runs/laundry_dependence runs/evaluate_held_out_laundry
 fi
 
 [ -f runs/walk_nominal/summary.json ] || nice -n 10 $ws run experiments/walk_nominal.toml --out runs/walk_nominal --force
@@ -31,10 +34,22 @@ if [ -f runs/evaluate_held_out_n128/evaluate.csv ]; then
   $ws report runs/evaluate_held_out_n128 --out docs/results/held_out_n128
 fi
 
-# issue 24: the unbalance the distribution leaves, and the ripple estimator on it
+# issue 24: the unbalance the distribution leaves, what it depends on, the ripple estimator on
+# it, and the spin supervisors on held-out laundry loads (against a fixed 1000 rpm spin)
+supervisors=experiments/controllers/supervisor_designed.toml,\
+experiments/controllers/supervisor_designed_redistributing.toml
 if [ "${LAUNDRY:-0}" = 1 ]; then
+  nice -n 10 $ws evaluate experiments/ensembles/held_out_laundry.toml --cases 20 --workers 2 \
+    --controllers "$supervisors" --reference experiments/controllers/supervisor_designed_fixed_1000.toml \
+    --out runs/evaluate_held_out_laundry
   nice -n 10 $ws sweep experiments/laundry_distribution_sweep.toml --out runs/laundry_distribution --workers 2
+  nice -n 10 $ws sweep experiments/laundry_dependence_sweep.toml --out runs/laundry_dependence --workers 2
 fi
-if [ -f runs/laundry_distribution/results.csv ]; then
-  $ws report runs/laundry_distribution --out docs/results/laundry_distribution
+for study in laundry_distribution laundry_dependence; do
+  if [ -f runs/$study/results.csv ]; then
+    $ws report runs/$study --out docs/results/$study
+  fi
+done
+if [ -f runs/evaluate_held_out_laundry/evaluate.csv ]; then
+  $ws report runs/evaluate_held_out_laundry --out docs/results/held_out_laundry
 fi
