@@ -65,6 +65,8 @@ nav:
       - "Sweep: walk_unbalance": results/walk_unbalance/index.md
       - "Evaluation: held_out_n128": results/held_out_n128/index.md
       - "Sweep: laundry_distribution": results/laundry_distribution/index.md
+      - "Sweep: laundry_dependence": results/laundry_dependence/index.md
+      - "Evaluation: held_out_laundry": results/held_out_laundry/index.md
   - Studies (dated):
       - SDOF validation: topics/validation.md
       - Walk: topics/walk.md

@@ -127,13 +127,16 @@ def figure(rows: list[dict[str, Any]], out_png: Path, *, title: str) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (hist, place, est) = plt.subplots(1, 3, figsize=(14, 4.5), constrained_layout=True)
+    fig, (hist, place, est) = plt.subplots(1, 3, figsize=(14, 5), constrained_layout=True)
+    several = len(groups(rows)) > 1
+    bins = np.linspace(0.0, max(0.05, max(r["measured_kg_m"] for r in rows) * 1.05), 16)
     for label, mine in groups(rows).items():
         measured = np.array([r["measured_kg_m"] for r in mine])
         axial = np.array([r["axial_m"] for r in mine]) * 1e3
-        name = f"{label or 'base load'} ({len(mine)} seeds)"
-        bins = np.linspace(0.0, max(0.05, measured.max() * 1.05), 16)
-        hist.hist(measured, bins=bins, alpha=0.6, label=name)
+        # the legend names a group by its values (machine.set. dropped: the keys stay readable)
+        name = f"{label.replace('machine.set.', '') or 'base load'} ({len(mine)} seeds)"
+        # several groups: outlines on the same bins, so that no group hides another
+        hist.hist(measured, bins=bins, histtype="step" if several else "bar", lw=1.5, alpha=0.8, label=name)
         placed = measured >= AXIAL_FROM_KG_M  # a near-zero unbalance has no axial place to speak of
         place.plot(axial[placed], measured[placed], "o", ms=4, label=name)
         pairs = [(r["measured_kg_m"], r["estimated_kg_m"]) for r in mine if r["estimated_kg_m"] is not None]
@@ -149,7 +152,9 @@ def figure(rows: list[dict[str, Any]], out_png: Path, *, title: str) -> Path:
     est.set(xlabel="measured from the lumps [kg m]", ylabel="the ripple estimator's [kg m]")
     for ax in (hist, place, est):
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7)
+    # one legend under the panels, where it covers no point
+    handles, labels = est.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(3, len(labels)), fontsize=8)
     fig.suptitle(title, fontsize=10)
     fig.savefig(out_png, dpi=120)
     plt.close(fig)
