@@ -7,7 +7,7 @@
 #                                          # about 80 min on 2 cores; finished runs are kept)
 #   LAUNDRY=1 docs/results/regenerate.sh    # and the laundry distribution over 64 seeds, its
 #                                          # dependence (24 runs), and the spin supervisors on
-#                                          # 20 held-out laundry loads (60 runs; about 75 min
+#                                          # 32 held-out laundry loads (96 runs; about 100 min
 #                                          # on 2 cores in all)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -39,7 +39,7 @@ fi
 supervisors=experiments/controllers/supervisor_designed.toml,\
 experiments/controllers/supervisor_designed_redistributing.toml
 if [ "${LAUNDRY:-0}" = 1 ]; then
-  nice -n 10 $ws evaluate experiments/ensembles/held_out_laundry.toml --cases 20 --workers 2 \
+  nice -n 10 $ws evaluate experiments/ensembles/held_out_laundry.toml --cases 32 --workers 2 \
     --controllers "$supervisors" --reference experiments/controllers/supervisor_designed_fixed_1000.toml \
     --out runs/evaluate_held_out_laundry
   nice -n 10 $ws sweep experiments/laundry_distribution_sweep.toml --out runs/laundry_distribution --workers 2
