@@ -65,8 +65,8 @@ drum) and solref apply to the pair."""
 ROLLING_CONDIM = 6
 """Contact dimensions of the lumps and the drum: sliding, torsional and rolling friction. A
 sphere with sliding friction alone rolls along the wall between the lifters under gravity at
-any speed (issue 24: at 100 rpm, Fr 2, the 12 lumps rolled 40-80 deg to and fro every turn and
-the measured unbalance swung 0.05-0.6 kg m); a wet lump flattened on the wall does not
+any speed (issue 24: at 100 rpm, Fr 2, the 12 lumps rolled 41-135 deg to and fro between lifters and
+the measured unbalance swung 0.05-0.67 kg m); a wet lump flattened on the wall does not
 (``load.lump_rolling_friction``)."""
 
 TORSIONAL_FRICTION_M = 0.005
