@@ -135,6 +135,76 @@ def test_an_interrupted_or_failed_force_rerun_keeps_the_finished_run(reference, 
     assert _files(out) == before
 
 
+def test_a_signal_while_the_results_are_written_is_an_interruption(tmp_path, monkeypatch):
+    # SIGTERM as numpy writes trajectory.npz (CI, 2026-12-24: a sweep's second worker): the
+    # KeyboardInterrupt raised inside zipfile makes numpy's cleanup raise its own ValueError
+    # ("Can't close the ZIP file ...") over it. The run is still an interruption: marked,
+    # no temporary file left, resumed to an "ok" run; not a crash of the worker.
+    import gc
+    import zipfile
+
+    from washsim3d.studies.interrupts import interrupt
+
+    out = tmp_path / "run"
+    real = zipfile._get_compressor
+
+    calls = []
+
+    def signalled(*args, **kwargs):
+        calls.append(args)
+        if len(calls) == 1:  # the signal arrives once; marking the run then writes as usual
+            interrupt(signal.SIGTERM)  # what the handler does: pending, then KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(zipfile, "_get_compressor", signalled)
+        with pytest.raises(RunInterrupted) as err:
+            run_scenario(_scenario(duration_s=0.5, baseline=False), out)
+    assert err.value.stage == "outputs" and err.value.marked
+    assert not interrupt.pending  # handled: the next run is not stopped by it
+    summary = _summary(out)
+    assert summary["status"] == "interrupted" and summary["stage"] == "outputs"
+    # the machine's whole trajectory kept as partial; no temporary file left
+    assert {p.name for p in out.iterdir()} == {"scenario.toml", "summary.json", "partial_trajectory.npz"}
+    assert zipfile._get_compressor is real
+    assert run_scenario(_scenario(duration_s=0.5, baseline=False), out)["status"] == "ok"
+    del err  # its context holds numpy's abandoned zip file: collected here, not in a later test
+    with monkeypatch.context() as patch:
+        patch.setattr(sys, "unraisablehook", lambda unraisable: None)
+        gc.collect()
+
+
+def test_a_real_signal_while_a_trajectory_is_written_waits_for_the_file(tmp_path, monkeypatch):
+    # The same moment with a real SIGTERM and the CLI's handler: the signal is held until
+    # numpy has closed the zip file (rundir.stage), then interrupts. Nothing is printed as
+    # "Exception ignored" when the abandoned zip file would be collected.
+    import gc
+    import zipfile
+
+    from washsim3d.studies import interrupts
+
+    out = tmp_path / "run"
+    real, calls, ignored = zipfile._get_compressor, [], []
+
+    def signalled(*args, **kwargs):
+        calls.append(args)
+        if len(calls) == 1:
+            signal.raise_signal(signal.SIGTERM)
+        return real(*args, **kwargs)
+
+    gc.collect()  # garbage of earlier tests collected before the hook is watched
+    monkeypatch.setattr(sys, "unraisablehook", ignored.append)
+    with monkeypatch.context() as patch, interrupts.installed():
+        patch.setattr(zipfile, "_get_compressor", signalled)
+        with pytest.raises(RunInterrupted) as err:
+            run_scenario(_scenario(duration_s=0.5, baseline=False), out)
+        gc.collect()
+    assert err.value.stage == "outputs" and err.value.marked
+    assert len(calls) > 1  # the file was finished after the signal came
+    assert not ignored
+    assert {p.name for p in out.iterdir()} == {"scenario.toml", "summary.json", "partial_trajectory.npz"}
+
+
 class _Killed(BaseException):
     """The process dying at this point (nothing after it runs)."""
 

@@ -254,7 +254,9 @@ def _run(
         }
         rundir.commit(out, files, rundir.finite(summary))
         raise
-    except (SimulationInterrupted, KeyboardInterrupt) as err:
+    except BaseException as err:
+        if not _is_interruption(err):
+            raise
         interrupt.clear()
         if isinstance(err, SimulationInterrupted):
             time_s, partial = err.time_s, err.partial
@@ -265,6 +267,19 @@ def _run(
         raise _interrupted(out, files, head, previous, stage, time_s, partial, trajectory, baseline) from None
     rundir.swap(out, staged)
     return summary
+
+
+def _is_interruption(err: BaseException | None) -> bool:
+    """Ctrl-C or SIGTERM: also where a library's cleanup raised its own error over the
+    KeyboardInterrupt (numpy's savez closing its zip file: "Can't close the ZIP file while
+    there is an open writing handle")."""
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, (SimulationInterrupted, KeyboardInterrupt)):
+            return True
+        seen.add(id(err))
+        err = err.__context__
+    return False
 
 
 def _interrupted(

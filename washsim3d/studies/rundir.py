@@ -200,14 +200,22 @@ def prepare_run_dir(out: Path, *, force: bool) -> str | None:
 
 def stage(out: Path, files: dict[str, Writer], summary: dict[str, Any]) -> dict[str, Path]:
     """Write ``files`` and the summary under temporary names in ``out`` (the old run untouched);
-    on any failure (a full disk included) the temporary files are removed."""
+    on any failure (a full disk included) the temporary files are removed. SIGINT and SIGTERM
+    wait while a trajectory (.npz) is written, and interrupt after it."""
     staged: dict[str, Path] = {}
     text = json.dumps(summary, indent=2)
     try:
         for name, write in {**files, SUMMARY: lambda tmp: tmp.write_text(text)}.items():
             tmp = out / f".{name}.{os.getpid()}.staged{Path(name).suffix}"
             staged[name] = tmp
-            write(tmp)
+            if tmp.suffix == ".npz":
+                # numpy's savez stopped inside its zip file raises its own error over the
+                # KeyboardInterrupt and leaves the file open (printed again when collected); a
+                # signal waits for the file instead: 0.94 s for the default 170 s program's
+                with held_signals():
+                    write(tmp)
+            else:
+                write(tmp)
     except BaseException:
         for tmp in staged.values():
             tmp.unlink(missing_ok=True)
