@@ -64,6 +64,7 @@ nav:
       - "Main job: walk_nominal": results/walk_nominal/index.md
       - "Sweep: walk_unbalance": results/walk_unbalance/index.md
       - "Evaluation: held_out_n128": results/held_out_n128/index.md
+      - "Evaluation: held_out_n128_more": results/held_out_n128_more/index.md
       - "Sweep: laundry_distribution": results/laundry_distribution/index.md
       - "Sweep: laundry_dependence": results/laundry_dependence/index.md
       - "Evaluation: held_out_laundry": results/held_out_laundry/index.md

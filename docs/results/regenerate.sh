@@ -3,8 +3,9 @@
 # runs/ reused), then `washsim3d report` writes its page and figures into docs/results/.
 #   docs/results/regenerate.sh           # reuse finished runs (a sweep resumes its missing points)
 #   FRESH=1 docs/results/regenerate.sh   # rerun everything (main job ~2 min, sweep ~7-18 min on 2 cores)
-#   EVALUATE=1 docs/results/regenerate.sh   # and the controllers on 128 held-out cases (512 runs:
-#                                          # about 80 min on 2 cores; finished runs are kept)
+#   EVALUATE=1 docs/results/regenerate.sh   # and the controllers on 128 held-out cases (512 runs,
+#                                          # about 80 min on 2 cores, and 1152 more, about 2 h;
+#                                          # finished runs are kept)
 #   LAUNDRY=1 docs/results/regenerate.sh    # and the laundry distribution over 64 seeds, its
 #                                          # dependence (24 runs), and the spin supervisors on
 #                                          # 32 held-out laundry loads (96 runs; about 100 min
@@ -13,7 +14,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 ws=.venv/bin/washsim3d
 if [ "${FRESH:-0}" = 1 ]; then
-  rm -rf runs/walk_nominal runs/walk_unbalance runs/evaluate_held_out_n128 runs/laundry_distribution \
+  rm -rf runs/walk_nominal runs/walk_unbalance runs/evaluate_held_out_n128 runs/evaluate_held_out_n128_more runs/laundry_distribution \
     runs/laundry_dependence runs/evaluate_held_out_laundry
 fi
 
@@ -32,6 +33,18 @@ if [ "${EVALUATE:-0}" = 1 ]; then
 fi
 if [ -f runs/evaluate_held_out_n128/evaluate.csv ]; then
   $ws report runs/evaluate_held_out_n128 --out docs/results/held_out_n128
+fi
+# the other laws on the same 128 cases, in a directory of their own (passive again: the same
+# numbers, the runs are deterministic); about 2 h on 2 cores
+C=experiments/controllers
+more=passive,$C/sky_ground_hybrid_designed.toml,skyhook_on_off,groundhook,$C/mr_constant_2_25v.toml,\
+$C/acceleration_feedback_scheduled.toml,skyhook_continuous,clipped_optimal,lyapunov
+if [ "${EVALUATE:-0}" = 1 ]; then
+  nice -n 10 $ws evaluate experiments/ensembles/held_out.toml --cases 128 --workers 2 \
+    --controllers "$more" --out runs/evaluate_held_out_n128_more
+fi
+if [ -f runs/evaluate_held_out_n128_more/evaluate.csv ]; then
+  $ws report runs/evaluate_held_out_n128_more --out docs/results/held_out_n128_more
 fi
 
 # issue 24: the unbalance the distribution leaves, what it depends on, the ripple estimator on
