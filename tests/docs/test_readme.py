@@ -43,3 +43,16 @@ def test_the_readme_links_only_to_files_in_the_repository():
         if not target.startswith("http"):
             assert (ROOT / target).exists(), target
     assert "DESIGN.md" not in README and "REFERENCES.md" not in README
+
+
+def test_the_readmes_controller_table_is_the_one_the_pages_give():
+    """The standard: tables in the docs are generated from run outputs, never retyped. The
+    README's held-out table must be docs/results/readme_table.py's output from the pages
+    `washsim3d report` wrote (regenerate.sh writes it in)."""
+    import importlib.util
+
+    path = ROOT / "docs" / "results" / "readme_table.py"
+    spec = importlib.util.spec_from_file_location("readme_table", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.readme_table(README) == module.table(), "run docs/results/readme_table.py --write"
