@@ -1,13 +1,17 @@
-"""The README's controller table, generated from the held-out evaluation pages (never retyped).
+"""The README's result tables, generated from the evaluation pages (never retyped).
 
-    .venv/bin/python docs/results/readme_table.py          # print the table
-    .venv/bin/python docs/results/readme_table.py --write  # and put it into README.md
+    .venv/bin/python docs/results/readme_table.py          # print the tables
+    .venv/bin/python docs/results/readme_table.py --write  # and put them into README.md
 
-Each row is one controller's paired comparison against passive as ``washsim3d report``
-wrote it into ``docs/results/<page>/index.md`` (``PAGES``): the walk p90, amplitude p90,
-strikes per case and spin F_ver p90 differences with their verdicts, and the fraction of
-cases it walks less in. The active laws come first, then the MR laws, each ordered by its
-walk p90 difference. ``tests/docs/test_readme.py`` checks the README holds this very table.
+- The controllers (:func:`table`): each row one controller's paired comparison against
+  passive as ``washsim3d report`` wrote it into ``docs/results/<page>/index.md``
+  (``PAGES``): the walk p90, amplitude p90, strikes per case and spin F_ver p90
+  differences with their verdicts, and the fraction of cases it walks less in. The active
+  laws come first, then the MR laws, each ordered by its walk p90 difference.
+- The spin supervisors (:func:`supervisor_table`): ``SUPERVISOR_PAGE``'s spin supervision
+  and statistics tables, a row per supervisor in the page's order.
+
+``tests/docs/test_readme.py`` checks the README holds these very tables.
 """
 
 from __future__ import annotations
@@ -108,20 +112,66 @@ def table(docs: Path = ROOT / "docs" / "results") -> str:
     return "\n".join(lines)
 
 
-def readme_table(readme: str) -> str:
-    """The table as the README holds it: from its header line to the next blank line."""
-    start = readme.index(HEADER.splitlines()[0])
+SUPERVISOR_PAGE = "held_out_laundry"
+SUPERVISOR_LABELS = {
+    "supervisor_designed_fixed_1000": "fixed 1000 rpm",
+    "supervisor_designed": "cap only (0.30 kg m)",
+    "supervisor_designed_redistributing": "redistributing, up to 4 times",
+}
+SUPERVISOR_HEADER = (
+    "| supervisor | spin (of 1000 rpm) | refused | walk < 5 mm | walk max [mm] | strikes "
+    "| redistributions, time added per load | m_u spun with, median / p90 [kg m] |\n"
+    "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+)
+
+
+def _section_rows(text: str, heading: str) -> dict[str, list[str]]:
+    """The rows of the first table under ``## heading``: label -> its other cells."""
+    section = text[text.index(f"## {heading}") :].split("\n## ")[0]
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("|") and len(cells) > 2 and cells[1].isdigit():
+            rows[cells[0]] = cells[1:]
+    return rows
+
+
+def supervisor_table(docs: Path = ROOT / "docs" / "results") -> str:
+    """The README's spin-supervisor table from the laundry evaluation's page."""
+    text = (docs / SUPERVISOR_PAGE / "index.md").read_text()
+    stats, spins = _section_rows(text, "Statistics per controller"), _section_rows(text, "Spin supervision")
+    lines = [SUPERVISOR_HEADER]
+    for label, spin in spins.items():
+        _cases, _mean, share, refused, below, redistributions, added, unbalance = spin
+        walk_max, strikes = stats[label][3], stats[label][5]
+        extra = "0" if float(redistributions) == 0 else f"{redistributions}, {added} s"
+        lines.append(
+            f"| {SUPERVISOR_LABELS[label]} | {share.rstrip('%')} % | {refused} | {below.rstrip('%')} % "
+            f"| {walk_max} | {strikes} | {extra} | {unbalance} |"
+        )
+    return "\n".join(lines)
+
+
+def readme_table(readme: str, header: str = HEADER) -> str:
+    """A table as the README holds it: from its header line to the next blank line."""
+    start = readme.index(header.splitlines()[0])
     end = readme.index("\n\n", start)
     return readme[start:end]
 
 
+GENERATED = ((HEADER, table), (SUPERVISOR_HEADER, supervisor_table))
+"""Each README table (its header) and the function that makes it."""
+
+
 def main() -> None:
-    generated = table()
-    print(generated)
+    path = ROOT / "README.md"
+    text = path.read_text()
+    for header, make in GENERATED:
+        generated = make()
+        print(generated, end="\n\n")
+        text = text.replace(readme_table(text, header), generated)
     if "--write" in sys.argv[1:]:
-        path = ROOT / "README.md"
-        text = path.read_text()
-        path.write_text(text.replace(readme_table(text), generated))
+        path.write_text(text)
 
 
 if __name__ == "__main__":

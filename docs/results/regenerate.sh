@@ -46,8 +46,6 @@ fi
 if [ -f runs/evaluate_held_out_n128_more/evaluate.csv ]; then
   $ws report runs/evaluate_held_out_n128_more --out docs/results/held_out_n128_more
 fi
-# the README's controller table, from both pages (tests/docs/test_readme.py checks it)
-.venv/bin/python docs/results/readme_table.py --write > /dev/null
 
 # issue 24: the unbalance the distribution leaves, what it depends on, the ripple estimator on
 # it, and the spin supervisors on held-out laundry loads (against a fixed 1000 rpm spin)
@@ -68,3 +66,6 @@ done
 if [ -f runs/evaluate_held_out_laundry/evaluate.csv ]; then
   $ws report runs/evaluate_held_out_laundry --out docs/results/held_out_laundry
 fi
+
+# the README's controller and supervisor tables, from the pages (tests/docs/test_readme.py checks them)
+.venv/bin/python docs/results/readme_table.py --write > /dev/null

@@ -45,14 +45,15 @@ def test_the_readme_links_only_to_files_in_the_repository():
     assert "DESIGN.md" not in README and "REFERENCES.md" not in README
 
 
-def test_the_readmes_controller_table_is_the_one_the_pages_give():
+def test_the_readmes_result_tables_are_the_ones_the_pages_give():
     """The standard: tables in the docs are generated from run outputs, never retyped. The
-    README's held-out table must be docs/results/readme_table.py's output from the pages
-    `washsim3d report` wrote (regenerate.sh writes it in)."""
+    README's controller and supervisor tables must be docs/results/readme_table.py's output
+    from the pages `washsim3d report` wrote (regenerate.sh writes them in)."""
     import importlib.util
 
     path = ROOT / "docs" / "results" / "readme_table.py"
     spec = importlib.util.spec_from_file_location("readme_table", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert module.readme_table(README) == module.table(), "run docs/results/readme_table.py --write"
+    for header, make in module.GENERATED:
+        assert module.readme_table(README, header) == make(), "run docs/results/readme_table.py --write"
