@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from washsim3d.inputs.scenario import scenario_from_dict
-from washsim3d.studies.bench import TARGETS, BareReplay, run_bench
+from washsim3d.studies.bench import STAGES, TARGETS, BareReplay, case_profile, run_bench
 from washsim3d.studies.step_study import CRITERION, QUANTITIES, step_study
 
 
@@ -18,6 +18,18 @@ def test_bench_quick_reports_every_step_key_and_replays_the_same_motion():
         assert result[key] > 0
     assert result["ratio_min"] <= result["ratio_full_over_bare"] <= result["ratio_max"]
     assert set(result["targets_met"]) <= set(TARGETS)
+
+
+def test_case_profile_splits_the_whole_case_and_the_whole_step():
+    # the shares are of one wall clock, the stages of MuJoCo's own step timer: each set adds
+    # up to its whole (the step's "other" is what the stage timers leave: callback, sensors)
+    result = case_profile(duration_s=1.0)
+    shares = [result[f"case_{part}_share"] for part in ("mj_step", "sampling", "summary")]
+    assert all(share > 0 for share in shares) and sum(shares) == pytest.approx(1.0)
+    stages = result["case_step_us_by_stage"]
+    assert set(stages) == {*(name.lower() for name in STAGES), "other"}
+    assert all(stages[name.lower()] > 0 for name in STAGES)
+    assert sum(stages.values()) == pytest.approx(result["case_us_per_step"])
 
 
 SHORT = {

@@ -17,6 +17,11 @@ both sides alike (speed targets live here, never in timed unit tests):
   (passive) run by ``washsim3d evaluate --workers 2`` in a child process, wall clock from
   its start to its table (imports, worker start-up and the summaries included): what a
   user's controller evaluation gets through in an hour on this machine;
+- ``case_*``: where one held-out case's time goes (:func:`case_profile`, in this process):
+  its run's wall seconds, the share of them in ``mj_step`` (MuJoCo's own step timer: the
+  physics and the element step), the rest of the run (the per-sample Python: watchdog,
+  capture) and its summary; and ``mj_step``'s mean per stage, µs (MuJoCo's stage timers;
+  ``other``: the control callback, sensors and energy);
 - ``peak_rss_mb`` / ``recording_mb``: a ten-minute program run as ``washsim3d run`` in a
   child process (its peak resident memory from wait4, its recording's size).
 """
@@ -38,6 +43,7 @@ import numpy as np
 import tomli_w
 from mujoco import rollout
 
+from washsim3d.inputs.ensemble import load_ensemble
 from washsim3d.inputs.programs import EXPERIMENT_DIR
 from washsim3d.inputs.scenario import Scenario, load_scenario, scenario_from_dict
 from washsim3d.studies import experiment
@@ -48,6 +54,10 @@ LONG_PROGRAM = EXPERIMENTS / "programs" / "ten_minutes.toml"
 HELD_OUT = EXPERIMENTS / "ensembles" / "held_out.toml"
 ENSEMBLE_CASES = 8
 """Cases of the held-out ensemble the cases-per-hour measurement runs (4 a worker)."""
+PROFILE_CASE = 2
+"""The held-out case :func:`case_profile` splits (c002, the 68 s program), as issue 23 timed it."""
+STAGES = ("POSITION", "VELOCITY", "ACTUATION", "CONSTRAINT", "ADVANCE")
+"""mj_step's stages with a MuJoCo timer of their own (mjtTimer), in the order it runs them."""
 TARGETS = {
     "ratio_full_over_bare": ("<=", 1.3),
     "sweep_speedup": (">=", 1.8),
@@ -218,6 +228,40 @@ def ensemble_throughput(*, cases: int = ENSEMBLE_CASES, workers: int = 2) -> dic
     }
 
 
+def case_profile(*, case: int = PROFILE_CASE, duration_s: float | None = None) -> dict[str, Any]:
+    """Where one held-out case's time goes (passive, in this process): see the module doc
+    (``duration_s``: only its first seconds, for a smoke test)."""
+    ensemble = load_ensemble(HELD_OUT, cases=case + 1)
+    scenario = ensemble.scenario(ensemble.cases[case])
+    sim = experiment.make_simulation(scenario)
+    timers = sim.washer.data.timer
+
+    def seconds(name: str) -> float:
+        return float(timers[getattr(mujoco.mjtTimer, f"mjTIMER_{name}")].duration)
+
+    before = {name: seconds(name) for name in ("STEP", "FORWARD", *STAGES)}
+    steps0 = timers[mujoco.mjtTimer.mjTIMER_STEP].number
+    start = time.perf_counter()
+    trajectory = sim.run(duration_s)
+    run_s = time.perf_counter() - start
+    experiment.summarise(scenario, sim, trajectory, None)
+    summary_s = time.perf_counter() - start - run_s
+    spent = {name: seconds(name) - t0 for name, t0 in before.items()}
+    steps = timers[mujoco.mjtTimer.mjTIMER_STEP].number - steps0
+    stages = {name.lower(): spent[name] / steps * 1e6 for name in STAGES}
+    stages["other"] = (spent["STEP"] - sum(spent[name] for name in STAGES)) / steps * 1e6
+    total = run_s + summary_s
+    return {
+        "case": ensemble.cases[case].case_id,
+        "case_s": total,
+        "case_mj_step_share": spent["STEP"] / total,
+        "case_sampling_share": (run_s - spent["STEP"]) / total,
+        "case_summary_share": summary_s / total,
+        "case_us_per_step": spent["STEP"] / steps * 1e6,
+        "case_step_us_by_stage": stages,
+    }
+
+
 def long_run_memory(scenario: Scenario) -> dict[str, float]:
     """Peak RSS and recording size of a ten-minute program run by ``washsim3d run``."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -261,6 +305,8 @@ def run_bench(
         out.update(sweep_speedup(scenario))
         say(f"held-out ensemble: {ENSEMBLE_CASES} cases on 2 workers ...")
         out.update(ensemble_throughput())
+        say(f"held-out case {PROFILE_CASE}: where its time goes ...")
+        out.update(case_profile())
     out["targets_met"] = {
         key: (out[key] <= limit if op == "<=" else out[key] >= limit)
         for key, (op, limit) in TARGETS.items()
@@ -291,6 +337,12 @@ def table(result: dict[str, Any]) -> list[str]:
             f"ensemble_cases_per_hour {result['ensemble_cases_per_hour']:7.0f}   (held-out, "
             f"{result['ensemble_cases']} cases on {result['ensemble_workers']} workers in "
             f"{result['ensemble_wall_s']:.1f} s)",
+            f"case_s                 {result['case_s']:8.2f}   (held-out {result['case']}: mj_step "
+            f"{result['case_mj_step_share']:.0%}, per-sample Python {result['case_sampling_share']:.0%}, "
+            f"summary {result['case_summary_share']:.0%})",
+            f"case_us_per_step       {result['case_us_per_step']:8.2f}   ("
+            + ", ".join(f"{k} {v:.1f}" for k, v in result["case_step_us_by_stage"].items())
+            + ")",
         ]
     missed = [k for k, ok in result["targets_met"].items() if not ok]
     rows.append("targets: all met" if not missed else "targets missed: " + ", ".join(missed))
