@@ -91,3 +91,20 @@ def test_the_top_bumpers_hold_the_tub_under_the_top_panel():
     thickness = thesis_2002().bumpers.thickness
     assert trajectory["bumper_deflection_m"][-1].max() > 0.99 * thickness
     assert trajectory["bumper_force_n"][-1].sum() > 4 * thesis_2002().bumpers.stiffness * thickness * 0.99
+
+
+@pytest.mark.parametrize("warning", ["mjWARN_BADQACC", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL"])
+def test_every_mujoco_warning_stops_the_run_and_names_itself(warning):
+    # MuJoCo counts each warning in data.warning; a count above 0 of any kind is a fault,
+    # reported at the last good time with the warning's own name
+    import mujoco
+
+    from washsim3d.sim.watchdog import check_health
+
+    sim = Simulation(thesis_2002(), constraints=VERTICAL, hold_rpm=180.0)
+    m, d = sim.model, sim.washer.data
+    check_health(m, d, last_good=0.3)  # no warning: no fault
+    d.warning[getattr(mujoco.mjtWarning, warning)].number = 1
+    with pytest.raises(SimulationDiverged) as err:
+        check_health(m, d, last_good=0.3)
+    assert err.value.time_s == 0.3 and warning in err.value.cause

@@ -23,6 +23,8 @@ def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
     return mujoco.mj_name2id(model, kind, name)
 
 
+_FRICTION_TENDON = int(mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)
+"""As an int: numpy compares an array with MuJoCo's enum element by element (50 us a sample)."""
 RAW_FIELDS = ("qpos", "qvel", "sensordata", "ten_length", "ten_velocity", "actuator_force", "site_xpos")
 """MjData arrays a :class:`Frames` records as they are."""
 
@@ -232,7 +234,7 @@ class Washer:
         if m.tendon_frictionloss.any():  # (a Bingham damper sets it as it goes)
             friction = frames.tendon_friction[k]
             friction[:] = 0.0
-            rows = np.nonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)[0]
+            rows = np.nonzero(d.efc_type[: d.nefc] == _FRICTION_TENDON)[0]
             friction[d.efc_id[rows]] = d.efc_force[rows]
 
     def frame(self) -> Frames:

@@ -48,9 +48,10 @@ def check_health(model: mujoco.MjModel, data: mujoco.MjData, *, last_good: float
     when = last_good if last_good is not None else data.time
     if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
         raise SimulationDiverged(when, "non-finite state (qpos or qvel)")
-    for index, warning in enumerate(data.warning):
-        if warning.number > 0:
-            raise SimulationDiverged(when, f"MuJoCo warning {mujoco.mjtWarning(index).name} after this time")
+    counts = data.warning.number  # one array (iterating the warnings' structs took 150 us a check)
+    if counts.any():
+        index = int(np.flatnonzero(counts)[0])
+        raise SimulationDiverged(when, f"MuJoCo warning {mujoco.mjtWarning(index).name} after this time")
 
 
 class Watchdog:
