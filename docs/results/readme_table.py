@@ -25,7 +25,8 @@ ROOT = Path(__file__).resolve().parents[2]
 PAGES = ("held_out_n128", "held_out_n128_more")
 """The evaluation pages the table is made from, in docs/results/."""
 LABELS = {
-    "acceleration_feedback_designed": "acceleration feedback, designed",
+    "acceleration_feedback_designed_32": "acceleration feedback, designed on 32 cases",
+    "acceleration_feedback_designed": "acceleration feedback, designed (older machine, 8 cases)",
     "acceleration_feedback_scheduled": "acceleration feedback, scheduled",
     "repetitive_scheduled": "repetitive, scheduled",
     "mr_constant_0v": "MR 0 V (no current)",
