@@ -519,3 +519,16 @@ def test_p90_interval_matches_the_asymptotic_quantile_interval():
     assert low < float(np.percentile(values, 90)) < high
     assert evaluate.p90_interval([0.004] * 5) == [0.004, 0.004]  # no spread
     assert evaluate.p90_interval([0.004]) is None
+
+
+def test_step05_ensemble_draws_the_held_out_cases_at_the_longer_step():
+    # docs/topics/performance.md pairs passive on held_out_step05.toml with passive on
+    # held_out.toml case by case: that needs the very same drawn cases (unbalance, floor,
+    # machine spread), only the physics step and the foot contact's damping changed
+    base = load_ensemble(ROOT / "experiments" / "ensembles" / "held_out.toml", cases=8)
+    step = load_ensemble(ROOT / "experiments" / "ensembles" / "held_out_step05.toml", cases=8)
+    assert [c.drawn for c in step.cases] == [c.drawn for c in base.cases]
+    first = step.scenario(step.cases[0])
+    assert first.params.physics.timestep == 0.0005
+    assert first.params.cabinet.foot_contact_dampratio == 1.0
+    assert base.scenario(base.cases[0]).params.physics.timestep == 0.00025

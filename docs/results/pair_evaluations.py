@@ -1,0 +1,50 @@
+"""Pair two evaluations of the same drawn cases, case by case: passive in one directory
+against passive in another (another physics step, say), with :func:`washsim3d.analysis.paired.paired`.
+
+    .venv/bin/python docs/results/pair_evaluations.py REFERENCE_DIR OTHER_DIR [CONTROLLER]
+
+Each directory is a ``washsim3d evaluate`` output (its ``evaluate.csv``). The cases are paired
+by index; their drawn values must agree (the same ensemble seed and ranges), else it stops.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from pathlib import Path
+
+from washsim3d.analysis import paired
+
+METRICS = ("walk_m", "max_tub_amplitude_m", "strike_count", "f_ver_spin_n")
+DRAWN = ("unbalance_kg_m", "unbalance_axial_m", "floor_mu")
+
+
+def case_rows(directory: Path, label: str, controller: str) -> list[dict[str, object]]:
+    """``controller``'s case rows of an evaluation, relabelled ``label``, metrics as floats."""
+    rows = []
+    with open(directory / "evaluate.csv") as file:
+        for r in csv.DictReader(file):
+            if r["controller"] != controller:
+                continue
+            row: dict[str, object] = {"controller": label, "case": int(r["case"]), "status": r["status"]}
+            row["drawn"] = tuple(r[k] for k in DRAWN)
+            row.update({k: float(r[k]) if r[k] else None for k in METRICS})
+            rows.append(row)
+    return rows
+
+
+def main() -> None:
+    reference_dir, other_dir = Path(sys.argv[1]), Path(sys.argv[2])
+    controller = sys.argv[3] if len(sys.argv) > 3 else "passive"
+    reference = case_rows(reference_dir, reference_dir.name, controller)
+    other = case_rows(other_dir, other_dir.name, controller)
+    drawn = {r["case"]: r["drawn"] for r in reference}
+    if any(drawn.get(r["case"], r["drawn"]) != r["drawn"] for r in other):
+        sys.exit(f"{other_dir} and {reference_dir} did not draw the same cases")
+    cases = {r["case"] for r in other}
+    result = paired.paired([r for r in reference if r["case"] in cases] + other, reference_dir.name)
+    print("\n".join(paired.table(result)))
+
+
+if __name__ == "__main__":
+    main()
