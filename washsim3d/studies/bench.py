@@ -239,7 +239,7 @@ def case_profile(*, case: int = PROFILE_CASE, duration_s: float | None = None) -
     def seconds(name: str) -> float:
         return float(timers[getattr(mujoco.mjtTimer, f"mjTIMER_{name}")].duration)
 
-    before = {name: seconds(name) for name in ("STEP", "FORWARD", *STAGES)}
+    before = {name: seconds(name) for name in ("STEP", *STAGES)}
     steps0 = timers[mujoco.mjtTimer.mjTIMER_STEP].number
     start = time.perf_counter()
     trajectory = sim.run(duration_s)
