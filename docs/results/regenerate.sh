@@ -39,7 +39,7 @@ fi
 C=experiments/controllers
 more=passive,$C/sky_ground_hybrid_designed.toml,skyhook_on_off,groundhook,$C/mr_constant_2_25v.toml,\
 $C/acceleration_feedback_scheduled.toml,skyhook_continuous,clipped_optimal,lyapunov,bang_bang,$C/mr_constant_0v.toml,\
-$C/acceleration_feedback_designed_32.toml,$C/sky_ground_hybrid_designed_32.toml
+$C/acceleration_feedback_designed_32.toml,$C/sky_ground_hybrid_designed_32.toml,$C/mr_schedule_designed_32.toml
 if [ "${EVALUATE:-0}" = 1 ]; then
   nice -n 10 $ws evaluate experiments/ensembles/held_out.toml --cases 128 --workers 2 \
     --controllers "$more" --out runs/evaluate_held_out_n128_more
