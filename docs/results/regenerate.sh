@@ -4,7 +4,7 @@
 #   docs/results/regenerate.sh           # reuse finished runs (a sweep resumes its missing points)
 #   FRESH=1 docs/results/regenerate.sh   # rerun everything (main job ~2 min, sweep ~7-18 min on 2 cores)
 #   EVALUATE=1 docs/results/regenerate.sh   # and the controllers on 128 held-out cases (512 runs,
-#                                          # about 80 min on 2 cores, and 1664 more, about 2.9 h;
+#                                          # about 80 min on 2 cores, and 1792 more, about 3.1 h;
 #                                          # finished runs are kept)
 #   LAUNDRY=1 docs/results/regenerate.sh    # and the laundry distribution over 64 seeds, its
 #                                          # dependence (24 runs), and the spin supervisors on
@@ -35,7 +35,7 @@ if [ -f runs/evaluate_held_out_n128/evaluate.csv ]; then
   $ws report runs/evaluate_held_out_n128 --out docs/results/held_out_n128
 fi
 # the other laws on the same 128 cases, in a directory of their own (passive again: the same
-# numbers, the runs are deterministic); about 2.9 h on 2 cores
+# numbers, the runs are deterministic); about 3.1 h on 2 cores
 C=experiments/controllers
 more=passive,$C/sky_ground_hybrid_designed.toml,skyhook_on_off,groundhook,$C/mr_constant_2_25v.toml,\
 $C/acceleration_feedback_scheduled.toml,skyhook_continuous,clipped_optimal,lyapunov,bang_bang,$C/mr_constant_0v.toml,\

@@ -1,11 +1,15 @@
 """Paired comparison of two controllers on the same ensemble cases (issue 23, item 1).
 
-A chaotic walk makes every controller's p90 over a few dozen cases wide, but two controllers
-run on the same cases (the same drawn unbalance, floor and machine spread) are paired: case by
-case their walks share most of the chaos. So the difference of a statistic (p90 walk, median
-walk, p90 amplitude, mean strikes, p90 spin force) is bootstrapped with the cases resampled
-jointly (``scipy.stats.bootstrap(..., paired=True)``), and the per-case walks are tested with
-the exact sign test (``scipy.stats.binomtest``) and the Wilcoxon signed-rank test
+The walk differs from case to case by orders of magnitude, so every controller's p90 over a
+few dozen cases is wide. But two controllers run on the same cases (the same drawn unbalance,
+floor and machine spread) are paired: case by case their walks share that spread. The walk of
+a case is not chaotic (a 1e-8 change of g moves no held-out case's walk by more than 20 nm:
+docs/topics/ensembles.md), so a paired difference is the controllers' own effect, case by
+case, and a tiny one can be called better or worse (read the interval's size, not the verdict
+alone). So the difference of a statistic (p90 walk, median walk, p90 amplitude, mean strikes,
+p90 spin force) is bootstrapped with the cases resampled jointly
+(``scipy.stats.bootstrap(..., paired=True)``), and the per-case walks are tested with the
+exact sign test (``scipy.stats.binomtest``) and the Wilcoxon signed-rank test
 (``scipy.stats.wilcoxon``). Every metric here is better lower; a metric's verdict is
 ``better`` where the whole interval of (controller - reference) lies below 0, ``worse`` where
 it lies above, ``no detectable difference`` otherwise, at :data:`PAIRED_CONFIDENCE`.

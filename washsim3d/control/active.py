@@ -39,7 +39,7 @@ sqrt(2) x 152 = 215 rpm the passive machine isolates, and the force the added ma
 the cabinet, K/(M + K) of the unbalance force at spin, exceeds the passive one from about
 250 rpm. In the default program (experiments/programs/default_1000.toml) the window is
 the ramp's 100-250 rpm stretch (7.5 s at 20 rpm/s). The lower edge is the SDOF's: single
-3D runs of the chaotic walk do not separate it from a window on at the 100 rpm plateau
+3D runs on the older machine did not separate it from a window on at the 100 rpm plateau
 (docs/topics/active-control.md)."""
 REPETITIVE_WINDOW = {"speed_on_rpm": 60.0, "speed_off_rpm": 250.0, "fade_rpm": 30.0}
 """rpm: repetitive control's speed window: fully on over 90-220 rpm, faded in over 60-90 rpm

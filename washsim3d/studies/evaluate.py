@@ -437,8 +437,9 @@ BOOTSTRAP_SEED = 16
 
 def p90_interval(values: list[float]) -> list[float] | None:
     """[low, high]: the percentile bootstrap's 90 % confidence interval of the p90 of ``values``
-    (scipy.stats.bootstrap; the cases are the sample). A p90 over 32 chaotic cases moves by
-    tens of percent between samples; this says how far. None below 2 values."""
+    (scipy.stats.bootstrap; the cases are the sample). A p90 over 32 cases, whose walks span
+    orders of magnitude, moves by tens of percent between samples; this says how far. None
+    below 2 values."""
     if len(values) < 2:
         return None
     if min(values) == max(values):  # every resample is the same: no spread to estimate
