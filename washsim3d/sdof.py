@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 from washsim3d.machine import names
 from washsim3d.machine.params import SdofParams
@@ -142,11 +141,15 @@ def steady_state(omega: np.ndarray | float, p: SdofParams) -> SdofSteady:
     scalar = np.ndim(omega) == 0
     w = np.atleast_1d(np.asarray(omega, dtype=float))
     if p.damper_friction > 0:
-        states = [friction_steady(float(wi), p) for wi in w]
-        stuck = np.array([s.stuck for s in states])
-        x = np.array([s.amplitude_m for s in states])
-        c_eq = np.array([s.equivalent_damping for s in states])
-        f_ver = np.where(stuck, p.unbalance * w**2, [s.vertical_force_n for s in states])
+        if p.damper_free_stroke > 0:  # never stuck: the stops are reached each cycle
+            x, c_eq, f_ver = _free_stroke_steady(w, p)
+            stuck = np.zeros(w.shape, dtype=bool)
+        else:
+            states = [friction_steady(float(wi), p) for wi in w]
+            stuck = np.array([s.stuck for s in states])
+            x = np.array([s.amplitude_m for s in states])
+            c_eq = np.array([s.equivalent_damping for s in states])
+            f_ver = np.where(stuck, p.unbalance * w**2, [s.vertical_force_n for s in states])
         d = p.stiffness - p.mass * w**2
         with np.errstate(invalid="ignore"):
             phi = np.where(stuck, 0.0, np.arctan2(w * np.where(stuck, 0.0, c_eq), d))
@@ -434,7 +437,8 @@ def friction_steady(omega: float, p: SdofParams) -> FrictionSteady:
     f0 = p.unbalance * omega**2
     f = 4.0 * p.damper_friction / math.pi
     if p.damper_free_stroke > 0 and p.damper_friction > 0:
-        return _free_stroke_steady(omega, p)
+        x, c_eq, force = (float(v[0]) for v in _free_stroke_steady(np.array([omega]), p))
+        return FrictionSteady(omega, x, c_eq, force, False)
     if f0 <= f:
         return FrictionSteady(omega, 0.0, math.inf, 0.0, True)
     d = p.stiffness - p.mass * omega**2
@@ -447,41 +451,57 @@ def friction_steady(omega: float, p: SdofParams) -> FrictionSteady:
     return FrictionSteady(omega, x, c_eq, force, False)
 
 
-def _free_stroke_steady(omega: float, p: SdofParams) -> FrictionSteady:
-    """:func:`friction_steady` for a friction with a free stroke s (:func:`free_stroke_harmonics`):
-    X free (eq. 2.5) while that stays within s; otherwise the smallest X > s with
+def _free_stroke_steady(omega: np.ndarray, p: SdofParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`friction_steady` for a friction with a free stroke s (:func:`free_stroke_harmonics`)
+    at every speed of ``omega`` (rad/s, an array) at once: (X m, c_eq N s/m, 1x force N) arrays.
+    X is free (eq. 2.5) while that stays within s; otherwise the smallest X > s with
     |(D X + a(X)) + i (omega c X + b(X))| = m_u omega^2 (the first sign change on a fine log
-    grid, then Brent's method). It always exists (below s the motion is free, and at large X
-    the spring dominates), so the machine never sticks outright: the stops are reached each
-    cycle. The transmitted 1x force is |k X + a + i (omega c X + b)|."""
-    f0 = p.unbalance * omega**2
-    d = p.stiffness - p.mass * omega**2
-    wc = omega * p.damping
+    grid, then bisection to brentq's tolerance, 1e-12 s or 4 ulp). It always exists (below s
+    the motion is free, and at large X the spring dominates), so the machine never sticks
+    outright: the stops are reached each cycle. The transmitted 1x force is
+    |k X + a + i (omega c X + b)|. Vectorised because the run summary evaluates it at every
+    sample's speed (6800 speeds a 68 s case: 0.8 s as a loop of brentq calls)."""
+    w = np.asarray(omega, dtype=float)
+    f0 = p.unbalance * w**2
+    d = p.stiffness - p.mass * w**2
+    wc = w * p.damping
     s, fc = p.damper_free_stroke, p.damper_friction
-    free = f0 / math.hypot(d, wc) if (d or wc) else math.inf
-    if free <= s:
-        return FrictionSteady(omega, free, p.damping, math.hypot(p.stiffness * free, wc * free), False)
-
-    def residual(x: float) -> float:
-        a, b = free_stroke_harmonics(x, fc, s)
-        return math.hypot(d * x + a, wc * x + b) - f0
-
-    high = max(2.0 * s, min(free, 1e3 * s))
-    while residual(high) <= 0:
-        high *= 2.0
-    grid = s * np.geomspace(1.0 + 1e-9, high / s, 400)
-    sigma = s / grid  # free_stroke_harmonics on the whole grid at once (all of it slides: X > s)
     level = 4.0 * fc / math.pi
-    values = (
-        np.hypot(d * grid + level * np.sqrt(sigma * (1.0 - sigma)), wc * grid + level * (1.0 - sigma)) - f0
-    )
-    first = int(np.argmax(values > 0))
-    low = float(grid[first - 1]) if first > 0 else s  # residual(s) = s |D + i omega c| - F_0 < 0
-    x = brentq(residual, low, float(grid[first]), xtol=1e-12 * s)
-    a, b = free_stroke_harmonics(x, fc, s)
-    return FrictionSteady(
-        omega, x, p.damping + b / (omega * x), math.hypot(p.stiffness * x + a, wc * x + b), False
-    )
+    with np.errstate(divide="ignore"):
+        free = np.where((d != 0) | (wc != 0), f0 / np.hypot(d, wc), math.inf)
+
+    def harmonics(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # free_stroke_harmonics, X > s
+        sigma = s / x
+        return level * np.sqrt(sigma * (1.0 - sigma)), level * (1.0 - sigma)
+
+    def residual(x: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        a, b = harmonics(x)
+        dd, ww, ff = (v[rows] if x.ndim == 1 else v[rows, None] for v in (d, wc, f0))
+        return np.hypot(dd * x + a, ww * x + b) - ff
+
+    x = np.where(free <= s, free, 0.0)
+    rows = np.flatnonzero(free > s)
+    if rows.size:
+        high = np.maximum(2.0 * s, np.minimum(free[rows], 1e3 * s))
+        while (low_end := residual(high, rows) <= 0).any():
+            high = np.where(low_end, 2.0 * high, high)
+        grid = s * np.geomspace(np.full(rows.size, 1.0 + 1e-9), high / s, 400, axis=1)
+        first = np.argmax(residual(grid, rows) > 0, axis=1)
+        picked = np.arange(rows.size)
+        lo = np.where(first > 0, grid[picked, np.maximum(first - 1, 0)], s)  # residual(s) < 0
+        hi = grid[picked, first]
+        for _ in range(200):
+            if (hi - lo <= 1e-12 * s + 4.0 * np.finfo(float).eps * hi).all():
+                break
+            mid = 0.5 * (lo + hi)
+            above = residual(mid, rows) > 0
+            hi, lo = np.where(above, mid, hi), np.where(above, lo, mid)
+        x[rows] = 0.5 * (lo + hi)
+    a, b, c_eq = np.zeros_like(x), np.zeros_like(x), np.full_like(x, p.damping)
+    if rows.size:  # the sliding speeds; the free ones keep c (X may be 0 there, at rest)
+        a[rows], b[rows] = harmonics(x[rows])
+        c_eq[rows] += b[rows] / (w[rows] * x[rows])
+    return x, c_eq, np.hypot(p.stiffness * x + a, wc * x + b)
 
 
 def den_hartog_amplitude(omega: float, p: SdofParams) -> tuple[float, bool]:

@@ -108,6 +108,29 @@ def test_sdof_twin_without_free_stroke_is_unchanged():
         assert tiny.vertical_force_n == pytest.approx(closed.vertical_force_n, rel=1e-4)
 
 
+def test_sdof_free_stroke_solved_at_every_speed_of_an_array():
+    # The run summary evaluates the twin at every sample's speed in one call (a vectorised
+    # bisection). Reference: its own defining equation, |(D X + a(X)) + i (omega c X + b(X))|
+    # = m_u omega^2 with a, b from free_stroke_harmonics (X > s), or the free eq. 2.5 with
+    # X <= s; tolerance 1e-9 of F_0: X is bracketed to 1e-12 s, and d(a)/dX is unbounded only
+    # as X -> s (measured worst 3e-10). The scalar call gives the same X at each speed.
+    p = SdofParams(damping=60.0, unbalance=0.2, damper_friction=120.0, damper_free_stroke=FREE)
+    w = np.linspace(20.0, 1000.0, 400) * sdof.RPM
+    steady = sdof.steady_state(w, p)
+    x = steady.amplitude_m
+    assert not steady.stuck.any()
+    for wi, xi in zip(w, x, strict=True):
+        f0 = p.unbalance * wi**2
+        d, wc = p.stiffness - p.mass * wi**2, wi * p.damping
+        a, b = sdof.free_stroke_harmonics(xi, p.damper_friction, FREE)
+        assert math.hypot(d * xi + a, wc * xi + b) == pytest.approx(f0, rel=1e-9)
+    both = (x > FREE).sum(), (x <= FREE).sum()
+    assert min(both) > 10  # both branches taken along the ramp
+    picks = [0, 57, 123, 399]
+    scalar = [sdof.friction_steady(float(w[i]), p).amplitude_m for i in picks]
+    assert scalar == pytest.approx(x[picks], rel=1e-12)
+
+
 @numba.njit(cache=True)
 def _time_domain_amplitude(m, k, c, f0, w, fc, s, dt, n, last):  # noqa: ANN001, ANN202
     # M x'' + c x' + k x + F_fr = f0 sin(w t); a massless sleeve in a slot of +/-s: it follows
