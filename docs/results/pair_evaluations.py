@@ -2,12 +2,19 @@
 against passive in another (another physics step, say), with :func:`washsim3d.analysis.paired.paired`.
 
     .venv/bin/python docs/results/pair_evaluations.py REFERENCE_DIR OTHER_DIR [CONTROLLER]
+    .venv/bin/python docs/results/pair_evaluations.py REFERENCE_DIR OTHER_DIR --effect CONTROLLER [LABEL]
 
 Each directory is a ``washsim3d evaluate`` output (its ``evaluate.csv``). The cases are paired
 by index; their drawn values must agree (the same ensemble seed and ranges), else it stops.
 Below the paired table it prints how far the walks land apart case by case (:func:`case_spread`):
 what tells a step error or a chaotic walk (large differences on single cases) from a small
 systematic shift (all of them small).
+
+With ``--effect CONTROLLER`` it asks instead whether the other setup keeps a controller's
+effect: CONTROLLER - passive in each directory, paired, and the change between the two with
+the four runs of a case resampled jointly (:func:`washsim3d.analysis.paired.effect_change_interval`).
+LABEL is the controller's label in the other directory where it differs (a copy of the
+controller file with its own control period, say).
 """
 
 from __future__ import annotations
@@ -63,8 +70,59 @@ def case_spread(reference: list[dict[str, object]], other: list[dict[str, object
     return lines
 
 
+EFFECT_METRICS = {
+    "walk p90 [mm]": ("walk_m", 1e3, 90),
+    "walk median [mm]": ("walk_m", 1e3, 50),
+    "amplitude p90 [mm]": ("max_tub_amplitude_m", 1e3, 90),
+    "spin F_ver p90 [N]": ("f_ver_spin_n", 1.0, 90),
+}
+"""The effects ``--effect`` compares: (metric, scale to the unit shown, percentile)."""
+
+
+def effect_lines(reference_dir: Path, other_dir: Path, controller: str, other_label: str) -> list[str]:
+    """``controller`` - passive in each directory and the change of that effect from the
+    first to the second, on the cases all four runs finished (see the module doc)."""
+    runs = [
+        case_rows(reference_dir, "A passive", "passive"),
+        case_rows(reference_dir, "A controller", controller),
+        case_rows(other_dir, "B passive", "passive"),
+        case_rows(other_dir, "B controller", other_label),
+    ]
+    ok = [{r["case"]: r for r in rows if r["status"] == "ok"} for rows in runs]
+    cases = sorted(set.intersection(*(set(o) for o in ok)))
+    if len(cases) < 2:
+        sys.exit(f"fewer than 2 cases finished in all four runs of {controller}")
+    lines = [
+        f"{controller} - passive, in {reference_dir.name} (A) and {other_dir.name} (B), on the"
+        f" {len(cases)} cases all four finished ({paired.PAIRED_CONFIDENCE:.0%} paired bootstrap):",
+        "| effect | in A [interval] | in B [interval] | B - A [interval] | |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for name, (metric, scale, q) in EFFECT_METRICS.items():
+        a_ref, a_ctrl, b_ref, b_ctrl = (np.array([o[c][metric] for c in cases], dtype=float) for o in ok)
+
+        def stat(x: np.ndarray, axis: int = -1, q: int = q) -> np.ndarray:
+            return np.percentile(x, q, axis=axis)
+
+        cells = []
+        for ref, ctrl in ((a_ref, a_ctrl), (b_ref, b_ctrl)):
+            diff, (low, high) = paired.difference_interval(ref, ctrl, stat)
+            verdict = paired.verdict([low, high])
+            cells.append(f"{diff * scale:+.3g} [{low * scale:+.3g}, {high * scale:+.3g}] {verdict}")
+        change, (low, high) = paired.effect_change_interval((a_ref, a_ctrl, b_ref, b_ctrl), stat)
+        kept = "kept" if low <= 0 <= high else "changed"
+        cells.append(f"{change * scale:+.3g} [{low * scale:+.3g}, {high * scale:+.3g}]")
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {kept} |")
+    return lines
+
+
 def main() -> None:
     reference_dir, other_dir = Path(sys.argv[1]), Path(sys.argv[2])
+    if len(sys.argv) > 4 and sys.argv[3] == "--effect":
+        controller = sys.argv[4]
+        label = sys.argv[5] if len(sys.argv) > 5 else controller
+        print("\n".join(effect_lines(reference_dir, other_dir, controller, label)))
+        return
     controller = sys.argv[3] if len(sys.argv) > 3 else "passive"
     reference = case_rows(reference_dir, reference_dir.name, controller)
     other = case_rows(other_dir, other_dir.name, controller)

@@ -52,6 +52,29 @@ def test_a_controller_equal_to_the_reference_is_rarely_called_different():
     assert wrong / trials <= 0.10
 
 
+def test_an_effect_that_a_setup_keeps_or_shifts_is_measured_by_its_change():
+    # Constructed: a controller that lowers every case's walk by 5 mm, in setup A and in
+    # setup B (every walk scaled by 1.13 and scattered case by case, as a coarser step does).
+    # The p90 effect is then -5 mm in both setups exactly (a shift of every case moves the
+    # p90 by the shift), so the change is 0 with the interval [0, 0]. A controller whose
+    # effect grows by 3 mm in B gives a change of +3 mm exactly, in every resample.
+    rng = np.random.default_rng(2307)
+    a_ref = _chaotic_walks(rng, 64) + 0.01
+    b_ref = a_ref * 1.13 * rng.lognormal(0.0, 0.1, size=64)
+    p90 = lambda x, axis=-1: np.percentile(x, 90, axis=axis)  # noqa: E731
+    same = paired.effect_change_interval((a_ref, a_ref - 0.005, b_ref, b_ref - 0.005), p90)
+    assert same[0] == pytest.approx(0.0, abs=1e-12)
+    assert same[1] == pytest.approx([0.0, 0.0], abs=1e-12)
+    grows = paired.effect_change_interval((a_ref, a_ref - 0.005, b_ref, b_ref - 0.002), p90)
+    assert grows[0] == pytest.approx(0.003, abs=1e-12)
+    assert grows[1] == pytest.approx([0.003, 0.003], abs=1e-12)
+    # an effect that only one setup has (a 20 % cut of every walk in B): the change is the
+    # p90 of B's cut, and its interval excludes 0
+    cut = paired.effect_change_interval((a_ref, a_ref, b_ref, 0.8 * b_ref), p90)
+    assert cut[0] == pytest.approx(-0.2 * p90(b_ref), rel=1e-9)
+    assert cut[1][1] < 0
+
+
 def test_a_fixed_shift_is_better_with_the_shift_inside_its_interval():
     # Every case 5 mm less (and amplitude 1 mm less): the p90 and median differences are
     # exactly -5 mm whatever the resample, so the interval is [-5, -5] mm; every case

@@ -94,6 +94,41 @@ def difference_interval(
     return diff, [float(result.confidence_interval.low), float(result.confidence_interval.high)]
 
 
+def effect_change_interval(
+    samples: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    statistic: Callable[..., np.ndarray],
+    *,
+    confidence: float = PAIRED_CONFIDENCE,
+) -> tuple[float, list[float]]:
+    """How a controller's effect changes between two setups of the same cases (another
+    physics step, say): ``samples`` = (reference and controller in setup A, reference and
+    controller in setup B), per case, in the same case order. Returns
+    [stat(B ctrl) - stat(B ref)] - [stat(A ctrl) - stat(A ref)] and its percentile-bootstrap
+    interval with all four resampled jointly by case: an interval holding 0 means the setup
+    does not detectably change the controller's effect (its verdict's number)."""
+    a_ref, a_ctrl, b_ref, b_ctrl = (np.asarray(x, dtype=float) for x in samples)
+
+    def change(w: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, axis: int = -1) -> np.ndarray:
+        return (statistic(z, axis=axis) - statistic(y, axis=axis)) - (
+            statistic(x, axis=axis) - statistic(w, axis=axis)
+        )
+
+    value = float(change(a_ref, a_ctrl, b_ref, b_ctrl))
+    from scipy.stats import bootstrap
+
+    result = bootstrap(
+        (a_ref, a_ctrl, b_ref, b_ctrl),
+        change,
+        paired=True,
+        vectorized=True,
+        confidence_level=confidence,
+        n_resamples=PAIRED_RESAMPLES,
+        method="percentile",
+        rng=np.random.default_rng(PAIRED_SEED),
+    )
+    return value, [float(result.confidence_interval.low), float(result.confidence_interval.high)]
+
+
 def verdict(interval: list[float]) -> str:
     """``better`` / ``worse`` / ``no detectable difference`` for a lower-is-better metric's
     interval of (controller - reference)."""
