@@ -521,14 +521,24 @@ def test_p90_interval_matches_the_asymptotic_quantile_interval():
     assert evaluate.p90_interval([0.004]) is None
 
 
-def test_step05_ensemble_draws_the_held_out_cases_at_the_longer_step():
-    # docs/topics/performance.md pairs passive on held_out_step05.toml with passive on
-    # held_out.toml case by case: that needs the very same drawn cases (unbalance, floor,
-    # machine spread), only the physics step and the foot contact's damping changed
+@pytest.mark.parametrize(
+    ("name", "timestep", "dampratio"),
+    [
+        ("held_out_step05", 0.0005, 1.0),
+        ("held_out_dampratio1", 0.00025, 1.0),
+        ("held_out_step0125", 0.000125, 0.5),
+        ("held_out_step0125_dampratio1", 0.000125, 1.0),
+    ],
+)
+def test_step_and_foot_variants_draw_the_held_out_cases(name, timestep, dampratio):
+    # docs/topics/physics-step.md pairs passive on each variant with passive on held_out.toml
+    # (or on another variant) case by case: that needs the very same drawn cases (unbalance,
+    # floor, machine spread), only the physics step and the foot contact's damping changed
     base = load_ensemble(ROOT / "experiments" / "ensembles" / "held_out.toml", cases=8)
-    step = load_ensemble(ROOT / "experiments" / "ensembles" / "held_out_step05.toml", cases=8)
-    assert [c.drawn for c in step.cases] == [c.drawn for c in base.cases]
-    first = step.scenario(step.cases[0])
-    assert first.params.physics.timestep == 0.0005
-    assert first.params.cabinet.foot_contact_dampratio == 1.0
+    variant = load_ensemble(ROOT / "experiments" / "ensembles" / f"{name}.toml", cases=8)
+    assert [c.drawn for c in variant.cases] == [c.drawn for c in base.cases]
+    first = variant.scenario(variant.cases[0])
+    assert first.params.physics.timestep == timestep
+    assert first.params.cabinet.foot_contact_dampratio == dampratio
     assert base.scenario(base.cases[0]).params.physics.timestep == 0.00025
+    assert base.scenario(base.cases[0]).params.cabinet.foot_contact_dampratio == 0.5
