@@ -10,7 +10,10 @@ ENSEMBLE --cases N --workers 2`` with TREE's own code (a ``git worktree`` of ano
 its directory is the child's working directory and first on its path, so its package is the
 one imported) and is timed from start to exit, wall and CPU (the children's user + system).
 The first item is the baseline: every other item's ratio is taken against it in the same
-round, so a slower machine in one round slows both sides.
+round, so a slower machine in one round slows both sides. Each item first runs one case
+that is not counted: a fresh checkout's first run was seen to take twice its wall time on the
+same CPU time (one core idle), a warm-up artefact and not the code's speed. Beside the wall
+rate it prints the CPU seconds a case, which a busy second core disturbs less.
 """
 
 from __future__ import annotations
@@ -56,6 +59,7 @@ def main() -> None:
     parser.add_argument("items", nargs="+", help="LABEL=TREE:ENSEMBLE, the first the baseline")
     parser.add_argument("--cases", type=int, default=8)
     parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--warmup", type=int, default=1, help="uncounted cases each item runs first")
     args = parser.parse_args()
     items = []
     for item in args.items:
@@ -63,21 +67,31 @@ def main() -> None:
         tree, _, ensemble = rest.partition(":")
         items.append((label, Path(tree).resolve(), ensemble or "held_out.toml"))
     rates: dict[str, list[float]] = {label: [] for label, _, _ in items}
+    cpu_per_case: dict[str, list[float]] = {label: [] for label, _, _ in items}
     with tempfile.TemporaryDirectory() as tmp:
+        if args.warmup:
+            for label, tree, ensemble in items:
+                measure(tree, ensemble, args.warmup, Path(tmp) / label)
         for round_ in range(1, args.rounds + 1):
             for label, tree, ensemble in items:
                 wall, cpu = measure(tree, ensemble, args.cases, Path(tmp) / label)
                 rates[label].append(args.cases / wall * 3600.0)
+                cpu_per_case[label].append(cpu / args.cases)
                 rate = rates[label][-1]
                 print(f"round {round_} {label}: {wall:.1f} s wall, {cpu:.1f} s CPU, {rate:.0f} cases/h")
     base = items[0][0]
     head = f"{args.cases} held-out cases, passive, 2 workers"
-    print(f"\n| {head} | cases an hour, by round | × {base}, by round |")
-    print("| --- | --- | --- |")
+    print(f"\n| {head} | cases an hour, by round | × {base} | CPU s a case | × {base} (CPU) |")
+    print("| --- | --- | --- | --- | --- |")
+
+    def joined(values: np.ndarray, digits: int) -> str:
+        return ", ".join(f"{v:.{digits}f}" for v in values)
+
     for label, _, ensemble in items:
-        ratios = np.array(rates[label]) / np.array(rates[base])
-        shown = ", ".join(f"{r:.0f}" for r in rates[label])
-        print(f"| {label} (`{ensemble}`) | {shown} | " + ", ".join(f"{r:.2f}" for r in ratios) + " |")
+        rate, cpu = np.array(rates[label]), np.array(cpu_per_case[label])
+        cells = [joined(rate, 0), joined(rate / np.array(rates[base]), 2)]
+        cells += [joined(cpu, 2), joined(np.array(cpu_per_case[base]) / cpu, 2)]
+        print(f"| {label} (`{ensemble}`) | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
