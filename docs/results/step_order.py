@@ -10,12 +10,16 @@ walks at least 1 mm at some step it takes q = (w(2h) - w(h)) / (w(h) - w(h/2)): 
 order p gives q = 2^p, so first order gives 2. It prints the TOP (default 12) largest walkers
 and the median of q over all walking cases whose walk is monotone in the step, and, for first
 order, the walk's error at h (w(h) - w_0, with w_0 = 2 w(h/2) - w(h) Richardson's zero-step
-value) relative to w_0.
+value) relative to w_0. Last, where in the program the step's error sits: each segment's own
+walk (``walk_by_segment`` of the runs' ``summary.json``) summed over the walking cases at
+each step, and the share of the whole change from h/2 to 2h that the segment carries.
 """
 
 from __future__ import annotations
 
 import csv
+import json
+import re
 import sys
 from pathlib import Path
 
@@ -33,6 +37,35 @@ def walks(directory: Path) -> dict[int, float]:
             for r in csv.DictReader(file)
             if r["controller"] == "passive" and r["status"] == "ok"
         }
+
+
+def segment_walks(directory: Path) -> dict[int, list[dict[str, object]]]:
+    """Passive's ``walk_by_segment`` by case (each run directory's ``summary.json``)."""
+    out = {}
+    for summary in directory.glob("passive-*__c*/summary.json"):
+        case = re.search(r"__c(\d+)_", summary.parent.name)
+        data = json.loads(summary.read_text())
+        if case and data.get("status") == "ok":
+            out[int(case.group(1))] = data["walk_by_segment"]
+    return out
+
+
+def by_segment(directories: list[Path], cases: list[int]) -> None:
+    """The table of where the step's error sits: segment walks summed over ``cases``."""
+    runs = [segment_walks(d) for d in directories]
+    cases = [c for c in cases if all(c in r for r in runs)]
+    segments = runs[0][cases[0]]
+    walk = [[[r[c][i]["walk_m"] for c in cases] for i in range(len(segments))] for r in runs]
+    sums = np.array(walk).sum(axis=2)  # (step, segment)
+    change = sums[2] - sums[0]
+    print(f"\nsegment walks summed over the {len(cases)} walking cases (mm)")
+    print("| segment | speeds [rpm] | at h/2 | at h | at 2h | share of the change h/2 -> 2h |")
+    print("| --- | --- | ---: | ---: | ---: | ---: |")
+    for i, seg in enumerate(segments):
+        speeds = f"{seg['speed_rpm_min']:.0f}-{seg['speed_rpm_max']:.0f}"
+        walk = " | ".join(f"{1e3 * sums[k, i]:.1f}" for k in range(3))
+        share = f"{100 * change[i] / change.sum():+.0f} %" if change.sum() else "-"
+        print(f"| {i} {seg['kind']} {seg['start_s']:g}-{seg['end_s']:g} s | {speeds} | {walk} | {share} |")
 
 
 def main() -> None:
@@ -69,6 +102,7 @@ def main() -> None:
             f" {100 * np.median(errors):+.1f} %, range {100 * errors.min():+.1f} to"
             f" {100 * errors.max():+.1f} %"
         )
+    by_segment([Path(d) for d in sys.argv[1:4]], seen)
 
 
 if __name__ == "__main__":
