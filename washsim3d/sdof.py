@@ -408,7 +408,9 @@ class FrictionSteady:
     stuck: bool
 
 
-def free_stroke_harmonics(amplitude: float, friction_n: float, free_stroke: float) -> tuple[float, float]:
+def free_stroke_harmonics(
+    amplitude: np.ndarray | float, friction_n: float, free_stroke: float
+) -> tuple[np.ndarray | float, np.ndarray | float]:
     """First harmonic of a Coulomb level F behind a lost motion of +/-s (a free-stroke
     friction damper) under x = X sin(omega t): (a, b) in N, a in phase with x, b with x'.
 
@@ -416,12 +418,14 @@ def free_stroke_harmonics(amplitude: float, friction_n: float, free_stroke: floa
     half cycle, so F acts from sin(theta) = -1 + 2 s / X to the next reversal:
     b = (4 F / pi)(1 - s / X) (energy 4 F (X - s) per cycle, the describing function's
     4 F / pi at s = 0) and a = (4 F / pi) sqrt(sigma (1 - sigma)), sigma = s / X (a
-    stiffness: the force starts late in the stroke). Both 0 for X <= s (it never slides)."""
-    if amplitude <= free_stroke:
-        return 0.0, 0.0
-    sigma = free_stroke / amplitude
+    stiffness: the force starts late in the stroke). Both 0 for X <= s (it never slides).
+    ``amplitude`` may be an array (then so are a and b)."""
+    x = np.asarray(amplitude, dtype=float)
+    slides = x > free_stroke
+    sigma = np.where(slides, free_stroke / np.where(slides, x, 1.0), 1.0)  # sigma = 1: a = b = 0
     level = 4.0 * friction_n / math.pi
-    return level * math.sqrt(sigma * (1.0 - sigma)), level * (1.0 - sigma)
+    a, b = level * np.sqrt(sigma * (1.0 - sigma)), level * (1.0 - sigma)
+    return (float(a), float(b)) if x.ndim == 0 else (a, b)
 
 
 def friction_steady(omega: float, p: SdofParams) -> FrictionSteady:
@@ -466,16 +470,11 @@ def _free_stroke_steady(omega: np.ndarray, p: SdofParams) -> tuple[np.ndarray, n
     d = p.stiffness - p.mass * w**2
     wc = w * p.damping
     s, fc = p.damper_free_stroke, p.damper_friction
-    level = 4.0 * fc / math.pi
     with np.errstate(divide="ignore"):
         free = np.where((d != 0) | (wc != 0), f0 / np.hypot(d, wc), math.inf)
 
-    def harmonics(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # free_stroke_harmonics, X > s
-        sigma = s / x
-        return level * np.sqrt(sigma * (1.0 - sigma)), level * (1.0 - sigma)
-
     def residual(x: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        a, b = harmonics(x)
+        a, b = free_stroke_harmonics(x, fc, s)
         dd, ww, ff = (v[rows] if x.ndim == 1 else v[rows, None] for v in (d, wc, f0))
         return np.hypot(dd * x + a, ww * x + b) - ff
 
@@ -499,7 +498,7 @@ def _free_stroke_steady(omega: np.ndarray, p: SdofParams) -> tuple[np.ndarray, n
         x[rows] = 0.5 * (lo + hi)
     a, b, c_eq = np.zeros_like(x), np.zeros_like(x), np.full_like(x, p.damping)
     if rows.size:  # the sliding speeds; the free ones keep c (X may be 0 there, at rest)
-        a[rows], b[rows] = harmonics(x[rows])
+        a[rows], b[rows] = free_stroke_harmonics(x[rows], fc, s)
         c_eq[rows] += b[rows] / (w[rows] * x[rows])
     return x, c_eq, np.hypot(p.stiffness * x + a, wc * x + b)
 
