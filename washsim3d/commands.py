@@ -14,7 +14,13 @@ from typing import Any
 
 from washsim3d.cli_parser import input_file, machine, machine_label, number_list
 from washsim3d.errors import InputError
+from washsim3d.studies.interrupts import held_signals
 from washsim3d.studies.rundir import check_directory
+
+# A command's optional figure comes after its results are written, and its first matplotlib
+# import loads C extensions: a SIGINT or SIGTERM that cuts that import can abort the
+# interpreter at exit ("Fatal Python error", SIGABRT: 1 sweep in 40 stopped just as it ended,
+# 2026-12-25). Held over the figure (held_signals), the signal arrives after it: exit 130.
 
 
 class _Interrupted(Exception):
@@ -149,9 +155,10 @@ def cmd_mr_loop(args: argparse.Namespace) -> None:
     figure = "matplotlib not installed (pip install -e '.[figures]')"
     from washsim3d.viz.figures import have_matplotlib, mr_loops_figure
 
-    if have_matplotlib():
-        mr_loops_figure(Path(result["loops"]), out / "mr_loops.png")
-        figure = str(out / "mr_loops.png")
+    with held_signals():  # the figure's imports uncut (above)
+        if have_matplotlib():
+            mr_loops_figure(Path(result["loops"]), out / "mr_loops.png")
+            figure = str(out / "mr_loops.png")
     _emit(args, result["rows"], mr_loops.table(result, figure=figure))
 
 
@@ -229,14 +236,20 @@ def cmd_sweep(args: argparse.Namespace) -> None:
     except SweepInterrupted as err:
         raise _Interrupted(str(err)) from None
     figure = None
-    from washsim3d.viz.figures import have_matplotlib, walk_map_figure
+    keys = set(sweep.grid_keys)
+    walk_map = {"load.unbalance_kg", "program.spin_rpm"} <= keys
+    by_unbalance = {"load.unbalance_kg", "load.unbalance_position"} <= keys
+    if walk_map or by_unbalance:  # else matplotlib is not even imported
+        from washsim3d.viz.figures import have_matplotlib, walk_map_figure
 
-    if have_matplotlib() and {"load.unbalance_kg", "program.spin_rpm"} <= set(sweep.grid_keys):
-        figure = walk_map_figure(results, out / "walk_map.png", base=sweep.base)
-    elif have_matplotlib() and {"load.unbalance_kg", "load.unbalance_position"} <= set(sweep.grid_keys):
-        from washsim3d.viz.walk_unbalance import walk_against_unbalance_figure
+        with held_signals():  # the figure's imports uncut (above)
+            if have_matplotlib() and walk_map:
+                figure = walk_map_figure(results, out / "walk_map.png", base=sweep.base)
+            elif have_matplotlib():
+                from washsim3d.viz.walk_unbalance import walk_against_unbalance_figure
 
-        figure = walk_against_unbalance_figure(out, out / "walk_against_unbalance.png", base=sweep.base)
+                png = out / "walk_against_unbalance.png"
+                figure = walk_against_unbalance_figure(out, png, base=sweep.base)
     rows = {"results": str(results), "runs": len(sweep.runs), "figure": str(figure) if figure else None}
     _emit(args, rows, [f"{len(sweep.runs)} runs: {results}" + (f"; walk map: {figure}" if figure else "")])
 
@@ -299,12 +312,13 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     stats = paired.merge(stats, comparison)
     from washsim3d.viz.figures import have_matplotlib
 
-    if have_matplotlib():
-        from washsim3d.viz.ensemble_figures import walk_amplitude_figure
+    with held_signals():  # the figure's imports uncut (above)
+        if have_matplotlib():
+            from washsim3d.viz.ensemble_figures import walk_amplitude_figure
 
-        title = f"{ensemble.name}, seed {ensemble.seed}, {len(ensemble.cases)} cases"
-        figure = walk_amplitude_figure(stats, out / "walk_vs_amplitude.png", title=title)
-        lines.append(f"figure: {figure}" if figure else "figure: none (no controller finished a case)")
+            title = f"{ensemble.name}, seed {ensemble.seed}, {len(ensemble.cases)} cases"
+            figure = walk_amplitude_figure(stats, out / "walk_vs_amplitude.png", title=title)
+            lines.append(f"figure: {figure}" if figure else "figure: none (no controller finished a case)")
     _emit(args, stats, lines)
 
 
